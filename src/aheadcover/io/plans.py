@@ -1,0 +1,63 @@
+"""Flown plans as CSV rows ``t_s,x_m,y_m,heading_rad`` (local metres).
+
+Rows are at most 0.5 m of flight apart (by default) and include every piece's
+start and end, so anyone can re-check coverage independently of aheadcover.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from pathlib import Path
+
+import numpy as np
+
+from aheadcover.errors import FileFormatError
+from aheadcover.io.atomic import write_text_atomic
+from aheadcover.plans.plan import Plan
+
+HEADER = ("t_s", "x_m", "y_m", "heading_rad")
+
+
+def write_plan_csv(plan: Plan, path: str | Path, max_spacing_m: float = 0.5) -> int:
+    """Write the sampled plan; return the number of rows."""
+    rows = plan.sample(max_spacing_m)
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(HEADER)
+    for t, x, y, h in rows:
+        w.writerow([f"{t:.6f}", f"{x:.6f}", f"{y:.6f}", f"{h:.9f}"])
+    write_text_atomic(path, buf.getvalue())
+    return int(rows.shape[0])
+
+
+def read_plan_csv(path: str | Path) -> np.ndarray:
+    """Rows ``(t_s, x_m, y_m, heading_rad)`` of a plan CSV, as an ``(N, 4)`` array."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise FileFormatError(f"plan file not found: {path}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise FileFormatError(f"cannot read plan file {path}: {exc}") from None
+    rows = list(csv.reader(io.StringIO(text)))
+    if not rows or tuple(h.strip() for h in rows[0]) != HEADER:
+        raise FileFormatError(f"{path}: header must be {','.join(HEADER)}")
+    out = []
+    for n, row in enumerate(rows[1:], start=2):
+        if not row:
+            continue
+        try:
+            vals = [float(v) for v in row[:4]]
+        except ValueError:
+            raise FileFormatError(f"{path}, line {n}: values must be numbers") from None
+        if len(vals) != 4 or not all(math.isfinite(v) for v in vals):
+            raise FileFormatError(f"{path}, line {n}: need 4 finite values")
+        out.append(vals)
+    if not out:
+        raise FileFormatError(f"{path}: no plan rows")
+    arr = np.asarray(out)
+    if np.any(np.diff(arr[:, 0]) < -1e-9):
+        raise FileFormatError(f"{path}: times must not decrease")
+    return arr

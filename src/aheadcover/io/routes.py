@@ -1,0 +1,153 @@
+"""Route files in local metres: GeoJSON LineString and CSV ``x_m,y_m``.
+
+Written GeoJSON carries the exact constant-curvature pieces in the feature's
+``properties["aheadcover:pieces"]`` (``[x0, y0, heading0, curvature, length]`` per
+piece) beside a densely sampled LineString, so a route written by aheadcover
+reads back exactly, while any other GIS tool sees an ordinary LineString. Files
+from elsewhere (LineString only, or CSV) are fitted with
+:meth:`~aheadcover.geometry.route.Route.from_polyline`.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from aheadcover.errors import AheadcoverError, FileFormatError
+from aheadcover.geometry.path import ArcPath
+from aheadcover.geometry.route import Route
+from aheadcover.io.atomic import write_text_atomic
+
+PIECES_KEY = "aheadcover:pieces"
+#: Spacing of the LineString written beside the exact pieces [m].
+WRITE_SPACING_M = 0.5
+
+
+def route_to_geojson(route: Route, spacing_m: float = WRITE_SPACING_M,
+                     properties: dict[str, Any] | None = None) -> dict[str, Any]:
+    """A GeoJSON Feature (local metres) with the sampled LineString and the exact pieces."""
+    pts = route.sample(spacing_m)
+    p = route.path
+    pieces = np.stack([p.x0, p.y0, p.heading0, p.curvature, p.length], axis=-1)
+    props = {"crs": "local metres (x east, y north)", "length_m": route.length_m,
+             PIECES_KEY: pieces.tolist()}
+    props.update(properties or {})
+    return {"type": "Feature", "properties": props,
+            "geometry": {"type": "LineString", "coordinates": np.round(pts, 6).tolist()}}
+
+
+def write_route(route: Route, path: str | Path, **kwargs: Any) -> None:
+    """Write a route to ``.geojson``/``.json`` (Feature) or ``.csv`` (``x_m,y_m``), atomically."""
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix in (".geojson", ".json"):
+        write_text_atomic(path, json.dumps(route_to_geojson(route, **kwargs)))
+    elif suffix == ".csv":
+        buf = io.StringIO()
+        w = csv.writer(buf, lineterminator="\n")
+        w.writerow(["x_m", "y_m"])
+        for x, y in route.sample(kwargs.get("spacing_m", WRITE_SPACING_M)):
+            w.writerow([f"{x:.6f}", f"{y:.6f}"])
+        write_text_atomic(path, buf.getvalue())
+    else:
+        raise FileFormatError(f"unknown route file type {suffix!r} for {path}; use .geojson or .csv")
+
+
+def read_route(path: str | Path, **fit: Any) -> Route:
+    """Read a route from GeoJSON (LineString, Feature or FeatureCollection) or CSV ``x_m,y_m``.
+
+    ``fit`` is passed to :meth:`Route.from_polyline` for files without exact pieces.
+    Raises :class:`FileFormatError` (one line) for unreadable or malformed files.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise FileFormatError(f"route file not found: {path}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise FileFormatError(f"cannot read route file {path}: {exc}") from None
+    suffix = path.suffix.lower()
+    try:
+        if suffix == ".csv":
+            return Route.from_polyline(_csv_points(text, path), **fit)
+        return _route_from_geojson_text(text, path, fit)
+    except FileFormatError:
+        raise
+    except AheadcoverError as exc:
+        raise FileFormatError(f"{path}: {exc}") from None
+
+
+def _route_from_geojson_text(text: str, path: Path, fit: dict[str, Any]) -> Route:
+    try:
+        obj = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise FileFormatError(f"{path} is not valid JSON: {exc.msg} at line {exc.lineno}") from None
+    feat = _find_linestring(obj, path)
+    props = feat.get("properties") or {}
+    pieces = props.get(PIECES_KEY) if isinstance(props, dict) else None
+    if pieces is not None:
+        arr = np.asarray(pieces, dtype=float)
+        if arr.ndim != 2 or arr.shape[1] != 5 or arr.shape[0] == 0:
+            raise FileFormatError(f"{path}: '{PIECES_KEY}' must be a list of [x0, y0, heading0, "
+                                  "curvature, length] rows")
+        return Route(ArcPath(*arr.T))
+    coords = feat["geometry"].get("coordinates")
+    if not isinstance(coords, list) or not all(isinstance(c, list) and len(c) >= 2
+                                               for c in coords):
+        raise FileFormatError(f"{path}: LineString coordinates must be a list of [x, y] pairs")
+    try:
+        pts = np.asarray([c[:2] for c in coords], dtype=float)
+    except (TypeError, ValueError):
+        raise FileFormatError(f"{path}: LineString coordinates must be numbers") from None
+    return Route.from_polyline(pts, **fit)
+
+
+def _find_linestring(obj: Any, path: Path) -> dict[str, Any]:
+    if not isinstance(obj, dict) or "type" not in obj:
+        raise FileFormatError(f"{path}: not a GeoJSON object")
+    kind = obj["type"]
+    if kind == "LineString":
+        return {"type": "Feature", "properties": {}, "geometry": obj}
+    if kind == "Feature":
+        geom = obj.get("geometry")
+        if not isinstance(geom, dict) or geom.get("type") != "LineString":
+            raise FileFormatError(f"{path}: the feature's geometry must be a LineString")
+        return obj
+    if kind == "FeatureCollection":
+        feats = [f for f in obj.get("features") or [] if isinstance(f, dict)
+                 and isinstance(f.get("geometry"), dict)
+                 and f["geometry"].get("type") == "LineString"]
+        if len(feats) != 1:
+            raise FileFormatError(f"{path}: expected exactly one LineString feature, "
+                                  f"found {len(feats)}")
+        return feats[0]
+    raise FileFormatError(f"{path}: GeoJSON type {kind!r} is not a LineString route")
+
+
+def _csv_points(text: str, path: Path) -> np.ndarray:
+    rows = list(csv.reader(io.StringIO(text)))
+    if not rows:
+        raise FileFormatError(f"{path} is empty")
+    header = [h.strip().lower() for h in rows[0]]
+    if "x_m" not in header or "y_m" not in header:
+        raise FileFormatError(f"{path}: CSV header must name columns x_m and y_m, got "
+                              f"{','.join(rows[0])!r}")
+    ix, iy = header.index("x_m"), header.index("y_m")
+    pts = []
+    for n, row in enumerate(rows[1:], start=2):
+        if not row or all(not c.strip() for c in row):
+            continue
+        try:
+            x, y = float(row[ix]), float(row[iy])
+        except (IndexError, ValueError):
+            raise FileFormatError(f"{path}, line {n}: x_m and y_m must be numbers") from None
+        if not (math.isfinite(x) and math.isfinite(y)):
+            raise FileFormatError(f"{path}, line {n}: x_m and y_m must be finite")
+        pts.append((x, y))
+    return np.asarray(pts, dtype=float).reshape(-1, 2)

@@ -1,0 +1,142 @@
+"""Reader for the OPTW benchmark text format of Righini & Salani / Montemanni & Gambardella.
+
+Layout (``/work/shared/data/optw/README.md``, the OPLib distribution):
+
+* line 1: ``k v N t`` — only ``N``, the number of customers, is used;
+* line 2: one or two numbers (ignored);
+* then ``N + 1`` vertex lines, vertex 0 (the depot) first:
+  ``i x y d S f a [a values] O C`` — id, coordinates, service duration, score, two ignored
+  fields of which ``a`` counts the ignored values that follow, then the window ``[O, C]``
+  of the start of service. On the depot line ``C`` is the time budget ``T_max``.
+
+Travel time = Euclidean distance truncated (rounded *down*) to one decimal for the
+Solomon-based instances (``c*``, ``r*``, ``rc*``) and to two decimals for the Cordeau-based
+ones (``pr*``). The depot is both start and end of the tour; the returned instance has
+the depot as vertex 0 (start) and a copy of it as vertex ``N + 1`` (the finish, window
+``[0, T_max]``), customers ``1..N`` keep their ids and are each their own "line".
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from aheadcover.errors import FileFormatError, InputError, ParameterError
+from aheadcover.optw.instance import OPTWInstance
+from aheadcover.optw.solution import Solution
+
+__all__ = ["benchmark_record", "distance_decimals", "parse_optw", "read_optw"]
+
+
+def distance_decimals(name: str) -> int:
+    """Decimals kept by the benchmark's truncated distances, inferred from its name."""
+    stem = Path(name).stem.lower()
+    if stem.startswith("pr"):
+        return 2
+    if stem.startswith(("rc", "c", "r")):
+        return 1
+    raise ParameterError(f"cannot infer the distance rounding of {name!r} from its name "
+                         "(Solomon c/r/rc: 1 decimal, Cordeau pr: 2); pass decimals=")
+
+
+def _numbers(line: str, lineno: int, source: str) -> list[float]:
+    try:
+        return [float(tok) for tok in line.split()]
+    except ValueError:
+        raise FileFormatError(f"{source}:{lineno}: non-numeric token in {line.strip()[:60]!r}") \
+            from None
+
+
+def parse_optw(text: str, decimals: int, name: str = "<string>") -> OPTWInstance:
+    """Parse the text of a benchmark file (see the module docstring).
+
+    Parameters
+    ----------
+    text : str
+        File contents.
+    decimals : int
+        Decimals to which distances are truncated (1 Solomon, 2 Cordeau).
+    name : str
+        Used in error messages and as the instance name.
+    """
+    if decimals < 0:
+        raise ParameterError(f"decimals must be >= 0, got {decimals}")
+    lines = [(k + 1, ln) for k, ln in enumerate(text.splitlines()) if ln.strip()]
+    if len(lines) < 3:
+        raise FileFormatError(f"{name}: expected a header, a second line and vertex lines")
+    head = _numbers(lines[0][1], lines[0][0], name)
+    if len(head) != 4 or head[2] != int(head[2]) or head[2] < 1:
+        raise FileFormatError(f"{name}:{lines[0][0]}: first line must be 'k v N t' with N >= 1")
+    n_cust = int(head[2])
+    second = _numbers(lines[1][1], lines[1][0], name)
+    if len(second) not in (1, 2):
+        raise FileFormatError(f"{name}:{lines[1][0]}: second line must hold one or two numbers")
+    body = lines[2:]
+    if len(body) < n_cust + 1:
+        raise FileFormatError(f"{name}: {len(body)} vertex lines, expected N + 1 = {n_cust + 1}")
+    rows = []
+    for k, (lineno, ln) in enumerate(body[: n_cust + 1]):
+        vals = _numbers(ln, lineno, name)
+        if len(vals) < 9:
+            raise FileFormatError(f"{name}:{lineno}: vertex line has {len(vals)} fields, "
+                                  "expected at least 9 (i x y d S f a O C)")
+        a = vals[6]
+        if a != int(a) or a < 0 or len(vals) != 9 + int(a):
+            raise FileFormatError(f"{name}:{lineno}: field a = {vals[6]:g} but the line has "
+                                  f"{len(vals)} fields (expected 9 + a)")
+        if int(vals[0]) != k:
+            raise FileFormatError(f"{name}:{lineno}: vertex id {vals[0]:g}, expected {k}")
+        rows.append((vals[1], vals[2], vals[3], vals[4], vals[-2], vals[-1]))
+    extra = body[n_cust + 1:]
+    if extra:
+        raise FileFormatError(f"{name}:{extra[0][0]}: unexpected line after the N + 1 vertices")
+    arr = np.array(rows, dtype=float)
+    xy, d, score, o, c = arr[:, 0:2], arr[:, 2], arr[:, 3], arr[:, 4], arr[:, 5]
+    t_max = float(c[0])
+    scale = 10.0**decimals
+    dist = np.linalg.norm(xy[:, None, :] - xy[None, :, :], axis=2)
+    dist = np.floor(dist * scale + 1e-9) / scale
+    n = n_cust + 2
+    travel = np.zeros((n, n))
+    travel[: n_cust + 1, : n_cust + 1] = dist
+    travel[: n_cust + 1, n_cust + 1] = dist[:, 0]
+    travel[n_cust + 1, : n_cust + 1] = dist[0, :]
+    open_ = np.concatenate([[o[0]], o[1:], [0.0]])
+    close = np.concatenate([[c[0]], c[1:], [t_max]])
+    service = np.concatenate([[0.0], d[1:], [0.0]])
+    reward = np.concatenate([[0.0], score[1:], [0.0]])
+    pair = np.concatenate([[-1], np.arange(1, n_cust + 1), [-1]])
+    try:
+        return OPTWInstance(open=open_, close=close, service=service, reward=reward,
+                            travel=travel, pair=pair, finish=(n_cust + 1,), t_max=t_max,
+                            start_time=float(o[0]), name=Path(name).stem)
+    except InputError as exc:
+        raise FileFormatError(f"{name}: {exc}") from None
+
+
+def read_optw(path: str | Path, decimals: int | None = None) -> OPTWInstance:
+    """Read a benchmark file; ``decimals`` defaults to :func:`distance_decimals` of its name."""
+    p = Path(path)
+    try:
+        text = p.read_text()
+    except OSError as exc:
+        raise FileFormatError(f"cannot read {p}: {exc.strerror}") from None
+    return parse_optw(text, distance_decimals(p.name) if decimals is None else decimals,
+                      name=str(p))
+
+
+def benchmark_record(inst: OPTWInstance, sol: Solution) -> dict[str, Any]:
+    """The benchmark view of a solution: ``score``, ``status``, ``bound``, ``gap``,
+    ``runtime_s``, ``route`` (file vertex ids, depot 0 first and last), ``arrival_times``."""
+    depot_copy = inst.n - 1
+    route = [0 if v == depot_copy else int(v) for v in sol.route]
+    return {
+        "instance": inst.name, "score": sol.reward, "status": sol.status,
+        "bound": sol.bound if math.isfinite(sol.bound) else None,
+        "gap": sol.gap if math.isfinite(sol.gap) else None, "runtime_s": sol.runtime_s,
+        "route": route, "arrival_times": list(sol.arrival_times),
+        "backend": sol.backend, "method": sol.method,
+    }

@@ -1,0 +1,118 @@
+"""The single entry point :func:`solve`: pick a backend, warm-start it, check the route."""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from typing import Any
+
+from aheadcover.errors import ParameterError, SolverError, check_choice, check_positive
+from aheadcover.optw.feasibility import evaluate_route
+from aheadcover.optw.formulation import PHASES
+from aheadcover.optw.instance import OPTWInstance, reward_resolution
+from aheadcover.optw.solution import Solution
+from aheadcover.optw.solvers.base import ProgressFn, SolveRequest
+from aheadcover.optw.solvers.registry import BACKENDS, load_backend
+
+__all__ = ["solve"]
+
+
+def _check_phases(phases: Sequence[str]) -> tuple[str, ...]:
+    ph = tuple(phases)
+    for p in ph:
+        check_choice("phase", p, PHASES)
+    if not ph or ph[0] != "reward" or len(set(ph)) != len(ph):
+        raise ParameterError(f"phases must start with 'reward' and not repeat, got {ph}")
+    return ph
+
+
+def solve(instance: OPTWInstance, backend: str = "highs", formulation: str | None = None,
+          time_limit_s: float = 60.0, phases: Sequence[str] = PHASES, seed: int = 0,
+          threads: int = 2, warm_start: bool = True, progress: ProgressFn | None = None,
+          **options: Any) -> Solution:
+    """Solve an OPTW instance and return a checked :class:`Solution`.
+
+    Parameters
+    ----------
+    instance : OPTWInstance
+    backend : str
+        ``"highs"`` (default), ``"cpsat"``, ``"gurobi"`` or ``"heuristic"``.
+    formulation : str, optional
+        ``"strong"`` (default) or ``"thesis"`` for the MILP backends, ``"circuit"`` for
+        CP-SAT, ``"ils"`` for the heuristic.
+    time_limit_s : float
+        Wall-clock limit of the whole solve, phases and warm start included [s].
+    phases : sequence of str
+        Hierarchical phases of 5.3.3, a prefix-free ordered subset of
+        ``("reward", "length", "idle")`` starting with ``"reward"``.
+    seed : int
+        Random seed passed to the heuristic and the solver.
+    threads : int
+        Threads / workers the backend may use (CP-SAT uses at least 2).
+    warm_start : bool
+        Run the ILS heuristic first and give its route to the backend as a start.
+    progress : callable, optional
+        Receives one dict per event (phase start/end, incumbents).
+    **options
+        Backend-specific options (e.g. ``ils_time_s``).
+
+    Returns
+    -------
+    Solution
+        ``status`` is ``"optimal"`` only if every requested phase was proven optimal;
+        the route is always re-evaluated by :func:`~aheadcover.optw.feasibility.evaluate_route`
+        and an infeasible one is reported as ``"error"``, never returned as a solution.
+    """
+    if not isinstance(instance, OPTWInstance):
+        raise ParameterError(f"instance must be an OPTWInstance, got {type(instance).__name__}")
+    check_choice("backend", backend, tuple(BACKENDS))
+    time_limit_s = check_positive("time_limit_s", time_limit_s)
+    if int(threads) < 1:
+        raise ParameterError(f"threads must be >= 1, got {threads}")
+    ph = _check_phases(phases)
+    t0 = time.monotonic()
+    module = load_backend(backend)
+    formulation = formulation or module.DEFAULT_FORMULATION
+    check_choice(f"formulation for backend {backend!r}", formulation, module.FORMULATIONS)
+    deadline = t0 + time_limit_s
+    warm = None
+    if warm_start and backend != "heuristic":
+        from aheadcover.optw.solvers.heuristic import iterated_local_search
+
+        ils_s = float(options.get("ils_time_s", min(2.0, 0.1 * time_limit_s)))
+        warm = iterated_local_search(instance, time_limit_s=ils_s, seed=seed,
+                                     max_no_improve=int(options.get("max_no_improve", 150)))
+        if warm is not None and not evaluate_route(instance, warm).feasible:
+            warm = None  # pragma: no cover - the heuristic only builds feasible routes
+        if warm is not None and progress is not None:
+            progress({"event": "warm-start", "reward": evaluate_route(instance, warm).reward,
+                      "runtime_s": time.monotonic() - t0})
+    req = SolveRequest(formulation=formulation, time_limit_s=time_limit_s, phases=ph,
+                       seed=int(seed), threads=int(threads), deadline=deadline,
+                       warm_route=warm, progress=progress, options=dict(options))
+    try:
+        out = module.solve(instance, req)
+    except SolverError as exc:
+        return Solution.from_evaluation(None, status="error", bound=math.inf,
+                                        runtime_s=time.monotonic() - t0, backend=backend,
+                                        method=formulation, message=str(exc))
+    route = out.route
+    status, message = out.status, out.message
+    if route is None and warm is not None and status in ("feasible-time-limit", "error"):
+        route = warm
+        status = "feasible-time-limit" if status == "feasible-time-limit" else "feasible"
+        message = (message + "; " if message else "") + "returned the warm-start route"
+    ev = evaluate_route(instance, route) if route is not None else None
+    bound = out.reward_bound
+    if ev is not None and ev.feasible and status == "optimal":
+        res = reward_resolution(instance.reward)
+        slack = 0.5 * res if res is not None else 1e-6 * max(1.0, ev.reward)
+        if math.isfinite(bound) and ev.reward < bound - slack:
+            status = "error"
+            message = (f"backend claimed optimality but the checked reward {ev.reward} is below "
+                       f"its bound {bound}")
+            ev = None
+    return Solution.from_evaluation(ev, status=status, bound=bound,
+                                    runtime_s=time.monotonic() - t0, backend=backend,
+                                    method=out.method, phases=out.phases, message=message)

@@ -1,0 +1,185 @@
+"""Iterated local search for the OPTW (Vansteenwegen, Souffriau, Vanden Berghe & Van Oudheusden,
+"Iterated local search for the team orienteering problem with time windows", C&OR 2009).
+
+Insertion step: insert the unvisited customer with the largest ``R_k^2 / shift`` at its
+cheapest feasible position (``shift`` = extra time the insertion causes, feasibility by
+the ``wait`` / ``max_shift`` bookkeeping, vectorised over all candidates and positions).
+Shake: remove ``S`` consecutive customers from position ``P``; ``P += S``, ``S += 1``
+(both wrap). The windows used are the propagated ones of
+:meth:`~aheadcover.optw.instance.OPTWInstance.tightened_windows`, which every feasible
+route satisfies anyway, so they only prune. Routes are compared by
+``(reward, -finish penalty rank, -length)``.
+
+Used on its own (``backend="heuristic"``) and as the warm start of the exact backends.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+from numpy.typing import NDArray
+
+from aheadcover.optw.instance import TIME_TOL, OPTWInstance
+from aheadcover.optw.solvers.base import BackendOutcome, SolveRequest
+
+__all__ = ["DEFAULT_FORMULATION", "FORMULATIONS", "NAME", "iterated_local_search",
+           "reward_upper_bound", "solve"]
+
+NAME = "heuristic"
+FORMULATIONS = ("ils",)
+DEFAULT_FORMULATION = "ils"
+
+
+class _Search:
+    """Data of one instance prepared for fast insertion evaluation."""
+
+    def __init__(self, inst: OPTWInstance) -> None:
+        tw = inst.tightened_windows()
+        self.inst = inst
+        self.o = tw.open
+        self.c = tw.close.copy()
+        for f in inst.finish:
+            self.c[f] = min(self.c[f], inst.finish_close(f))
+        self.s = inst.service
+        self.t = np.where(np.isfinite(inst.travel), inst.travel, 1e18)
+        self.r = inst.reward
+        self.pair = inst.pair
+        cust = inst.customers
+        self.cand = cust[tw.alive[cust] & (inst.reward[cust] > 0)]
+        self.r2 = self.r**2
+
+    def schedule(self, route: list[int]) -> tuple[NDArray, NDArray]:
+        """Earliest service starts and arrivals along ``route``."""
+        m = len(route)
+        st = np.empty(m)
+        arr = np.empty(m)
+        st[0] = arr[0] = self.inst.start_time
+        s, t, o = self.s, self.t, self.o
+        for k in range(1, m):
+            a, b = route[k - 1], route[k]
+            arr[k] = st[k - 1] + s[a] + t[a, b]
+            st[k] = arr[k] if arr[k] > o[b] else o[b]
+        return st, arr
+
+    def feasible(self, route: list[int]) -> bool:
+        st, _ = self.schedule(route)
+        return bool(np.all(st <= self.c[route] + TIME_TOL))
+
+    def insert_all(self, route: list[int]) -> list[int]:
+        """Insertion step repeated until no customer fits (a local optimum)."""
+        s, t, o, c = self.s, self.t, self.o, self.c
+        while True:
+            used = set(route)
+            lines = {int(self.pair[v]) for v in route if self.pair[v] >= 0}
+            cand = np.array([k for k in self.cand
+                             if k not in used and int(self.pair[k]) not in lines], dtype=np.int64)
+            if cand.size == 0:
+                return route
+            st, arr = self.schedule(route)
+            wait = st - arr
+            m = len(route)
+            ra = np.asarray(route)
+            ms = np.empty(m)
+            ms[-1] = c[ra[-1]] - st[-1]
+            for k in range(m - 2, 0, -1):
+                ms[k] = min(c[ra[k]] - st[k], wait[k + 1] + ms[k + 1])
+            a, b = ra[:-1], ra[1:]
+            t_ak = t[np.ix_(a, cand)]
+            arr_k = (st[:-1] + s[a])[:, None] + t_ak
+            u_k = np.maximum(arr_k, o[cand][None, :])
+            ok = u_k <= c[cand][None, :] + TIME_TOL
+            shift = t_ak + (u_k - arr_k) + s[cand][None, :] + t[np.ix_(cand, b)].T \
+                - t[a, b][:, None]
+            ok &= shift <= (wait[1:] + ms[1:])[:, None] + TIME_TOL
+            if not ok.any():
+                return route
+            ratio = np.where(ok, self.r2[cand][None, :] / np.maximum(shift, 1e-9), -np.inf)
+            p, j = np.unravel_index(int(np.argmax(ratio)), ratio.shape)
+            route = [*route[: p + 1], int(cand[j]), *route[p + 1:]]
+
+    def key(self, route: list[int]) -> tuple[float, int, float]:
+        inst = self.inst
+        length = sum(self.t[a, b] for a, b in zip(route[:-1], route[1:])) \
+            + float(self.s[route[1:-1]].sum())
+        return (float(self.r[route].sum()), -inst.finish_rank(route[-1]), -length)
+
+
+def iterated_local_search(inst: OPTWInstance, time_limit_s: float = 1.0, seed: int = 0,
+                          max_no_improve: int = 150,
+                          deadline: float | None = None) -> tuple[int, ...] | None:
+    """Best route found by ILS within the time limit, or None if no route is feasible.
+
+    Parameters
+    ----------
+    inst : OPTWInstance
+    time_limit_s : float
+        Wall-clock limit [s] (all finishes together).
+    seed : int
+        Seeds the choice among equally good shakes (``numpy.random.default_rng``).
+    max_no_improve : int
+        Stop after this many shakes without improvement (150 in Vansteenwegen et al.).
+    deadline : float, optional
+        Absolute :func:`time.monotonic` deadline overriding ``time_limit_s``.
+    """
+    end = deadline if deadline is not None else time.monotonic() + time_limit_s
+    srch = _Search(inst)
+    rng = np.random.default_rng(seed)
+    best: list[int] | None = None
+    finishes = [f for f in inst.finish_order if srch.feasible([0, f])]
+    for idx, f in enumerate(finishes):
+        share = (end - time.monotonic()) / (len(finishes) - idx)
+        f_end = time.monotonic() + max(0.0, share)
+        cur = srch.insert_all([0, f])
+        local_best = cur
+        size, pos, no_imp = 1, 1, 0
+        while no_imp < max_no_improve and time.monotonic() < f_end:
+            n_cust = len(cur) - 2
+            if n_cust == 0:
+                break
+            # shake: remove `size` consecutive customers starting at `pos` (wrapping)
+            drop = {1 + (pos - 1 + k) % n_cust for k in range(min(size, n_cust))}
+            cur = [v for k, v in enumerate(cur) if k not in drop]
+            pos += size
+            size += 1
+            if pos > max(1, n_cust):
+                pos = 1 + (pos - 1) % max(1, n_cust)
+            if size > max(2, (len(srch.cand) + 2) // 3):
+                size = 1
+            if rng.random() < 0.05:
+                pos = int(rng.integers(1, max(2, n_cust + 1)))
+            cur = srch.insert_all(cur)
+            if srch.key(cur) > srch.key(local_best):
+                local_best, size, no_imp = cur, 1, 0
+            else:
+                no_imp += 1
+        if best is None or srch.key(local_best) > srch.key(best):
+            best = local_best
+    return None if best is None else tuple(best)
+
+
+def reward_upper_bound(inst: OPTWInstance) -> float:
+    """A trivial upper bound: the best reward of each sweep line among live customers."""
+    tw = inst.tightened_windows()
+    cust = inst.customers[tw.alive[inst.customers]]
+    if cust.size == 0:
+        return 0.0
+    total = 0.0
+    pairs = inst.pair[cust]
+    total += float(inst.reward[cust[pairs < 0]].sum())
+    for p in np.unique(pairs[pairs >= 0]):
+        total += float(inst.reward[cust[pairs == p]].max())
+    return total
+
+
+def solve(inst: OPTWInstance, req: SolveRequest) -> BackendOutcome:
+    """Backend entry: ILS within the request's time limit; status ``feasible``."""
+    limit = req.options.get("ils_time_s", req.remaining())
+    route = iterated_local_search(inst, time_limit_s=min(limit, req.remaining()), seed=req.seed,
+                                  max_no_improve=int(req.options.get("max_no_improve", 150)))
+    if route is None:
+        return BackendOutcome(None, "error", reward_upper_bound(inst), "ils", (),
+                              "the heuristic found no feasible route")
+    bound = reward_upper_bound(inst)
+    return BackendOutcome(route, "feasible", bound, "ils", (), "heuristic: no optimality proof")

@@ -1,0 +1,397 @@
+"""Exact labelling dynamic programme with decremental state-space relaxation (DSSR).
+
+In the spirit of Righini & Salani, "Decremental state space relaxation strategies and
+initialization heuristics for solving the Orienteering Problem with Time Windows with
+dynamic programming", Computers & OR 36 (2009).
+
+A label is a partial route from the start: ``(vertex, service start tau, objective rho,
+mask)``. Extending ``v -> w`` gives ``tau' = max(tau + s_v + t_vw, o_w)`` (feasible iff
+``tau' <= c_w``). Elementarity is imposed only on a set ``Theta`` of *critical* sweep lines
+(``mask`` = lines of ``Theta`` already flown); the others may repeat, which relaxes the
+problem, so the best relaxed route bounds the optimum from above. If it repeats a line,
+its repeated lines join ``Theta`` and the search restarts; if it does not, it is optimal.
+
+Labels are extended in increasing ``tau`` (all arcs take positive time), and a label is
+discarded when another at the same vertex has ``tau <=``, ``rho >=`` and ``mask ⊆``, or
+when ``rho + G(v, tau)`` cannot beat the incumbent, where ``G`` is a completion bound: the
+best objective still collectable from ``v`` after ``tau`` without elementarity and
+without immediate returns to the same line, computed backwards on a time grid whose
+step does not exceed the shortest arc duration (times rounded down: an optimistic,
+hence valid, bound).
+
+Phases: ``"reward"`` maximises (5.11); ``"length"`` then minimises (5.10) among routes of
+that objective with labels ``(tau, rho, length, mask)``, and among the shortest routes
+(within the length tolerance) picks the earliest finish, which also answers ``"idle"``.
+Times stay in floating point: no scaling.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from aheadcover.optw.feasibility import evaluate_route
+from aheadcover.optw.formulation import LENGTH_FIX_RTOL, reward_objective
+from aheadcover.optw.instance import TIME_TOL, OPTWInstance
+from aheadcover.optw.solvers.base import BackendOutcome, EngineResult, SolveRequest, run_phases
+
+__all__ = ["DEFAULT_FORMULATION", "FORMULATIONS", "NAME", "solve"]
+
+NAME = "dp"
+FORMULATIONS = ("dssr",)
+DEFAULT_FORMULATION = "dssr"
+
+_MAX_GRID = 20000
+_MAX_CRITICAL = 62
+
+
+@dataclass
+class _Run:
+    """Result of one labelling pass with a fixed critical set."""
+
+    completed: bool
+    best_route: list[int] | None  # best relaxed route (may repeat lines)
+    best_value: float  # its objective (reward phase) or length (length phase)
+    best_elementary: list[int] | None
+    best_elementary_value: float
+    n_labels: int
+
+
+class DssrEngine:
+    """Labelling DP engine implementing the phase protocol of :mod:`.base`."""
+
+    exact = True
+
+    def __init__(self, inst: OPTWInstance, req: SolveRequest) -> None:
+        self.inst, self.req = inst, req
+        tw = inst.tightened_windows()
+        self.o, self.c = tw.open.copy(), tw.close.copy()
+        for f in inst.finish:
+            self.c[f] = inst.finish_close(f)
+        alive = tw.alive
+        self.ro = reward_objective(inst)
+        fin = np.array(inst.finish, dtype=np.int64)
+        self.is_fin = inst.is_finish
+        cust = inst.customers[alive[inst.customers]]
+        adm = inst.admissible_edges(self.o, self.c) & alive[:, None] & alive[None, :]
+        self.st = inst.service[:, None] + inst.travel
+        # line id per vertex (customers without a pair are their own line)
+        line = np.full(inst.n, -1, dtype=np.int64)
+        pairs = inst.pair[cust]
+        uniq = {int(p): k for k, p in enumerate(np.unique(pairs[pairs >= 0]))}
+        nxt = len(uniq)
+        for v, p in zip(cust.tolist(), pairs.tolist()):
+            if p >= 0:
+                line[v] = uniq[p]
+            else:
+                line[v] = nxt
+                nxt += 1
+        self.line = line
+        self.n_lines = nxt
+        self.succ = [np.flatnonzero(adm[v]) for v in range(inst.n)]
+        self.weight = np.zeros(inst.n)
+        self.weight[cust] = self.ro.w_v[cust]
+        self.penalty = np.zeros(inst.n)
+        self.penalty[fin] = self.ro.w_z[fin]
+        cc = adm[np.ix_(cust, cust)]
+        st_cc = self.st[np.ix_(cust, cust)][cc]
+        self.min_st = float(st_cc.min()) if st_cc.size else math.inf
+        self.positive = self.min_st > 1e-9
+        self.t0, self.step = inst.start_time, 1.0
+        self.G = self._completion_bound(adm) if self.positive else None
+        self.len_lb = self._length_to_finish(adm)
+        self.incumbent: list[int] | None = None
+        self.fixed_obj: float | None = None
+        self.fixed_len: float | None = None
+        self.theta: set[int] = set()
+
+    # ----------------------------------------------------------- bounds
+    def _completion_bound(self, adm: NDArray) -> NDArray | None:
+        """``G[v, k]``: best objective after the service at ``v`` starts at grid time k."""
+        inst = self.inst
+        t0 = inst.start_time
+        horizon = max(inst.finish_close(f) for f in inst.finish) - t0
+        self.t0 = t0
+        if not math.isfinite(self.min_st) or horizon / self.min_st > _MAX_GRID:
+            return None  # grid too fine (or no customer arcs): no completion bound
+        step = self.min_st  # every customer arc advances at least one grid step
+        self.step = step
+        K = int(math.floor(horizon / step)) + 2
+        n = inst.n
+        adm = adm & ~self.is_fin[:, None]
+        adm[0, :] = False  # the start is never a successor: its bound is not needed
+        tail, head = np.nonzero(adm)
+        st = self.st[tail, head]
+        o_h, c_h = self.o[head], self.c[head]
+        fin_head = self.is_fin[head]
+        w_h = np.where(fin_head, -self.penalty[head], self.weight[head])
+        line_t, line_h = self.line[tail], self.line[head]
+        # best and second best (different first line) completion per (vertex, k)
+        g1 = np.full((n, K + 1), -np.inf)
+        g2 = np.full((n, K + 1), -np.inf)
+        l1 = np.full((n, K + 1), -2, dtype=np.int64)
+        order = np.argsort(tail, kind="stable")
+        tail, head, st, o_h, c_h, fin_head, w_h, line_t, line_h = (
+            a[order] for a in (tail, head, st, o_h, c_h, fin_head, w_h, line_t, line_h))
+        for k in range(K - 1, -1, -1):
+            tk = t0 + k * step
+            arr = np.maximum(tk + st, o_h)
+            ok = arr <= c_h + TIME_TOL
+            kk = np.minimum(np.floor((arr - t0) / step + 1e-9).astype(np.int64), K)
+            # successor value, avoiding an immediate return to the tail's line
+            nxt1, nxt2, nl1 = g1[head, kk], g2[head, kk], l1[head, kk]
+            cont = np.where((nl1 == line_t) & (line_t >= 0), nxt2, nxt1)
+            val = np.where(fin_head, w_h, w_h + cont)
+            val = np.where(ok, val, -np.inf)
+            if not np.any(np.isfinite(val)):
+                continue
+            col1 = np.full(n, -np.inf)
+            np.maximum.at(col1, tail, val)
+            # first line of the best continuation, and the best with another first line
+            is_best = np.isfinite(val) & (val >= col1[tail])
+            lbest = np.full(n, -2, dtype=np.int64)
+            lbest[tail[is_best]] = np.where(fin_head[is_best], -1, line_h[is_best])
+            other = np.where((np.where(fin_head, -1, line_h) != lbest[tail]), val, -np.inf)
+            col2 = np.full(n, -np.inf)
+            np.maximum.at(col2, tail, other)
+            g1[:, k], g2[:, k], l1[:, k] = col1, col2, lbest
+        return g1
+
+    def _bound(self, v: NDArray, tau: NDArray) -> NDArray:
+        if self.G is None:
+            return np.full(len(v), np.inf)
+        k = np.floor((tau - self.t0) / self.step + 1e-9).astype(np.int64)
+        k = np.clip(k, 0, self.G.shape[1] - 1)
+        return self.G[v, k]
+
+    def _length_to_finish(self, adm: NDArray) -> NDArray:
+        """Least remaining path length (5.10) from each vertex after its service."""
+        inst = self.inst
+        w = np.where(adm, inst.travel + np.where(self.is_fin, 0.0, inst.service)[None, :],
+                     np.inf)
+        d = np.full(inst.n, np.inf)
+        d[self.is_fin] = 0.0
+        for _ in range(inst.n):
+            nd = np.minimum(d, np.min(w + d[None, :], axis=1))
+            if np.array_equal(nd, d):
+                break
+            d = nd
+        return d
+
+    # ----------------------------------------------------------- labelling
+    def _label(self, mode: str, deadline: float) -> _Run:
+        """One labelling pass with the current critical set ``self.theta``.
+
+        ``mode``: ``"reward"`` maximises (5.11); ``"length"`` minimises (5.10) subject to
+        the fixed (5.11) value; ``"idle"`` minimises the finish time subject to both.
+        """
+        inst = self.inst
+        s, t, o, c = inst.service, inst.travel, self.o, self.c
+        weight = self.weight
+        bit = np.full(inst.n, -1, dtype=np.int64)
+        crit = {ln: k for k, ln in enumerate(sorted(self.theta))}
+        for v in range(inst.n):
+            if int(self.line[v]) in crit:
+                bit[v] = crit[int(self.line[v])]
+        maximize = mode == "reward"
+        tol_obj = 0.5 if self.ro.integral else 1e-9 * max(1.0, float(self.weight.sum()))
+        target = -math.inf if maximize else float(self.fixed_obj)  # type: ignore[arg-type]
+        len_cap = math.inf
+        if mode == "idle" and self.fixed_len is not None:
+            len_cap = self.fixed_len + LENGTH_FIX_RTOL * max(1.0, self.fixed_len) + 1e-7
+        sign = 1.0 if maximize else -1.0  # internally always maximise sign * value
+        inc = self._value(self.incumbent, mode) if self.incumbent is not None else None
+        best_el_val = sign * inc if inc is not None else -math.inf
+        best_el = list(self.incumbent) if self.incumbent is not None else None
+        best_val, best_route = -math.inf, None
+        # label store (parallel lists; label 0 is the start)
+        L_v, L_tau, L_rho, L_len = [0], [inst.start_time], [0.0], [0.0]
+        L_mask, L_par, L_alive = [0], [-1], [True]
+        at_vertex: list[list[int]] = [[] for _ in range(inst.n)]
+        at_vertex[0].append(0)
+        heap = [(inst.start_time, 0)]
+
+        def path(gid: int, f: int) -> list[int]:
+            out = [f]
+            while gid >= 0:
+                out.append(L_v[gid])
+                gid = L_par[gid]
+            return out[::-1]
+
+        count = 0
+        while heap:
+            count += 1
+            if count % 256 == 0 and time.monotonic() > deadline:
+                return _Run(False, best_route, sign * best_val, best_el, sign * best_el_val,
+                            len(L_v))
+            tau, gid = heapq.heappop(heap)
+            if not L_alive[gid]:
+                continue
+            v, rho, ln, mask = L_v[gid], L_rho[gid], L_len[gid], L_mask[gid]
+            heads = self.succ[v]
+            if heads.size == 0:
+                continue
+            arr = np.maximum(tau + s[v] + t[v, heads], o[heads])
+            ok = arr <= c[heads] + TIME_TOL
+            b = bit[heads]
+            ok &= (b < 0) | (((mask >> np.maximum(b, 0)) & 1) == 0)
+            fin_h = self.is_fin[heads]
+            for k in np.flatnonzero(ok & fin_h):  # completed routes
+                f = int(heads[k])
+                obj = rho - self.penalty[f]
+                if not maximize and obj < target - tol_obj:
+                    continue
+                total_len = ln + t[v, f]
+                if total_len > len_cap:
+                    continue
+                val = obj if maximize else -(total_len if mode == "length" else float(arr[k]))
+                if val > best_val + 1e-12:
+                    best_val, best_route = val, path(gid, f)
+                if val > best_el_val + 1e-12 and self._elementary_ok(gid, L_v, L_par):
+                    best_el_val, best_el = val, path(gid, f)
+            idx = np.flatnonzero(ok & ~fin_h)
+            if idx.size == 0:
+                continue
+            h, a = heads[idx], arr[idx]
+            new_rho = rho + weight[h]
+            new_len = ln + t[v, h] + s[h]
+            ub = new_rho + self._bound(h, a)
+            if maximize:
+                step = 1.0 if self.ro.integral else tol_obj
+                keep = ub >= best_el_val + step - 1e-9
+            else:
+                keep = ub >= target - tol_obj
+                lb_len = new_len + self.len_lb[h]
+                if mode == "length":
+                    keep &= lb_len <= -best_el_val + 1e-9
+                else:
+                    keep &= (lb_len <= len_cap) & (a <= -best_el_val + 1e-9)
+            for k in np.flatnonzero(keep):
+                w = int(h[k])
+                tw_, rw, lw = float(a[k]), float(new_rho[k]), float(new_len[k])
+                mw = mask | (1 << int(bit[w])) if bit[w] >= 0 else mask
+                dominated = False
+                survivors = []
+                for e in at_vertex[w]:
+                    if not L_alive[e]:
+                        continue
+                    te, re_, le, me = L_tau[e], L_rho[e], L_len[e], L_mask[e]
+                    if te <= tw_ and re_ >= rw and le <= lw and (me & ~mw) == 0:
+                        dominated = True
+                        break
+                    if tw_ <= te and rw >= re_ and lw <= le and (mw & ~me) == 0:
+                        L_alive[e] = False
+                    else:
+                        survivors.append(e)
+                if dominated:
+                    continue
+                nid = len(L_v)
+                L_v.append(w)
+                L_tau.append(tw_)
+                L_rho.append(rw)
+                L_len.append(lw)
+                L_mask.append(mw)
+                L_par.append(gid)
+                L_alive.append(True)
+                survivors.append(nid)
+                at_vertex[w] = survivors
+                heapq.heappush(heap, (tw_, nid))
+        return _Run(True, best_route, sign * best_val, best_el, sign * best_el_val, len(L_v))
+
+    def _value(self, route: Sequence[int] | None, mode: str) -> float | None:
+        if route is None:
+            return None
+        ev = evaluate_route(self.inst, route)
+        if not ev.feasible:
+            return None
+        if mode == "reward":
+            return self._objective(route)
+        return ev.length if mode == "length" else ev.finish_time
+
+    def _elementary_ok(self, gid: int, L_v: list[int], L_par: list[int]) -> bool:
+        seen = set()
+        while gid >= 0:
+            ln = int(self.line[L_v[gid]])
+            if ln >= 0:
+                if ln in seen:
+                    return False
+                seen.add(ln)
+            gid = L_par[gid]
+        return True
+
+    def _repeated_lines(self, route: Sequence[int]) -> set[int]:
+        lines = [int(self.line[v]) for v in route if self.line[v] >= 0]
+        return {ln for ln in lines if lines.count(ln) > 1}
+
+    def _objective(self, route: Sequence[int]) -> float:
+        return float(self.weight[list(route[1:-1])].sum() - self.penalty[route[-1]])
+
+    # ---------------------------------------------------------- protocol
+    def hint(self, route: Sequence[int]) -> None:
+        """Take ``route`` as incumbent if it is feasible and at least as good."""
+        if evaluate_route(self.inst, route).feasible:
+            if self.fixed_obj is None:
+                if self.incumbent is None or self._objective(route) > self._objective(
+                        self.incumbent):
+                    self.incumbent = list(route)
+            elif self._objective(route) >= self.fixed_obj - 0.5:
+                self.incumbent = list(route)
+
+    def run(self, phase: str, time_limit_s: float) -> EngineResult:
+        deadline = time.monotonic() + time_limit_s
+        if not self.positive:
+            return EngineResult("error", math.nan, math.nan, None,
+                                "the labelling DP needs positive arc durations between customers")
+        if phase != "reward" and self.fixed_obj is None:
+            return EngineResult("error", math.nan, math.nan, None, "reward phase not fixed")
+        maximize = phase == "reward"
+        bound = math.inf if maximize else -math.inf
+        while True:
+            if len(self.theta) > _MAX_CRITICAL:
+                return EngineResult("time-limit", self._val_or_nan(phase), bound,
+                                    self.incumbent, "critical set too large for the bitmask")
+            run = self._label(phase, deadline)
+            self.req.notify(event="dssr-iteration", phase=phase, critical=len(self.theta),
+                            labels=run.n_labels, relaxed=run.best_value,
+                            incumbent=run.best_elementary_value)
+            if run.best_elementary is not None:
+                self.incumbent = run.best_elementary
+            if not run.completed:
+                return EngineResult("time-limit", self._val_or_nan(phase), bound, self.incumbent)
+            if self.incumbent is None:
+                return EngineResult("infeasible", math.nan, -math.inf, None)
+            inc = run.best_elementary_value
+            relaxed = run.best_value if run.best_route is not None else inc
+            bound = max(inc, relaxed) if maximize else min(inc, relaxed)
+            improves = relaxed > inc + 1e-9 if maximize else relaxed < inc - 1e-9
+            if not improves:
+                return EngineResult("optimal", inc, inc, self.incumbent)
+            rep = self._repeated_lines(run.best_route)  # type: ignore[arg-type]
+            if not rep:  # pragma: no cover - an elementary best route is the incumbent
+                return EngineResult("error", inc, bound, self.incumbent,
+                                    "relaxed optimum is elementary but not the incumbent")
+            self.theta |= rep
+
+    def _val_or_nan(self, phase: str) -> float:
+        val = self._value(self.incumbent, phase)
+        return math.nan if val is None else val
+
+    def fix(self, phase: str, value: float) -> None:
+        if phase == "reward":
+            self.fixed_obj = value
+        elif phase == "length":
+            self.fixed_len = value
+
+    def reward_bound(self, objective_bound: float) -> float:
+        return self.ro.reward_bound(objective_bound)
+
+
+def solve(inst: OPTWInstance, req: SolveRequest) -> BackendOutcome:
+    """Solve ``inst`` with the DSSR labelling DP."""
+    return run_phases(DssrEngine(inst, req), inst, req, method="dp-dssr")

@@ -1,0 +1,203 @@
+"""The Conformal lawn-mower plan (thesis ch. 3.3, Algorithm 1), online.
+
+Traversals are normal to the route and span the corridor; consecutive traversals
+are placed so that their end points on *both* sides are at most ``f`` apart (the
+first point along the route where one side reaches ``f``); transits follow the
+corridor edge between them (arcs on curves) and alternate sides.
+
+Geometry (see ``docs/thesis-notes.md``, ch. 3.3): the spacing is measured between
+the ends of the *coverage* traversal of length ``w`` (at lateral ``±w/2``, the
+corridor edge, as in (3.5)); the UAV flies the middle ``w − f`` of it with its
+footprint centred (Lemma 3.4.2's remark and (3.6)), and its transits run along
+the parallel curve at ``±(w − f)/2``. Two traversals whose corridor-edge ends are
+``≤ f`` apart leave no point between them farther than ``f/2`` from both, so the
+plan covers the corridor (Theorem 3.3.1).
+
+If ``f ≥ w`` the thesis's answer applies: fly along the route itself.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.optimize import brentq
+
+from aheadcover.errors import RouteError, check_choice, check_positive
+from aheadcover.geometry.corridor import Corridor
+from aheadcover.geometry.path import ArcPath
+from aheadcover.plans.base import Commitment, RouteWindow, run_online
+from aheadcover.plans.plan import Plan
+
+SIDES = ("left", "right")
+SPACING_AT = ("edge", "traversal-end")
+
+
+class ConformalPlanner:
+    """Algorithm 1, online.
+
+    Parameters
+    ----------
+    start_side : {'left', 'right'}
+        Side of the corridor the first traversal starts from (the thesis's
+        simulations start on the left).
+    spacing_at : {'edge', 'traversal-end'}
+        Where "endpoint spacing ≤ f" is measured: at the corridor edge ``±w/2``
+        (default; guarantees coverage, matches (3.5)) or at the flown traversal's
+        ends ``±(w−f)/2`` (the literal reading; leaves gaps on outer curves).
+    lookahead_m : float, optional
+        Route known beyond the deadline [m]; default ``2·f`` (see module
+        :mod:`aheadcover.plans.base` and the thesis notes).
+    search_step_m : float, optional
+        Sampling step for the first spacing crossing (refined by Brent's method);
+        default ``min(f, w)/50``.
+    """
+
+    name = "conformal"
+
+    def __init__(self, start_side: str = "left", spacing_at: str = "edge",
+                 lookahead_m: float | None = None, search_step_m: float | None = None) -> None:
+        self.start_side = check_choice("start side", start_side, SIDES)
+        self.spacing_at = check_choice("spacing reference", spacing_at, SPACING_AT)
+        self.lookahead_m = None if lookahead_m is None else float(lookahead_m)
+        self.search_step_m = search_step_m
+        self._reset_state()
+
+    # ---------------------------------------------------------------- Planner API
+    def default_lookahead_m(self, corridor: Corridor) -> float:
+        return 2.0 * corridor.footprint_m if self.lookahead_m is None else self.lookahead_m
+
+    def plan(self, corridor: Corridor, uav_speed_mps: float) -> Plan:
+        """Run Algorithm 1 online over ``corridor`` at ``uav_speed_mps``."""
+        return run_online(self, corridor, uav_speed_mps, self.default_lookahead_m(corridor))
+
+    # ---------------------------------------------------------------- online API
+    def _reset_state(self) -> None:
+        self._w = self._f = 0.0
+        self._last_s: float | None = None
+        self._side = 1.0  # lateral sign of the UAV's current end (+1 left)
+        self._search_from = 0.0
+        self._done = False
+        self._follow = False
+
+    def reset(self, corridor: Corridor) -> None:
+        self._reset_state()
+        self._w = corridor.width_m
+        self._f = corridor.footprint_m
+        self._follow = self._f >= self._w
+        self._side = 1.0 if self.start_side == "left" else -1.0
+
+    def step_m(self, corridor: Corridor) -> float:
+        return self._step()
+
+    def _step(self) -> float:
+        if self.search_step_m is not None:
+            return check_positive("search step", self.search_step_m)
+        return min(self._f, self._w) / 50.0
+
+    @property
+    def _half_fly(self) -> float:
+        return 0.5 * (self._w - self._f)
+
+    @property
+    def _half_spacing(self) -> float:
+        return 0.5 * self._w if self.spacing_at == "edge" else self._half_fly
+
+    def update(self, window: RouteWindow) -> list[Commitment]:
+        if self._done:
+            return []
+        if self._follow:
+            return self._update_follow(window)
+        out: list[Commitment] = []
+        if self._last_s is None:
+            out.append(self._traversal(window, 0.0))
+            self._last_s = 0.0
+            self._search_from = 0.0
+        while True:
+            s_next = self._next_traversal_s(window)
+            if s_next is None:
+                break
+            out.extend(self._transit_and_traversal(window, s_next))
+        if window.is_complete and not self._done:
+            # Algorithm 1 step 4: the vehicle has stopped; final transit and traversal
+            end = window.route_length_m
+            if end - self._last_s > 1e-6 * max(1.0, end):
+                out.extend(self._transit_and_traversal(window, end))
+            self._done = True
+        return out
+
+    # ---------------------------------------------------------------- Algorithm 1
+    def _spacing_excess(self, window: RouteWindow, s: np.ndarray, ends_prev: np.ndarray
+                        ) -> np.ndarray:
+        """max over both sides of (endpoint distance to the previous traversal) − f."""
+        p, _, n = window.frame(s)
+        h = self._half_spacing
+        d_left = np.linalg.norm(p + h * n - ends_prev[0], axis=-1)
+        d_right = np.linalg.norm(p - h * n - ends_prev[1], axis=-1)
+        return np.maximum(d_left, d_right) - self._f
+
+    def _next_traversal_s(self, window: RouteWindow) -> float | None:
+        """First s after the last traversal where an endpoint spacing reaches f (step 2)."""
+        assert self._last_s is not None
+        known = window.known_m
+        if known <= self._search_from:
+            return None
+        p, _, n = window.frame(self._last_s)
+        h = self._half_spacing
+        ends_prev = np.stack([p + h * n, p - h * n])
+        step = self._step()
+        a = self._search_from
+        grid = np.arange(a, known, step)
+        grid = np.append(grid[grid > self._last_s], known)
+        if grid.size == 0:
+            return None
+        g = self._spacing_excess(window, grid, ends_prev)
+        hit = np.flatnonzero(g >= 0.0)
+        if hit.size == 0:
+            self._search_from = known
+            return None
+        k = int(hit[0])
+        hi = float(grid[k])
+        lo = float(grid[k - 1]) if k > 0 else max(self._last_s, a)
+        if g[k] == 0.0 or hi <= lo:
+            s_next = hi
+        else:
+            def fn(x: float) -> float:
+                return float(self._spacing_excess(window, np.array([x]), ends_prev)[0])
+
+            g_lo = fn(lo) if lo > self._last_s else -self._f
+            s_next = hi if g_lo >= 0 else brentq(fn, lo, hi, xtol=1e-9, rtol=1e-12)
+        return s_next
+
+    def _traversal(self, window: RouteWindow, s: float) -> Commitment:
+        """Traversal at s from the current side to the other side."""
+        p, _, n = window.frame(s)
+        a = p + self._side * self._half_fly * n
+        b = p - self._side * self._half_fly * n
+        self._side = -self._side
+        return Commitment(ArcPath.line(a, b), "traversal", s)
+
+    def _transit_and_traversal(self, window: RouteWindow, s_next: float) -> list[Commitment]:
+        """Step 3: transit along the corridor edge on the current side, then traverse."""
+        assert self._last_s is not None
+        lat = self._side * self._half_fly
+        sub = window.subpath(self._last_s, s_next)
+        try:
+            transit = sub.offset(lat)
+        except RouteError:  # outside ℙ: the edge curve has a cusp; go straight
+            p0 = window.position(self._last_s) + lat * window.frame(self._last_s)[2]
+            p1 = window.position(s_next) + lat * window.frame(s_next)[2]
+            transit = ArcPath.line(p0, p1)
+        out = [Commitment(transit, "transit", s_next), self._traversal(window, s_next)]
+        self._last_s = s_next
+        self._search_from = s_next
+        return out
+
+    def _update_follow(self, window: RouteWindow) -> list[Commitment]:
+        """f >= w: fly along the route (thesis ch. 3.2)."""
+        start = self._last_s or 0.0
+        known = window.known_m
+        if window.is_complete:
+            self._done = True
+        if known - start <= 1e-9:
+            return []
+        self._last_s = known
+        return [Commitment(window.subpath(start, known), "route", known)]

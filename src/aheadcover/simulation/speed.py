@@ -1,0 +1,129 @@
+"""Smallest UAV speed for full coverage, with the theory's bounds beside it (thesis ch. 3.4–3.5).
+
+The corridor is rasterised once; every trial speed re-plans (online planners time
+their segments by speed) and re-simulates. The search brackets the threshold
+between a failing and a succeeding speed and bisects to a tolerance: it assumes
+success is monotone in speed, which holds for the planners here in every case we
+measured, and it records every evaluation so a user can see the curve.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+from aheadcover.errors import ParameterError, check_positive
+from aheadcover.geometry.corridor import Corridor
+from aheadcover.plans.base import Planner
+from aheadcover.simulation.raster import CorridorRaster, rasterize
+from aheadcover.simulation.simulate import CoverageResult, simulate
+from aheadcover.theory.known import known_route_speeds
+
+
+@dataclass(frozen=True)
+class MinSpeedResult:
+    """Outcome of :func:`min_uav_speed`.
+
+    ``min_uav_speed_mps`` is the smallest succeeding speed found (within
+    ``tolerance_mps`` of the threshold), or ``None`` if even ``max_speed_mps`` fails.
+    """
+
+    min_uav_speed_mps: float | None
+    coverage_fraction: float
+    required_fraction: float
+    tolerance_mps: float
+    lower_bound_mps: float
+    upper_bound_mps: float
+    planner: str
+    evaluations: tuple[tuple[float, float], ...] = field(default=())
+
+    def summary(self) -> dict[str, Any]:
+        return {
+            "planner": self.planner,
+            "min_uav_speed_mps": self.min_uav_speed_mps,
+            "coverage_fraction": self.coverage_fraction,
+            "required_fraction": self.required_fraction,
+            "tolerance_mps": self.tolerance_mps,
+            "lower_bound_mps": self.lower_bound_mps,
+            "upper_bound_mps": self.upper_bound_mps,
+            "evaluations": [list(e) for e in self.evaluations],
+        }
+
+
+def coverage_at(planner: Planner, corridor: Corridor, raster: CorridorRaster, speed_mps: float,
+                orientation: str = "heading") -> CoverageResult:
+    """Plan and simulate at one speed."""
+    return simulate(planner.plan(corridor, speed_mps), raster, orientation=orientation)
+
+
+def min_uav_speed(
+    planner: Planner,
+    corridor: Corridor,
+    raster: CorridorRaster | None = None,
+    cell_m: float = 1.0,
+    required_fraction: float = 1.0,
+    tolerance_mps: float = 0.05,
+    max_speed_mps: float | None = None,
+    orientation: str = "heading",
+    progress: Callable[[float], None] | None = None,
+) -> MinSpeedResult:
+    """Smallest UAV speed [m/s] at which ``planner`` covers ``required_fraction`` of the cells.
+
+    Parameters
+    ----------
+    planner : Planner
+    corridor : Corridor
+    raster : CorridorRaster, optional
+        Reused if given; else ``rasterize(corridor, cell_m)``.
+    required_fraction : float
+        Fraction of cells that must be seen in time, in ``(0, 1]``.
+    tolerance_mps : float
+        Bisection stops when the bracket is narrower than this [m/s].
+    max_speed_mps : float, optional
+        Give up above this speed; default 4× the sufficient bound ``2w/f·v_gv``.
+    """
+    if not 0.0 < required_fraction <= 1.0:
+        raise ParameterError(f"required fraction must be in (0, 1], got {required_fraction!r}")
+    tol = check_positive("tolerance", tolerance_mps)
+    f, w = corridor.footprint_m, corridor.width_m
+    if f >= w:
+        bounds = {"lower_bound_mps": corridor.gv_speed_mps, "upper_bound_mps": corridor.gv_speed_mps}
+    else:
+        bounds = known_route_speeds(w, f, corridor.gv_speed_mps)
+    vmax = max_speed_mps if max_speed_mps is not None else 4.0 * bounds["upper_bound_mps"]
+    vmax = check_positive("max speed", vmax)
+    ras = raster if raster is not None else rasterize(corridor, cell_m)
+    evals: list[tuple[float, float]] = []
+
+    def ok(v: float) -> bool:
+        frac = coverage_at(planner, corridor, ras, v, orientation).coverage_fraction
+        evals.append((v, frac))
+        if progress is not None:
+            progress(min(0.99, len(evals) / 16))
+        return frac >= required_fraction
+
+    # bracket: hi succeeds, lo fails
+    hi = min(vmax, 1.25 * bounds["upper_bound_mps"])
+    while not ok(hi):
+        if hi >= vmax:
+            return MinSpeedResult(None, evals[-1][1], required_fraction, tol,
+                                  bounds["lower_bound_mps"], bounds["upper_bound_mps"],
+                                  planner.name, tuple(evals))
+        hi = min(vmax, 2.0 * hi)
+    lo = 0.5 * bounds["lower_bound_mps"]
+    while ok(lo):
+        hi, lo = lo, 0.5 * lo
+        if lo < 1e-3:
+            break
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        if ok(mid):
+            hi = mid
+        else:
+            lo = mid
+    frac = next(fr for v, fr in reversed(evals) if v == hi)
+    if progress is not None:
+        progress(1.0)
+    return MinSpeedResult(hi, frac, required_fraction, tol, bounds["lower_bound_mps"],
+                          bounds["upper_bound_mps"], planner.name, tuple(evals))

@@ -1,0 +1,576 @@
+"""Bounds for predictive coverage of an unknown GV route (thesis ch. 4.2-4.3, appendix A.2-A.3).
+
+Symbols: ``d_map`` map distance [m], ``w`` deadline (corridor) width [m], ``f`` UAV camera
+footprint [m], ``rho`` (the thesis's ``r_gv``) minimum turning radius of the GV [m], ``v_gv`` GV
+speed [m/s]. Every equation is one function; its docstring cites the number and says where the
+printed text was corrected (details and evidence: ``docs/notes/ch4.md``).
+
+Readings
+--------
+``reading='corrected'`` (default) and ``reading='printed'`` select between the derivation-checked
+form and the literal text where they differ:
+
+* (4.4)/(A.2): ``L = sqrt(d_map^2 + (w/2)^2) - (pi/2) rho`` (corrected) vs ``+ w^2/2`` (printed).
+* (4.8) and the rotation term: ``r_uav = r + 3f/2`` is the arc *radius* (corrected) vs
+  ``r_uav = (r + 3f/2) pi`` (printed, which (4.8) then multiplies by ``pi`` again).
+"""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.optimize import brentq, minimize_scalar
+
+from aheadcover.errors import ParameterError, check_positive
+from aheadcover.kinematics.reachable import (
+    DeadlineBoundary,
+    deadline_boundary,
+    reachable_boundary,
+)
+
+__all__ = [
+    "arc_policy_radius",
+    "arc_policy_speed",
+    "deadline_end_distance",
+    "farthest_deadline_distance",
+    "lower_bound_angle",
+    "necessary_uav_speed",
+    "predictive_bounds",
+    "r_lower",
+    "r_upper",
+    "string_free_length",
+    "tangent_shell_side_extent",
+    "validate_predictive_parameters",
+    "worked_example_ratio",
+    "worked_example_rho",
+]
+
+Reading = Literal["corrected", "printed"]
+
+
+def _check_reading(reading: str) -> None:
+    if reading not in ("corrected", "printed"):
+        raise ParameterError(
+            f"{reading!r} is not a valid reading, must be one of 'corrected', 'printed'"
+        )
+
+
+def validate_predictive_parameters(
+    d_map_m: float,
+    width_m: float,
+    footprint_m: float | None = None,
+    rho_m: float | None = None,
+    gv_speed_mps: float | None = None,
+) -> tuple[float, ...]:
+    """Check the parameters of ch. 4; raise a one-line :class:`ParameterError` naming the culprit.
+
+    Rules: every value finite and ``> 0``; ``footprint_m < width_m``; ``d_map_m >= rho_m pi/2``
+    (below that the GV cannot even turn a quarter circle within ``d_map`` and the lower-bound
+    construction of A.2 has no meaning).
+
+    Returns
+    -------
+    tuple of float
+        The given values as floats, in the order given (``None`` entries dropped).
+    """
+    d = check_positive("d_map_m", d_map_m)
+    w = check_positive("width_m", width_m)
+    out = [d, w]
+    if footprint_m is not None:
+        f = check_positive("footprint_m", footprint_m)
+        if f >= w:
+            raise ParameterError(f"footprint_m must be smaller than width_m ({w:g}), got {f:g}")
+        out.append(f)
+    if rho_m is not None:
+        rho = check_positive("rho_m", rho_m)
+        if d < 0.5 * np.pi * rho:
+            raise ParameterError(
+                f"d_map_m must be >= rho_m*pi/2 = {0.5 * np.pi * rho:g} for the bounds of ch. 4, "
+                f"got {d:g}"
+            )
+        out.append(rho)
+    if gv_speed_mps is not None:
+        out.append(check_positive("gv_speed_mps", gv_speed_mps))
+    return tuple(out)
+
+
+# ---------------------------------------------------------------------------------------------
+# Lower bound r_D (4.4), appendix A.2-A.3
+# ---------------------------------------------------------------------------------------------
+
+
+def deadline_end_distance(
+    d_map_m: float, width_m: float, *, reading: Reading = "corrected"
+) -> float:
+    """Distance from the GV to either end of the deadline at top dead centre, the ``sqrt`` in (4.4).
+
+    The deadline at top dead centre has its centre at ``(0, d_map)`` and its ends at
+    ``(+-w/2, d_map)``, so the distance is ``sqrt(d_map^2 + (w/2)^2)`` (corrected). The thesis
+    prints ``sqrt(d_map^2 + w^2/2)``.
+
+    Parameters
+    ----------
+    d_map_m, width_m : float
+        Map distance and deadline width [m].
+    reading : {'corrected', 'printed'}
+
+    Returns
+    -------
+    float
+        Distance [m].
+
+    Examples
+    --------
+    >>> round(deadline_end_distance(400.0, 600.0), 6)
+    500.0
+    """
+    d = check_positive("d_map_m", d_map_m)
+    w = check_positive("width_m", width_m)
+    _check_reading(reading)
+    return float(np.hypot(d, 0.5 * w) if reading == "corrected" else np.sqrt(d * d + 0.5 * w * w))
+
+
+def string_free_length(
+    d_map_m: float, width_m: float, rho_m: float, *, reading: Reading = "corrected"
+) -> float:
+    """Free string length ``l = L - (pi/2) rho`` of A.2 (the quantity called ``L`` in (4.4)).
+
+    In A.2 the string of length ``L`` (the deadline-end distance, :func:`deadline_end_distance`)
+    first wraps a quarter of the turning circle (length ``(pi/2) rho``); ``l`` is what is left.
+    (4.4) names this ``L`` and plugs it in directly; A.2 subtracts ``(pi/2) rho`` once, from ``L``,
+    to get ``l``. Subtracting it twice would be wrong; this function subtracts it once.
+
+    Returns
+    -------
+    float
+        ``l`` [m].
+    """
+    rho = check_positive("rho_m", rho_m)
+    return deadline_end_distance(d_map_m, width_m, reading=reading) - 0.5 * np.pi * rho
+
+
+def lower_bound_angle(
+    free_length_m: float, rho_m: float, *, method: Literal["small_angle", "exact"] = "small_angle"
+) -> float:
+    """Angle ``theta`` at which the string leaves the turning circle, (A.17)-(A.18).
+
+    The string leaves the circle after wrapping a further ``theta`` past the top and meets the
+    x-axis at a right angle to the radius, so ``tan theta = rho / (l - rho theta)`` (A.2).
+
+    * ``'small_angle'``: ``tan theta >= theta`` gives ``rho theta^2 - l theta + rho >= 0``, whose
+      smaller root (A.18) ``(l - sqrt(l^2 - 4 rho^2)) / (2 rho)`` is an upper bound of the true
+      angle (Lemma A.3.1); needs ``l >= 2 rho``.
+    * ``'exact'``: the root of ``tan theta = rho / (l - rho theta)`` in ``(0, pi/2)``, unique
+      because the height of the unwinding string end decreases monotonically; it exists iff
+      ``l >= (pi/2) rho`` (the string reaches the x-axis).
+
+    Parameters
+    ----------
+    free_length_m : float
+        ``l`` [m] (:func:`string_free_length`).
+    rho_m : float
+        Turning radius [m].
+    method : {'small_angle', 'exact'}
+
+    Returns
+    -------
+    float
+        ``theta`` [rad].
+    """
+    free = float(free_length_m)
+    rho = check_positive("rho_m", rho_m)
+    if not np.isfinite(free) or free <= 0.0:
+        raise ParameterError(f"free string length l = L - (pi/2) rho must be > 0, got {free:g}")
+    if method == "small_angle":
+        disc = free * free - 4.0 * rho * rho
+        if disc < 0.0:
+            raise ParameterError(
+                f"d_map_m too small for the small-angle estimate (A.18): l = L - (pi/2) rho = "
+                f"{free:g} must be >= 2 rho = {2.0 * rho:g}"
+            )
+        # numerically stable form of (l - sqrt(disc)) / (2 rho)
+        return float(2.0 * rho / (free + np.sqrt(disc)))
+    if method == "exact":
+
+        def g(th: float) -> float:
+            return np.sin(th) * (free - rho * th) - rho * np.cos(th)
+
+        if free < 0.5 * np.pi * rho:
+            raise ParameterError(
+                f"d_map_m too small for A.2: the string (free length l = {free:g}) must reach the "
+                f"x-axis, l >= (pi/2) rho = {0.5 * np.pi * rho:g}"
+            )
+        return float(brentq(g, 0.0, 0.5 * np.pi, xtol=1e-15, rtol=4 * np.finfo(float).eps))
+    raise ParameterError(f"{method!r} is not a valid method, must be one of 'small_angle', 'exact'")
+
+
+def r_lower(
+    d_map_m: float,
+    width_m: float,
+    rho_m: float,
+    *,
+    reading: Reading = "corrected",
+    method: Literal["small_angle", "exact"] = "small_angle",
+) -> float:
+    """Radius of the deadline lower bound, (4.4) / (A.19)::
+
+        r_D = rho + sqrt(rho^2 + (l - rho theta)^2),   l = L - (pi/2) rho
+
+    with ``theta`` from :func:`lower_bound_angle`. With the small-angle ``theta`` of (A.18) this is
+    (4.4): ``rho + sqrt(rho^2 + (l/2 + sqrt(l^2 - 4 rho^2)/2)^2)``. ``reading`` selects
+    ``L = sqrt(d^2 + (w/2)^2)`` (corrected) or ``sqrt(d^2 + w^2/2)`` (printed).
+
+    Geometry: the distance from the GV (origin) to the turning-circle centre ``(rho, 0)`` is
+    ``rho``; from the centre to where the string meets the x-axis is the hypotenuse
+    ``sqrt(rho^2 + c^2)`` with ``c = l - rho theta`` the free straight piece.
+
+    Parameters
+    ----------
+    d_map_m, width_m, rho_m : float
+        Map distance, deadline width and GV turning radius [m].
+    reading : {'corrected', 'printed'}
+    method : {'small_angle', 'exact'}
+        ``'small_angle'`` is (4.4) itself; ``'exact'`` solves A.2's ``tan`` equation.
+
+    Returns
+    -------
+    float
+        ``r_D`` [m].
+    """
+    d, w, rho = validate_predictive_parameters(d_map_m, width_m, rho_m=rho_m)
+    free = string_free_length(d, w, rho, reading=reading)
+    theta = lower_bound_angle(free, rho, method=method)
+    return float(rho + np.hypot(rho, free - rho * theta))
+
+
+def tangent_shell_side_extent(
+    d_map_m: float, width_m: float, rho_m: float, *, n_grid: int = 4001
+) -> float:
+    """Farthest point on the positive x-axis of the tangent deadlines (A.5)-(A.8), corrected.
+
+    A.2 defines ``r_D`` as the radius of the largest forward half disc that fits within the set of
+    tangent deadlines; the tightest such radius is limited on the x-axis, where this function finds
+    the largest x-intercept of the (corrected, half-width ``w/2``) tangent deadline segments::
+
+        q(theta) + u (cos theta, -sin theta),   |u| <= w/2,   y = 0
+
+    by a grid over ``theta`` and a bounded scalar refinement. The string model (4.4) with the
+    corrected ``L`` is a lower bound of this value; with the printed ``w^2/2`` it is not (tests).
+
+    Returns
+    -------
+    float
+        Largest x-intercept [m].
+    """
+    d, w, rho = validate_predictive_parameters(d_map_m, width_m, rho_m=rho_m)
+
+    def intercept(th: NDArray[np.float64]) -> NDArray[np.float64]:
+        th = np.atleast_1d(th)
+        q = reachable_boundary(th, rho, 1.0, d)
+        s = np.sin(th)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            u = q[:, 1] / s
+        x = q[:, 0] + u * np.cos(th)
+        ok = (np.abs(u) <= 0.5 * w) & (s > 0.0)
+        return np.where(ok, x, -np.inf)
+
+    th = np.linspace(0.0, min(np.pi, d / rho), int(n_grid))
+    x = intercept(th)
+    i = int(np.argmax(x))
+    if not np.isfinite(x[i]):
+        raise ParameterError("no tangent deadline reaches the x-axis; d_map_m too small")
+    lo, hi = th[max(i - 1, 0)], th[min(i + 1, th.size - 1)]
+
+    def neg(t: float) -> float:
+        v = float(intercept(np.array([t]))[0])
+        return -v if np.isfinite(v) else 1e300
+
+    res = minimize_scalar(neg, bounds=(lo, hi), method="bounded", options={"xatol": 1e-12})
+    return float(max(x[i], -res.fun))
+
+
+# ---------------------------------------------------------------------------------------------
+# Upper bound (4.7) and the exact farthest extent
+# ---------------------------------------------------------------------------------------------
+
+
+def r_upper(d_map_m: float, width_m: float) -> float:
+    """Radius of the deadline upper bound, (4.7): ``r_D_bar = d_map + w/2``.
+
+    Every deadline point is ``q + l n`` with ``|q| <= d_map`` (a path of length ``d_map``) and
+    ``|l| <= w/2``, so ``|q + l n| <= d_map + w/2`` by the triangle inequality.
+
+    Examples
+    --------
+    >>> r_upper(500.0, 200.0)
+    600.0
+    """
+    d = check_positive("d_map_m", d_map_m)
+    w = check_positive("width_m", width_m)
+    return d + 0.5 * w
+
+
+def farthest_deadline_distance(d_map_m: float, width_m: float, rho_m: float) -> float:
+    """Exact largest distance of a possible deadline point from the GV (not in the thesis).
+
+    Drive straight, then turn at radius ``rho`` through ``beta`` away from the deadline end: that
+    end moves on a circle of radius ``rho + w/2`` around the turn centre, so its forward distance is
+    ``d - rho beta + (rho + w/2) sin beta``, largest at ``cos beta = rho / (rho + w/2)``::
+
+        r_max = d_map - rho arccos(rho / (rho + w/2)) + sqrt((rho + w/2)^2 - rho^2)
+
+    (end point on the y-axis). That this is the overall maximum, in every direction, is checked
+    against the numeric boundary (:func:`aheadcover.kinematics.reachable.deadline_boundary`).
+    Requires ``d_map >= rho arccos(rho / (rho + w/2))``.
+
+    Returns
+    -------
+    float
+        ``r_max`` [m].
+    """
+    d = check_positive("d_map_m", d_map_m)
+    w = check_positive("width_m", width_m)
+    rho = check_positive("rho_m", rho_m)
+    big = rho + 0.5 * w
+    beta = float(np.arccos(rho / big))
+    if d < rho * beta:
+        raise ParameterError(
+            f"d_map_m must be >= rho_m*arccos(rho/(rho+w/2)) = {rho * beta:g} for the closed form"
+        )
+    return d - rho * beta + float(np.sqrt(big * big - rho * rho))
+
+
+# ---------------------------------------------------------------------------------------------
+# Speeds (4.5)-(4.6), (4.8) and the rotation term
+# ---------------------------------------------------------------------------------------------
+
+
+def necessary_uav_speed(r_lower_m: float, footprint_m: float, gv_speed_mps: float) -> float:
+    """Necessary UAV speed, (4.5)/(4.6): ``v_uav = pi r_D / f * v_gv``.
+
+    The half-disc arc of radius ``r_D`` (length ``pi r_D``) advances at ``v_gv`` and creates demand
+    at ``pi r_D v_gv`` [m^2/s]; the UAV maps at most ``f v_uav``.
+
+    Parameters
+    ----------
+    r_lower_m : float
+        Radius of a half disc inside the deadline set [m] (``r_D`` or the numeric one).
+    footprint_m : float
+        Footprint ``f`` [m].
+    gv_speed_mps : float
+        GV speed [m/s].
+
+    Returns
+    -------
+    float
+        [m/s].
+    """
+    r = check_positive("r_lower_m", r_lower_m)
+    f = check_positive("footprint_m", footprint_m)
+    v = check_positive("gv_speed_mps", gv_speed_mps)
+    return float(np.pi * r / f * v)
+
+
+def arc_policy_radius(r_outer_m: float, footprint_m: float) -> float:
+    """Radius of the arc the predictive (arc) policy flies, ch. 4.3: ``R = r_D_bar + 3f/2``.
+
+    Each pass maps the annulus ``[R - f/2, R + f/2]`` around the GV and takes ``f / v_gv`` (the GV
+    advances one footprint per pass). A point just ahead of the pass, at forward distance
+    ``R - f/2`` from the GV at the start of the pass, may be mapped only at its end, when the GV
+    has advanced ``f``; it must still be outside ``r_D_bar`` then: ``R - f/2 - f >= r_D_bar``,
+    i.e. ``R >= r_D_bar + 3f/2``. The footprint then covers ``[r_D_bar + f, r_D_bar + 2 f]``: "one
+    footprint beyond D_bar" (Fig. 4.3). This is a radius; the thesis's
+    ``r_uav = (r_D_bar + 3f/2) pi`` is the half-circle length.
+
+    Returns
+    -------
+    float
+        ``R`` [m].
+    """
+    r = check_positive("r_outer_m", r_outer_m)
+    f = check_positive("footprint_m", footprint_m)
+    return r + 1.5 * f
+
+
+def arc_policy_speed(
+    r_outer_m: float,
+    footprint_m: float,
+    rho_m: float,
+    gv_speed_mps: float,
+    *,
+    reading: Reading = "corrected",
+    include_rotation: bool = True,
+) -> float:
+    """Sufficient UAV speed of the arc policy, (4.8) plus the rotation term (ch. 4.3)::
+
+        v_uav = ((pi R + f) / f + R / rho) v_gv,     R = r_D_bar + 3f/2   (corrected)
+
+    One pass flies the half circle ``pi R`` plus the GV's advance ``f`` (the path relative to the
+    ground is at most the sum) in the time ``f / v_gv`` the GV needs to advance one footprint; to
+    stay on the arc while the GV turns at ``v_gv / rho`` the UAV needs ``R v_gv / rho`` more.
+    ``reading='printed'`` uses ``r_uav = R pi`` in both terms, as printed (``pi`` twice in (4.8)).
+
+    Parameters
+    ----------
+    r_outer_m : float
+        Radius of a disc containing every possible deadline [m] (``r_D_bar`` or the numeric one).
+    footprint_m, rho_m : float
+        Footprint ``f`` and GV turning radius [m].
+    gv_speed_mps : float
+        GV speed [m/s].
+    reading : {'corrected', 'printed'}
+    include_rotation : bool
+        Add the rotation term ``r_uav / rho v_gv``.
+
+    Returns
+    -------
+    float
+        [m/s].
+    """
+    f = check_positive("footprint_m", footprint_m)
+    rho = check_positive("rho_m", rho_m)
+    v = check_positive("gv_speed_mps", gv_speed_mps)
+    _check_reading(reading)
+    radius = arc_policy_radius(r_outer_m, f)
+    r_uav = radius if reading == "corrected" else radius * np.pi
+    ratio = (r_uav * np.pi + f) / f + (r_uav / rho if include_rotation else 0.0)
+    return float(ratio * v)
+
+
+def worked_example_ratio(
+    footprint_m: float,
+    rho_m: float | None,
+    *,
+    d_map_m: float = 500.0,
+    width_m: float = 200.0,
+    reading: Reading = "corrected",
+) -> float:
+    """Speed ratio ``v_uav / v_gv`` of ch. 4.3's worked example for a footprint and turning radius.
+
+    ``rho_m=None`` drops the rotation term (``rho -> infinity``).
+    """
+    r = r_upper(d_map_m, width_m)
+    if rho_m is None:
+        return arc_policy_speed(r, footprint_m, 1.0, 1.0, reading=reading, include_rotation=False)
+    return arc_policy_speed(r, footprint_m, rho_m, 1.0, reading=reading)
+
+
+def worked_example_rho(
+    footprint_m: float,
+    *,
+    target_ratio: float = 60.0,
+    d_map_m: float = 500.0,
+    width_m: float = 200.0,
+    reading: Reading = "corrected",
+) -> float:
+    """Turning radius that makes the worked example of ch. 4.3 give ``target_ratio`` for ``f``.
+
+    The ratio is ``A(f) + r_uav(f) / rho`` with ``A`` the rotation-free part, so
+    ``rho = r_uav / (target - A)``; ``inf`` if the rotation-free part alone reaches the target
+    exactly and ``nan`` if it already exceeds it (no ``rho > 0`` reproduces the example).
+
+    Returns
+    -------
+    float
+        ``rho`` [m].
+    """
+    f = check_positive("footprint_m", footprint_m)
+    base = worked_example_ratio(f, None, d_map_m=d_map_m, width_m=width_m, reading=reading)
+    radius = arc_policy_radius(r_upper(d_map_m, width_m), f)
+    r_uav = radius if reading == "corrected" else radius * np.pi
+    gap = float(target_ratio) - base
+    if gap < 0.0:
+        return float("nan")
+    if gap == 0.0:
+        return float("inf")
+    return float(r_uav / gap)
+
+
+# ---------------------------------------------------------------------------------------------
+# Everything at once (for the CLI)
+# ---------------------------------------------------------------------------------------------
+
+
+def predictive_bounds(
+    d_map_m: float,
+    width_m: float,
+    footprint_m: float,
+    rho_m: float,
+    gv_speed_mps: float,
+    *,
+    boundary: DeadlineBoundary | None = None,
+    spacing_m: float | None = None,
+) -> dict[str, Any]:
+    """All bounds of ch. 4 for one parameter set, plus the numeric (exact) counterparts.
+
+    Keys (units in the names):
+
+    * ``r_lower_m`` - (4.4) with the corrected ``L = sqrt(d^2 + (w/2)^2)`` and the small angle.
+    * ``r_upper_m`` - (4.7), ``d_map + w/2``.
+    * ``r_exact_min_m`` - nearest forward extent of the numeric boundary of the deadline set (the
+      largest half disc inside it), lowered by the boundary's tolerance.
+    * ``r_exact_max_m`` - farthest extent of the numeric boundary, raised by its tolerance.
+    * ``necessary_uav_speed_mps`` - (4.5)/(4.6) with ``r_lower_m``.
+    * ``sufficient_uav_speed_mps`` - (4.8) plus the rotation term, corrected reading, with
+      ``r_upper_m``.
+    * ``necessary_uav_speed_exact_mps``, ``sufficient_uav_speed_exact_mps`` - the same formulas
+      with ``r_exact_min_m`` and ``r_exact_max_m`` (tighter).
+    * further entries: the printed readings, the exact-angle ``r_D``, the tangent-shell extent, the
+      closed-form farthest extent, the arc radius, the tolerance and the speed ratios.
+
+    Parameters
+    ----------
+    d_map_m, width_m, footprint_m, rho_m : float
+        Map distance, deadline width, footprint and GV turning radius [m].
+    gv_speed_mps : float
+        GV speed [m/s].
+    boundary : DeadlineBoundary, optional
+        A precomputed numeric boundary for these ``d_map``, ``w`` and ``rho``.
+    spacing_m : float, optional
+        Grid spacing of the numeric boundary (see :func:`deadline_boundary`).
+
+    Returns
+    -------
+    dict
+    """
+    d, w, f, rho, v = validate_predictive_parameters(
+        d_map_m, width_m, footprint_m, rho_m, gv_speed_mps
+    )
+    if boundary is None:
+        boundary = deadline_boundary(d, w, rho, spacing_m=spacing_m)
+    elif (boundary.length_m, boundary.width_m, boundary.rho_m) != (d, w, rho):
+        raise ParameterError("boundary was computed for other d_map_m, width_m or rho_m")
+    tol = boundary.tolerance_m if np.isfinite(boundary.tolerance_m) else 0.0
+    r_lo = r_lower(d, w, rho)
+    r_lo_printed = r_lower(d, w, rho, reading="printed")
+    r_up = r_upper(d, w)
+    r_ex_min = boundary.forward_min_radius_m - tol
+    r_ex_max = boundary.max_radius_m + tol
+    nec = necessary_uav_speed(r_lo, f, v)
+    suf = arc_policy_speed(r_up, f, rho, v)
+    nec_ex = necessary_uav_speed(r_ex_min, f, v)
+    suf_ex = arc_policy_speed(r_ex_max, f, rho, v)
+    return {
+        "r_lower_m": r_lo,
+        "r_upper_m": r_up,
+        "r_exact_min_m": r_ex_min,
+        "r_exact_max_m": r_ex_max,
+        "necessary_uav_speed_mps": nec,
+        "sufficient_uav_speed_mps": suf,
+        "necessary_uav_speed_exact_mps": nec_ex,
+        "sufficient_uav_speed_exact_mps": suf_ex,
+        "necessary_speed_ratio": nec / v,
+        "sufficient_speed_ratio": suf / v,
+        "r_lower_printed_m": r_lo_printed,
+        "r_lower_exact_angle_m": r_lower(d, w, rho, method="exact"),
+        "r_tangent_shell_side_m": tangent_shell_side_extent(d, w, rho),
+        "r_farthest_closed_form_m": farthest_deadline_distance(d, w, rho),
+        "arc_radius_m": arc_policy_radius(r_up, f),
+        "arc_radius_exact_m": arc_policy_radius(r_ex_max, f),
+        "necessary_uav_speed_printed_mps": necessary_uav_speed(r_lo_printed, f, v),
+        "sufficient_uav_speed_printed_mps": arc_policy_speed(r_up, f, rho, v, reading="printed"),
+        "boundary_tolerance_m": tol,
+        "boundary_spacing_m": boundary.spacing_m,
+    }

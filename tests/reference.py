@@ -1,0 +1,55 @@
+"""Plain, slow reference implementations used to check the fast ones on small cases."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def reference_cover_times(plan, x, y, footprint_m, orientation="heading", dt_s=None):
+    """First time each point is inside the footprint, by sampling the plan in time.
+
+    Samples every ``dt_s`` (default: 0.05 m of flight) and at every piece's ends;
+    returns the first sample time at which each point is inside the footprint
+    (``inf`` if never). Per-sample loop over all points: slow, obviously correct.
+    """
+    v = plan.speed_mps
+    dt = dt_s if dt_s is not None else 0.05 / v
+    half = 0.5 * footprint_m + 1e-9
+    times = [np.arange(st, st + ln / v, dt) for st, ln in zip(plan.start_time_s, plan.path.length)]
+    ends = plan.start_time_s + plan.path.length / v
+    t = np.unique(np.concatenate(times + [plan.start_time_s, ends]))
+    out = np.full(x.shape, np.inf)
+    for tk in t:
+        # pose at tk; at piece boundaries both headings count (corner)
+        s = plan.distance_flown_by(tk)
+        poses = [plan.path.pose(min(s, plan.path.total_length))]
+        i = np.searchsorted(plan.path.s0, s, side="left")
+        if 0 < i < plan.path.n_pieces and abs(plan.path.s0[i] - s) < 1e-9:
+            xe, ye, he = plan.path.piece_ends()[i - 1]
+            poses.append((xe, ye, he))
+        for px, py, h in poses:
+            dx, dy = x - px, y - py
+            if orientation == "heading":
+                a = dx * np.cos(h) + dy * np.sin(h)
+                b = -dx * np.sin(h) + dy * np.cos(h)
+            else:
+                a, b = dx, dy
+            inside = (np.abs(a) <= half) & (np.abs(b) <= half) & np.isinf(out)
+            out[inside] = tk
+    return out
+
+
+def reference_sweep(route, width_m, x, y, ds_m=0.01):
+    """First arc length whose normal segment passes within ``ds`` of each point (brute force)."""
+    s = np.arange(0.0, route.length_m + ds_m, ds_m)
+    s[-1] = min(s[-1], route.length_m)
+    p, t, n = route.frame(s)
+    out = np.full(x.shape, np.inf)
+    for k in range(s.size):
+        dx, dy = x - p[k, 0], y - p[k, 1]
+        along = dx * t[k, 0] + dy * t[k, 1]
+        lat = dx * n[k, 0] + dy * n[k, 1]
+        hit = (np.abs(along) <= 0.5 * ds_m * (1 + np.abs(lat) * 2 / width_m) + 1e-12) & (
+            np.abs(lat) <= 0.5 * width_m) & np.isinf(out)
+        out[hit] = s[k]
+    return out
