@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from aheadcover.geometry.path import advance
+
 
 def reference_cover_times(plan, x, y, footprint_m, orientation="heading", dt_s=None):
     """First time each point is inside the footprint, by sampling the plan in time.
@@ -15,18 +17,21 @@ def reference_cover_times(plan, x, y, footprint_m, orientation="heading", dt_s=N
     v = plan.speed_mps
     dt = dt_s if dt_s is not None else 0.05 / v
     half = 0.5 * footprint_m + 1e-9
-    times = [np.arange(st, st + ln / v, dt) for st, ln in zip(plan.start_time_s, plan.path.length)]
+    times = [np.arange(st, st + ln / v, dt)
+             for st, ln in zip(plan.start_time_s, plan.path.length, strict=True)]
     ends = plan.start_time_s + plan.path.length / v
-    t = np.unique(np.concatenate(times + [plan.start_time_s, ends]))
+    t = np.unique(np.concatenate([*times, plan.start_time_s, ends]))
     out = np.full(x.shape, np.inf)
+    ends_pose = plan.path.piece_ends()
     for tk in t:
-        # pose at tk; at piece boundaries both headings count (corner)
-        s = plan.distance_flown_by(tk)
-        poses = [plan.path.pose(min(s, plan.path.total_length))]
-        i = np.searchsorted(plan.path.s0, s, side="left")
-        if 0 < i < plan.path.n_pieces and abs(plan.path.s0[i] - s) < 1e-9:
-            xe, ye, he = plan.path.piece_ends()[i - 1]
-            poses.append((xe, ye, he))
+        # the piece being flown (or just finished: then the UAV hovers with its end heading)
+        i = int(np.clip(np.searchsorted(plan.start_time_s, tk, side="right") - 1, 0,
+                        plan.path.n_pieces - 1))
+        local = min(max(tk - plan.start_time_s[i], 0.0) * v, plan.path.length[i])
+        pth = plan.path
+        poses = [advance(pth.x0[i], pth.y0[i], pth.heading0[i], pth.curvature[i], local)]
+        if i > 0 and abs(tk - plan.start_time_s[i]) < 1e-12:
+            poses.append(tuple(ends_pose[i - 1]))  # corner instant: old heading too
         for px, py, h in poses:
             dx, dy = x - px, y - py
             if orientation == "heading":

@@ -47,11 +47,16 @@ def test_earliest_start_schedule(inst):
     ([0, 2, 2, 5], "visited twice"),
     ([0, 1, 2, 5], "line 7 flown twice"),
     ([0, 3, 5], "no edge 0 -> 3"),
-    ([0, 2, 1, 5], "after close"),
 ])
 def test_each_violation_is_reported(inst, route, match):
     viol = check_route(inst, route)
     assert any(match in v for v in viol), viol
+
+
+def test_late_service_start(inst):
+    tight = inst.with_changes(open=[0, 0, 0, 10, 0, 0], close=[0, 2.5, 30, 15, 20, 50])
+    viol = check_route(tight, [0, 1, 5])  # arrives at 3 > close 2.5
+    assert len(viol) == 1 and "after close 2.5" in viol[0]
 
 
 def test_finish_close_and_budget(inst):
@@ -64,7 +69,7 @@ def test_finish_close_and_budget(inst):
 
 def test_given_start_times(inst):
     assert check_route(inst, [0, 1, 3, 5], [0, 4, 10, 13]) == []
-    assert check_route(inst, [0, 1, 3, 5], [0, 5, 12, 14]) == []  # waiting longer is fine
+    assert check_route(inst, [0, 1, 3, 5], [0, 5, 12, 15]) == []  # waiting longer is fine
     bad = check_route(inst, [0, 1, 3, 5], [0, 3.5, 10, 13])
     assert any("before max(arrival, open)" in v for v in bad)
     assert any("shape" in v for v in check_route(inst, [0, 1, 3, 5], [0, 4]))

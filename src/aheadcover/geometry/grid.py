@@ -16,6 +16,7 @@ from numpy.typing import NDArray
 from aheadcover.errors import ParameterError
 
 IntArray = NDArray[np.int64]
+FA = NDArray[np.float64]
 
 
 @dataclass(frozen=True)
@@ -72,7 +73,7 @@ class Grid:
         polys = np.asarray(polys, dtype=float)
         if polys.ndim != 3 or polys.shape[2] != 2:
             raise ParameterError("polygons must have shape (P, K, 2)")
-        P, K, _ = polys.shape
+        P, _K, _ = polys.shape
         empty = (np.empty(0, np.int64), np.empty(0, np.int64))
         if P == 0:
             return empty
@@ -125,7 +126,7 @@ class Grid:
         return pid[rep], row[rep] * self.nx + col
 
 
-def _line_span(ax, ay, bx, by, yc):  # type: ignore[no-untyped-def]
+def _line_span(ax: FA, ay: FA, bx: FA, by: FA, yc: FA) -> tuple[FA, FA]:
     """Leftmost and rightmost crossing of the horizontal line ``y = yc`` with each polygon."""
     dy = by - ay
     cross = ((ay <= yc) & (yc <= by)) | ((by <= yc) & (yc <= ay))
@@ -139,7 +140,7 @@ def _line_span(ax, ay, bx, by, yc):  # type: ignore[no-untyped-def]
     return xl, xr
 
 
-def _band_span(ax, ay, bx, by, lo, hi):  # type: ignore[no-untyped-def]
+def _band_span(ax: FA, ay: FA, bx: FA, by: FA, lo: FA, hi: FA) -> tuple[FA, FA]:
     """x-extent of each polygon's edges within the band ``lo <= y <= hi``."""
     inf = np.inf
     # vertices inside the band

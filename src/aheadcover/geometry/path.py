@@ -15,6 +15,7 @@ arbitrary poses and checks position continuity.
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -126,7 +127,7 @@ class ArcPath:
         pieces = [p for p in pieces if p is not None]
         if not pieces:
             raise RouteError("cannot concatenate zero paths")
-        for a, b in zip(pieces[:-1], pieces[1:], strict=True):
+        for a, b in itertools.pairwise(pieces):
             ex, ey, _ = a.end_pose()
             if np.hypot(ex - b.x0[0], ey - b.y0[0]) > 1e3 * JOIN_TOL_M * max(1.0, a.total_length):
                 raise RouteError("concatenated paths do not join in position")
@@ -271,6 +272,67 @@ class ArcPath:
         pad = pad_m + sag
         return (float(pts[:, 0].min() - pad), float(pts[:, 1].min() - pad),
                 float(pts[:, 0].max() + pad), float(pts[:, 1].max() + pad))
+
+    def simplified(self, tol_m: float = 0.002) -> ArcPath:
+        """Merge runs of tangent-continuous pieces into single arcs within ``tol_m`` [m].
+
+        A run of pieces is replaced by one arc of the same total length and total
+        turning (so headings at run ends are exact) when the merged arc stays within
+        ``tol_m`` of the original at every original piece join. Corners are kept.
+        Greedy, longest run first from the start; O(n log n) vectorised checks.
+        """
+        n = self.n_pieces
+        if n == 1:
+            return self
+        ends = self.piece_ends()
+        dh = np.angle(np.exp(1j * (self.heading0[1:] - ends[:-1, 2])))
+        smooth_join = np.abs(dh) <= 1e-9  # join i (between piece i and i+1) is G1
+        turn = self.curvature * self.length
+        cum_turn = np.concatenate([[0.0], np.cumsum(turn)])
+        cum_len = np.concatenate([[0.0], np.cumsum(self.length)])
+        joins = np.concatenate([np.stack([self.x0, self.y0], -1), ends[-1:, :2]])  # n+1 points
+
+        def run_ok(i: int, j: int) -> bool:  # merge pieces i..j-1
+            total = cum_len[j] - cum_len[i]
+            k = (cum_turn[j] - cum_turn[i]) / total
+            ds = cum_len[i + 1:j + 1] - cum_len[i]
+            x, y, _ = advance(self.x0[i], self.y0[i], self.heading0[i], k, ds)
+            err = np.hypot(x - joins[i + 1:j + 1, 0], y - joins[i + 1:j + 1, 1])
+            return bool(np.all(err <= tol_m))
+
+        # max run end allowed by corners: next corner after i
+        corner_after = np.full(n + 1, n)
+        idx = np.flatnonzero(~smooth_join)
+        for c in idx[::-1]:
+            corner_after[: c + 1] = np.where(corner_after[: c + 1] > c + 1, c + 1,
+                                             corner_after[: c + 1])
+        lengths: list[float] = []
+        curvs: list[float] = []
+        starts: list[int] = []
+        i = 0
+        while i < n:
+            limit = int(corner_after[i])
+            good = i + 1
+            step = 1
+            while good + step <= limit and run_ok(i, good + step):
+                good += step
+                step *= 2
+            step //= 2
+            while step >= 1:
+                if good + step <= limit and run_ok(i, good + step):
+                    good += step
+                step //= 2
+            total = cum_len[good] - cum_len[i]
+            starts.append(i)
+            lengths.append(float(total))
+            curvs.append(float((cum_turn[good] - cum_turn[i]) / total))
+            i = good
+        if not np.all(smooth_join):
+            st = np.asarray(starts)
+            return ArcPath(self.x0[st], self.y0[st], self.heading0[st], np.asarray(curvs),
+                           np.asarray(lengths))
+        # smooth path: rebuild so the pieces join exactly (drift <= runs × tol)
+        return ArcPath.from_lengths_curvatures(lengths, curvs, self.start_pose())
 
     def split_for_raster(self, max_turn_rad: float, max_len_m: float) -> ArcPath:
         """Same curve with pieces subdivided to turn <= ``max_turn_rad`` and be <= ``max_len_m``."""

@@ -117,7 +117,7 @@ class Route:
                 if len(item) != 3:
                     raise RouteError("an arc primitive is ('arc', radius_m, angle_rad)")
                 radius = check_positive("arc radius", item[1])
-                angle = float(item[2])  # type: ignore[misc]
+                angle = float(item[2])
                 if not np.isfinite(angle) or angle == 0.0:
                     raise RouteError("arc angle must be finite and non-zero")
                 lengths.append(radius * abs(angle))
@@ -316,8 +316,9 @@ def _spline_path(pts: NDArray[np.float64], knot_spacing: float, piece_len: float
     lengths = np.diff(s_st)
     curv = np.diff(heading) / lengths
     p0 = spl(0.0)
-    return ArcPath.from_lengths_curvatures(lengths, curv, (float(p0[0]), float(p0[1]),
+    fine = ArcPath.from_lengths_curvatures(lengths, curv, (float(p0[0]), float(p0[1]),
                                                            float(heading[0])))
+    return fine.simplified()
 
 
 def _fillet_path(pts: NDArray[np.float64], radius: float) -> ArcPath:

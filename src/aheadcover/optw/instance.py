@@ -65,7 +65,7 @@ class TightWindows:
         Tightened earliest / latest service start [s]. For the start vertex both equal
         ``start_time``; for finish vertices ``close`` includes ``t_max``.
     alive : ndarray of bool, shape (n,)
-        False for customers that no feasible route can visit.
+        False for customers (and finishes) that no feasible route can visit.
     """
 
     open: NDArray[np.float64]
@@ -337,6 +337,10 @@ class OPTWInstance:
                 break
             o, c = new_o, new_c
         alive[cust] &= o[cust] <= c[cust] + TIME_TOL
+        fin_arr = np.asarray(fin, dtype=np.int64)
+        dead_f = ~np.isfinite(o[fin_arr]) | (o[fin_arr] > c[fin_arr] + TIME_TOL)
+        alive[fin_arr] = ~dead_f
+        o[fin_arr[dead_f]] = np.minimum(self.open[fin_arr[dead_f]], c[fin_arr[dead_f]])
         return TightWindows(open=o, close=c, alive=alive)
 
     # ----------------------------------------------------------------------- JSON

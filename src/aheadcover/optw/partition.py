@@ -231,7 +231,7 @@ def min_max_cuts(counts: Sequence[int], losses: Sequence[float], budget: float,
     bp = int(scale)
     with np.errstate(divide="ignore", invalid="ignore"):
         if budget > 0:
-            cs = np.where(np.isfinite(loss), np.ceil(loss / budget * bp - 1e-9), bp + 1)
+            cs = np.where(np.isfinite(loss), np.ceil(loss / budget * bp), bp + 1)
         else:
             cs = np.where(loss <= 0, 0, bp + 1)
     cs = np.maximum(cs, 0).astype(np.int64)

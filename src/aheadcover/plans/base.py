@@ -169,6 +169,6 @@ def run_online(
         raise WindowError(f"planner {planner.name!r} committed nothing")
     # info availability can only move forward along the plan
     info = np.maximum.accumulate(np.array([c.info_s for c in commits]))
-    earliest = info_time_s(corridor, info, lookahead)
+    earliest = info_time_s(corridor, info, lookahead).tolist()
     return Plan.from_segments([c.segment for c in commits], [c.label for c in commits],
                               uav_speed_mps, earliest, planner=planner.name)

@@ -72,7 +72,11 @@ def s_curve(radius_m: float, length_m: float = THESIS_LENGTH_M, turn_deg: float 
 
 def spiral(start_radius_m: float = 1000.0, end_radius_m: float = 200.0,
            length_m: float = THESIS_LENGTH_M, piece_m: float = 1.0) -> Route:
-    """Radius of curvature falling linearly from ``start_radius_m`` to ``end_radius_m``."""
+    """Radius of curvature falling linearly from ``start_radius_m`` to ``end_radius_m``.
+
+    Built from ``piece_m`` pieces, then merged into longer arcs within 2 mm
+    (:meth:`ArcPath.simplified`) so planners and the simulator see few pieces.
+    """
     r0 = check_positive("start radius", start_radius_m)
     r1 = check_positive("end radius", end_radius_m)
     total = check_positive("length", length_m)
@@ -80,7 +84,7 @@ def spiral(start_radius_m: float = 1000.0, end_radius_m: float = 200.0,
     ds = total / n
     s_mid = (np.arange(n) + 0.5) * ds
     radius = r0 + (r1 - r0) * s_mid / total
-    return Route(ArcPath.from_lengths_curvatures(np.full(n, ds), 1.0 / radius))
+    return Route(ArcPath.from_lengths_curvatures(np.full(n, ds), 1.0 / radius).simplified())
 
 
 def random_route(seed: int, max_curvature_per_m: float = 1 / 200.0,

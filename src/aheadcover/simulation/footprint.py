@@ -46,7 +46,8 @@ def first_contact(
     return out
 
 
-def _line(px, py, x0, y0, h0, length, half, speed, orientation):  # type: ignore[no-untyped-def]
+def _line(px: FloatArray, py: FloatArray, x0: FloatArray, y0: FloatArray, h0: FloatArray,
+          length: FloatArray, half: float, speed: float, orientation: str) -> FloatArray:
     c, s = np.cos(h0), np.sin(h0)
     dx, dy = px - x0, py - y0
     eps = 1e-9 * max(1.0, half)
@@ -71,7 +72,8 @@ def _line(px, py, x0, y0, h0, length, half, speed, orientation):  # type: ignore
     return np.where(lo <= hi, lo, np.nan)
 
 
-def _angle_set(cos_lo, cos_hi, sin_lo, sin_hi):  # type: ignore[no-untyped-def]
+def _angle_set(cos_lo: FloatArray, cos_hi: FloatArray, sin_lo: FloatArray, sin_hi: FloatArray
+               ) -> tuple[FloatArray, FloatArray]:
     """Intervals ``(n, 6)`` lo/hi in ``[-π, π]`` where cos ∈ [cos_lo, cos_hi] and sin ∈ [sin_lo, sin_hi]."""
     c1 = np.clip(cos_lo, -1.0, 1.0)
     c2 = np.clip(cos_hi, -1.0, 1.0)
@@ -94,7 +96,9 @@ def _angle_set(cos_lo, cos_hi, sin_lo, sin_hi):  # type: ignore[no-untyped-def]
     return np.stack(los, -1), np.stack(his, -1)
 
 
-def _arc(px, py, x0, y0, h0, kappa, length, half, speed, orientation):  # type: ignore[no-untyped-def]
+def _arc(px: FloatArray, py: FloatArray, x0: FloatArray, y0: FloatArray, h0: FloatArray,
+         kappa: FloatArray, length: FloatArray, half: float, speed: float,
+         orientation: str) -> FloatArray:
     sk = np.sign(kappa)
     r = 1.0 / np.abs(kappa)
     cx = x0 - np.sin(h0) / kappa

@@ -9,6 +9,7 @@ cells.
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -137,7 +138,7 @@ def simulate(
     est = (np.ptp(polys[:, :, 0], axis=1) * np.ptp(polys[:, :, 1], axis=1)) / grid.cell_m**2 + 1
     bounds = np.searchsorted(np.cumsum(est), np.arange(BATCH, est.sum() + BATCH, BATCH))
     edges = np.unique(np.concatenate([[0], np.minimum(bounds + 1, len(polys)), [len(polys)]]))
-    for bi, (a, b) in enumerate(zip(edges[:-1], edges[1:], strict=True)):
+    for bi, (a, b) in enumerate(itertools.pairwise(edges)):
         pid, flat = grid.cells_in_polygons(polys[a:b])
         ci = raster.lookup[flat]
         keep = ci >= 0

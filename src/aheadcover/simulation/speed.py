@@ -62,7 +62,7 @@ def min_uav_speed(
     corridor: Corridor,
     raster: CorridorRaster | None = None,
     cell_m: float = 1.0,
-    required_fraction: float = 1.0,
+    required_fraction: float = 0.995,
     tolerance_mps: float = 0.05,
     max_speed_mps: float | None = None,
     orientation: str = "heading",
@@ -77,7 +77,10 @@ def min_uav_speed(
     raster : CorridorRaster, optional
         Reused if given; else ``rasterize(corridor, cell_m)``.
     required_fraction : float
-        Fraction of cells that must be seen in time, in ``(0, 1]``.
+        Fraction of cells that must be seen in time, in ``(0, 1]``. The default 0.995 is
+        the largest round threshold consistent with every row of the thesis's Table 3.2
+        (whose "complete coverage" rows report 99.63–99.96 %); ``1.0`` demands every
+        cell (see ``docs/thesis-notes.md``, ch. 3.5).
     tolerance_mps : float
         Bisection stops when the bracket is narrower than this [m/s].
     max_speed_mps : float, optional
@@ -86,11 +89,7 @@ def min_uav_speed(
     if not 0.0 < required_fraction <= 1.0:
         raise ParameterError(f"required fraction must be in (0, 1], got {required_fraction!r}")
     tol = check_positive("tolerance", tolerance_mps)
-    f, w = corridor.footprint_m, corridor.width_m
-    if f >= w:
-        bounds = {"lower_bound_mps": corridor.gv_speed_mps, "upper_bound_mps": corridor.gv_speed_mps}
-    else:
-        bounds = known_route_speeds(w, f, corridor.gv_speed_mps)
+    bounds = known_route_speeds(corridor.width_m, corridor.footprint_m, corridor.gv_speed_mps)
     vmax = max_speed_mps if max_speed_mps is not None else 4.0 * bounds["upper_bound_mps"]
     vmax = check_positive("max speed", vmax)
     ras = raster if raster is not None else rasterize(corridor, cell_m)

@@ -75,8 +75,14 @@ def single_curve_ratio(width_m: float, footprint_m: float, radius_m: float | Non
 
 
 def known_route_speeds(width_m: float, footprint_m: float, gv_speed_mps: float) -> dict[str, float]:
-    """The necessary (3.3) and sufficient (3.8) UAV speeds [m/s] for a known route."""
+    """The necessary (3.3) and sufficient (3.8) UAV speeds [m/s] for a known route.
+
+    For ``f >= w`` both are ``v_gv`` (ch. 3.2: fly along the route).
+    """
     v = check_positive("gv_speed_mps", gv_speed_mps)
+    if check_positive("footprint_m", footprint_m) >= check_positive("width_m", width_m):
+        # ch. 3.2: with f >= w the UAV simply follows the route at the vehicle's speed
+        return {"lower_bound_mps": v, "upper_bound_mps": v, "lower_ratio": 1.0, "upper_ratio": 1.0}
     return {
         "lower_bound_mps": straight_ratio(width_m, footprint_m) * v,
         "upper_bound_mps": sufficient_ratio(width_m, footprint_m) * v,

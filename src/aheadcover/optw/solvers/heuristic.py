@@ -15,7 +15,6 @@ Used on its own (``backend="heuristic"``) and as the warm start of the exact bac
 
 from __future__ import annotations
 
-import math
 import time
 
 import numpy as np
@@ -67,37 +66,76 @@ class _Search:
         st, _ = self.schedule(route)
         return bool(np.all(st <= self.c[route] + TIME_TOL))
 
-    def insert_all(self, route: list[int]) -> list[int]:
-        """Insertion step repeated until no customer fits (a local optimum)."""
+    def candidates(self, route: list[int], ignore_line: int = -2) -> NDArray[np.int64]:
+        """Unvisited live customers whose line is not flown (``ignore_line`` excepted)."""
+        used = set(route)
+        lines = {int(self.pair[v]) for v in route if self.pair[v] >= 0} - {ignore_line}
+        return np.array([k for k in self.cand if k not in used and int(self.pair[k]) not in lines],
+                        dtype=np.int64)
+
+    def insertions(self, route: list[int], cand: NDArray[np.int64]) -> tuple[NDArray, NDArray]:
+        """Feasibility ``ok[p, j]`` and time ``shift[p, j]`` of inserting ``cand[j]`` after
+        position ``p`` (wait / max_shift bookkeeping, all pairs at once)."""
         s, t, o, c = self.s, self.t, self.o, self.c
+        st, arr = self.schedule(route)
+        wait = st - arr
+        m = len(route)
+        ra = np.asarray(route)
+        ms = np.empty(m)
+        ms[-1] = c[ra[-1]] - st[-1]
+        for k in range(m - 2, 0, -1):
+            ms[k] = min(c[ra[k]] - st[k], wait[k + 1] + ms[k + 1])
+        a, b = ra[:-1], ra[1:]
+        t_ak = t[np.ix_(a, cand)]
+        arr_k = (st[:-1] + s[a])[:, None] + t_ak
+        u_k = np.maximum(arr_k, o[cand][None, :])
+        ok = u_k <= c[cand][None, :] + TIME_TOL
+        shift = t_ak + (u_k - arr_k) + s[cand][None, :] + t[np.ix_(cand, b)].T \
+            - t[a, b][:, None]
+        ok &= shift <= (wait[1:] + ms[1:])[:, None] + TIME_TOL
+        return ok, shift
+
+    def insert_all(self, route: list[int], noise: NDArray | None = None) -> list[int]:
+        """Insertion step repeated until no customer fits (a local optimum)."""
         while True:
-            used = set(route)
-            lines = {int(self.pair[v]) for v in route if self.pair[v] >= 0}
-            cand = np.array([k for k in self.cand
-                             if k not in used and int(self.pair[k]) not in lines], dtype=np.int64)
+            cand = self.candidates(route)
             if cand.size == 0:
                 return route
-            st, arr = self.schedule(route)
-            wait = st - arr
-            m = len(route)
-            ra = np.asarray(route)
-            ms = np.empty(m)
-            ms[-1] = c[ra[-1]] - st[-1]
-            for k in range(m - 2, 0, -1):
-                ms[k] = min(c[ra[k]] - st[k], wait[k + 1] + ms[k + 1])
-            a, b = ra[:-1], ra[1:]
-            t_ak = t[np.ix_(a, cand)]
-            arr_k = (st[:-1] + s[a])[:, None] + t_ak
-            u_k = np.maximum(arr_k, o[cand][None, :])
-            ok = u_k <= c[cand][None, :] + TIME_TOL
-            shift = t_ak + (u_k - arr_k) + s[cand][None, :] + t[np.ix_(cand, b)].T \
-                - t[a, b][:, None]
-            ok &= shift <= (wait[1:] + ms[1:])[:, None] + TIME_TOL
+            ok, shift = self.insertions(route, cand)
             if not ok.any():
                 return route
-            ratio = np.where(ok, self.r2[cand][None, :] / np.maximum(shift, 1e-9), -np.inf)
+            gain = self.r2[cand] if noise is None else self.r2[cand] * noise[cand]
+            ratio = np.where(ok, gain[None, :] / np.maximum(shift, 1e-9), -np.inf)
             p, j = np.unravel_index(int(np.argmax(ratio)), ratio.shape)
             route = [*route[: p + 1], int(cand[j]), *route[p + 1:]]
+
+    def swap_improve(self, route: list[int]) -> list[int]:
+        """Replace one visited customer by an unvisited one of larger reward while
+        possible (best gain first), re-inserting greedily after each replacement."""
+        improved = True
+        while improved:
+            improved = False
+            best = (0.0, None)
+            for i in range(1, len(route) - 1):
+                k = route[i]
+                rest = route[:i] + route[i + 1:]
+                cand = self.candidates(rest, ignore_line=int(self.pair[k]))
+                cand = cand[self.r[cand] > self.r[k]]
+                if cand.size == 0:
+                    continue
+                ok, shift = self.insertions(rest, cand)
+                feas = ok.any(axis=0)
+                if not feas.any():
+                    continue
+                gains = np.where(feas, self.r[cand] - self.r[k], -np.inf)
+                j = int(np.argmax(gains))
+                if gains[j] > best[0]:
+                    p = int(np.argmin(np.where(ok[:, j], shift[:, j], np.inf)))
+                    best = (float(gains[j]), [*rest[: p + 1], int(cand[j]), *rest[p + 1:]])
+            if best[1] is not None:
+                route = self.insert_all(best[1])
+                improved = True
+        return route
 
     def key(self, route: list[int]) -> tuple[float, int, float]:
         inst = self.inst
@@ -131,13 +169,15 @@ def iterated_local_search(inst: OPTWInstance, time_limit_s: float = 1.0, seed: i
     for idx, f in enumerate(finishes):
         share = (end - time.monotonic()) / (len(finishes) - idx)
         f_end = time.monotonic() + max(0.0, share)
-        cur = srch.insert_all([0, f])
+        cur = srch.swap_improve(srch.insert_all([0, f]))
         local_best = cur
         size, pos, no_imp = 1, 1, 0
         while no_imp < max_no_improve and time.monotonic() < f_end:
             n_cust = len(cur) - 2
             if n_cust == 0:
-                break
+                cur = srch.insert_all(cur, rng.uniform(0.5, 1.5, inst.n))
+                no_imp += 1
+                continue
             # shake: remove `size` consecutive customers starting at `pos` (wrapping)
             drop = {1 + (pos - 1 + k) % n_cust for k in range(min(size, n_cust))}
             cur = [v for k, v in enumerate(cur) if k not in drop]
@@ -147,13 +187,17 @@ def iterated_local_search(inst: OPTWInstance, time_limit_s: float = 1.0, seed: i
                 pos = 1 + (pos - 1) % max(1, n_cust)
             if size > max(2, (len(srch.cand) + 2) // 3):
                 size = 1
-            if rng.random() < 0.05:
-                pos = int(rng.integers(1, max(2, n_cust + 1)))
-            cur = srch.insert_all(cur)
+            noise = rng.uniform(0.7, 1.3, inst.n) if rng.random() < 0.3 else None
+            cur = srch.insert_all(cur, noise)
+            if no_imp % 10 == 9:
+                cur = srch.swap_improve(cur)
             if srch.key(cur) > srch.key(local_best):
                 local_best, size, no_imp = cur, 1, 0
             else:
                 no_imp += 1
+            if no_imp % 50 == 49:
+                cur = local_best  # restart the shakes from the best route
+        local_best = srch.swap_improve(local_best)
         if best is None or srch.key(local_best) > srch.key(best):
             best = local_best
     return None if best is None else tuple(best)

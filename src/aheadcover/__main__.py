@@ -1,0 +1,5 @@
+import sys
+
+from aheadcover.cli import main
+
+sys.exit(main())

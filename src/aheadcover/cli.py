@@ -1,0 +1,422 @@
+"""The ``aheadcover`` command line: thin over the library.
+
+Conventions: SI units (m, m/s, s); ``--json`` prints exactly one JSON object on
+stdout and nothing else there; progress and warnings go to stderr; exit status
+0 ok, 2 bad input, 1 internal failure.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import warnings
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any, NoReturn
+
+from aheadcover import __version__
+from aheadcover.errors import AheadcoverError, ParameterError
+
+PLANNERS = ("conformal", "lawnmower")
+
+
+# ---------------------------------------------------------------------- plumbing
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors and exit status 2."""
+
+    def error(self, message: str) -> NoReturn:
+        sys.stderr.write(f"{self.prog}: error: {message} (see --help)\n")
+        raise SystemExit(2)
+
+
+class Progress:
+    """A one-line progress indicator on stderr (only on a terminal, and not with --quiet)."""
+
+    def __init__(self, label: str, enabled: bool) -> None:
+        self.label = label
+        self.enabled = enabled and sys.stderr.isatty()
+        self._last = -1
+
+    def __call__(self, fraction: float) -> None:
+        if not self.enabled:
+            return
+        pct = int(100 * min(1.0, max(0.0, fraction)))
+        if pct != self._last:
+            self._last = pct
+            sys.stderr.write(f"\r{self.label}: {pct:3d} %")
+            sys.stderr.flush()
+
+    def done(self) -> None:
+        if self.enabled and self._last >= 0:
+            sys.stderr.write("\r" + " " * (len(self.label) + 8) + "\r")
+            sys.stderr.flush()
+
+
+def _positive(name: str) -> Callable[[str], float]:
+    def conv(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
+        if not (v > 0 and math.isfinite(v)):
+            raise argparse.ArgumentTypeError(f"{name} must be a finite number > 0, got {text!r}")
+        return v
+
+    conv.__name__ = name
+    return conv
+
+
+def _nonneg(name: str) -> Callable[[str], float]:
+    def conv(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
+        if not (v >= 0 and math.isfinite(v)):
+            raise argparse.ArgumentTypeError(f"{name} must be a finite number >= 0, got {text!r}")
+        return v
+
+    conv.__name__ = name
+    return conv
+
+
+def _fraction(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number in (0, 1], got {text!r}") from None
+    if not 0 < v <= 1:
+        raise argparse.ArgumentTypeError(f"must be a number in (0, 1], got {text!r}")
+    return v
+
+
+def _emit(args: argparse.Namespace, data: dict[str, Any], text: str) -> None:
+    if getattr(args, "json", False):
+        sys.stdout.write(json.dumps(data, default=_json_default) + "\n")
+    else:
+        sys.stdout.write(text.rstrip("\n") + "\n")
+
+
+def _json_default(o: Any) -> Any:
+    import numpy as np
+
+    if isinstance(o, np.generic):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, Path):
+        return str(o)
+    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
+
+
+def _clean(v: Any) -> Any:
+    """Replace non-finite floats by None so the JSON is standard."""
+    if isinstance(v, float) and not math.isfinite(v):
+        return None
+    if isinstance(v, dict):
+        return {k: _clean(x) for k, x in v.items()}
+    if isinstance(v, list | tuple):
+        return [_clean(x) for x in v]
+    return v
+
+
+# ---------------------------------------------------------------------- shared options
+def _add_corridor_args(p: argparse.ArgumentParser, uav_speed: bool) -> None:
+    p.add_argument("--route", required=True, metavar="FILE",
+                   help="route file: GeoJSON LineString or CSV with header x_m,y_m (local metres)")
+    p.add_argument("--width", type=_positive("width"), required=True, metavar="W",
+                   help="corridor width w [m]")
+    p.add_argument("--footprint", type=_positive("footprint"), required=True, metavar="F",
+                   help="UAV camera footprint side f [m] (square)")
+    p.add_argument("--gv-speed", type=_positive("gv-speed"), required=True, metavar="V",
+                   help="ground-vehicle speed v_gv [m/s]")
+    if uav_speed:
+        p.add_argument("--uav-speed", type=_positive("uav-speed"), required=True, metavar="U",
+                       help="UAV speed [m/s]")
+    p.add_argument("--planner", choices=PLANNERS, default="conformal",
+                   help="conformal: Algorithm 1 online (default); lawnmower: static boustrophedon "
+                        "over the corridor's bounding strip")
+    p.add_argument("--d-map", type=_nonneg("d-map"), default=500.0, metavar="D",
+                   help="map distance from vehicle to deadline [m] (default 500)")
+    p.add_argument("--cell", type=_positive("cell"), default=1.0, metavar="C",
+                   help="simulation cell size [m] (default 1)")
+    p.add_argument("--lookahead", type=_nonneg("lookahead"), default=None, metavar="L",
+                   help="route known beyond the deadline [m] (default 2·footprint)")
+    p.add_argument("--startup-delay", type=_nonneg("startup-delay"), default=None, metavar="S",
+                   help="time before the deadline starts to move [s] (default f/v_gv, as the thesis)")
+    p.add_argument("--orientation", choices=("heading", "north"), default="heading",
+                   help="footprint aligned with the UAV heading (default) or north-up")
+    p.add_argument("--start-side", choices=("left", "right"), default="left",
+                   help="side of the corridor the first traversal starts from (default left)")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+
+
+def _load_corridor(args: argparse.Namespace) -> Any:
+    from aheadcover.geometry.corridor import Corridor
+    from aheadcover.io.routes import read_route
+
+    route = read_route(args.route)
+    route.check_curvature(args.width)
+    return Corridor(route, args.width, args.gv_speed, args.footprint, d_map_m=args.d_map,
+                    startup_delay_s=args.startup_delay)
+
+
+def _make_planner(args: argparse.Namespace) -> Any:
+    from aheadcover.plans.conformal import ConformalPlanner
+    from aheadcover.plans.lawnmower import LawnmowerPlanner
+
+    if args.planner == "conformal":
+        return ConformalPlanner(start_side=args.start_side, lookahead_m=args.lookahead)
+    return LawnmowerPlanner(start_side=args.start_side)
+
+
+# ---------------------------------------------------------------------- commands
+def cmd_route(args: argparse.Namespace) -> int:
+    from aheadcover.io.routes import write_route
+    from aheadcover.routes import generators as g
+
+    kind = args.kind
+    if kind == "straight":
+        route = g.straight(args.length)
+    elif kind == "arc":
+        route = g.arc(args.radius or 200.0, args.angle_deg, lead_in_m=args.lead_in,
+                      lead_out_m=args.lead_in)
+    elif kind == "s-curve":
+        route = g.s_curve(args.radius or 200.0, args.length, args.turn_deg, lead_in_m=args.lead_in)
+    elif kind == "spiral":
+        route = g.spiral(args.start_radius, args.end_radius, args.length)
+    elif kind == "random":
+        route = g.random_route(args.seed, args.max_curvature, args.length, lead_in_m=args.lead_in)
+    else:  # thesis name
+        route = g.thesis_route(args.name or "r200", seed=args.seed)
+    write_route(route, args.out)
+    data = {"kind": kind, "out": str(args.out), "length_m": route.length_m,
+            "pieces": route.path.n_pieces, "max_curvature_per_m": route.max_abs_curvature()}
+    _emit(args, data, f"wrote {args.out}: {kind} route, {route.length_m:.1f} m, "
+                      f"max curvature {route.max_abs_curvature():.4g} 1/m")
+    return 0
+
+
+def cmd_cover(args: argparse.Namespace) -> int:
+    from aheadcover.simulation.raster import rasterize
+    from aheadcover.simulation.simulate import simulate
+
+    corridor = _load_corridor(args)
+    planner = _make_planner(args)
+    prog = Progress("simulating", not args.quiet)
+    raster = rasterize(corridor, args.cell)
+    plan = planner.plan(corridor, args.uav_speed)
+    result = simulate(plan, raster, orientation=args.orientation, progress=prog)
+    prog.done()
+    data = result.summary()
+    data["route_length_m"] = corridor.length_m
+    data["curvature_violations"] = len(corridor.route.curvature_violations(args.width))
+    if args.plan_out:
+        from aheadcover.io.plans import write_plan_csv
+
+        data["plan_rows"] = write_plan_csv(plan, args.plan_out)
+        data["plan_out"] = str(args.plan_out)
+    if args.plot:
+        from aheadcover.plotting.coverage import plot_coverage
+
+        plot_coverage(result, path=args.plot)
+        data["plot"] = str(args.plot)
+    text = (f"{data['planner']} at {data['uav_speed_mps']:g} m/s: "
+            f"{100 * data['coverage_fraction']:.3f} % of {data['cells_total']:,} cells seen in time "
+            f"({data['cells_expired']:,} expired, {data['cells_unseen']:,} never seen); "
+            f"UAV flew {data['uav_distance_m']:.0f} m (waited {data['uav_wait_s']:.1f} s), "
+            f"vehicle {data['gv_distance_m']:.0f} m")
+    _emit(args, _clean(data), text)
+    return 0
+
+
+def cmd_min_speed(args: argparse.Namespace) -> int:
+    from aheadcover.simulation.raster import rasterize
+    from aheadcover.simulation.speed import min_uav_speed
+
+    corridor = _load_corridor(args)
+    planner = _make_planner(args)
+    raster = rasterize(corridor, args.cell)
+    prog = Progress("searching", not args.quiet)
+    res = min_uav_speed(planner, corridor, raster, required_fraction=args.required_coverage,
+                        tolerance_mps=args.tolerance, max_speed_mps=args.max_speed,
+                        orientation=args.orientation, progress=prog)
+    prog.done()
+    data = res.summary()
+    if args.plot:
+        from aheadcover.plotting.coverage import plot_speed_curve
+
+        plot_speed_curve(list(res.evaluations), res.lower_bound_mps, res.upper_bound_mps,
+                         path=args.plot, label=planner.name)
+        data["plot"] = str(args.plot)
+    if res.min_uav_speed_mps is None:
+        text = (f"{planner.name}: no speed up to {res.evaluations[-1][0]:g} m/s covers "
+                f"{100 * args.required_coverage:g} % of the cells")
+    else:
+        text = (f"{planner.name}: minimum UAV speed {res.min_uav_speed_mps:.2f} m/s "
+                f"(covers {100 * res.coverage_fraction:.3f} %, required "
+                f"{100 * args.required_coverage:g} %); bounds: necessary w/f·v_gv = "
+                f"{res.lower_bound_mps:.2f} m/s, sufficient 2w/f·v_gv = {res.upper_bound_mps:.2f} m/s")
+    _emit(args, _clean(data), text)
+    return 0
+
+
+def cmd_bounds(args: argparse.Namespace) -> int:
+    if args.which == "known":
+        from aheadcover.theory.known import known_route_speeds
+
+        data: dict[str, Any] = known_route_speeds(args.width, args.footprint, args.gv_speed)
+        text = (f"known route: necessary {data['lower_bound_mps']:.3f} m/s (w/f·v_gv), "
+                f"sufficient for Conformal {data['upper_bound_mps']:.3f} m/s (2w/f·v_gv)")
+    else:
+        from aheadcover.theory.predictive import predictive_bounds
+
+        for name in ("d_map", "rho"):
+            if getattr(args, name) is None:
+                raise ParameterError(f"bounds predictive needs --{name.replace('_', '-')}")
+        data = predictive_bounds(args.d_map, args.width, args.footprint, args.rho, args.gv_speed)
+        text = (f"unknown route: deadline-set radius between {data['r_lower_m']:.1f} m (lower "
+                f"bound) and {data['r_upper_m']:.1f} m (upper bound); numeric boundary "
+                f"{data['r_exact_min_m']:.1f}–{data['r_exact_max_m']:.1f} m; necessary UAV speed "
+                f"{data['necessary_uav_speed_mps']:.1f} m/s, arc policy sufficient "
+                f"{data['sufficient_uav_speed_mps']:.1f} m/s")
+    _emit(args, _clean(data), text)
+    return 0
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    from aheadcover.demo import run_demo
+
+    prog = Progress("demo", not args.quiet)
+    data = run_demo(Path(args.out), cell_m=args.cell, progress=prog)
+    prog.done()
+    lines = [f"demo written to {args.out}/"]
+    for row in data["runs"]:
+        lines.append(f"  {row['planner']:>10} at {row['uav_speed_mps']:5.1f} m/s: "
+                     f"{100 * row['coverage_fraction']:7.3f} % seen in time, "
+                     f"UAV {row['uav_distance_m']:7.0f} m")
+    ms = data["min_speed"]
+    lines.append(f"  minimum Conformal speed on {data['route']}: {ms['min_uav_speed_mps']:.2f} m/s "
+                 f"(bounds {ms['lower_bound_mps']:.0f}–{ms['upper_bound_mps']:.0f} m/s)")
+    lines.append("  files: " + ", ".join(data["files"]))
+    _emit(args, _clean(data), "\n".join(lines))
+    return 0
+
+
+# ---------------------------------------------------------------------- parser
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="aheadcover",
+                description="Plan where a UAV must fly so the terrain ahead of a moving ground "
+                            "vehicle is seen before the vehicle gets there.")
+    p.add_argument("--version", action="version", version=f"aheadcover {__version__}")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    r = sub.add_parser("route", help="make a route file (straight, arc, s-curve, spiral, random, "
+                                     "thesis)",
+                       description="Write a route as GeoJSON (exact pieces + LineString) or CSV.")
+    r.add_argument("kind", choices=("straight", "arc", "s-curve", "spiral", "random", "thesis"))
+    r.add_argument("--out", required=True, metavar="FILE", help="output .geojson or .csv")
+    r.add_argument("--length", type=_positive("length"), default=2000.0, metavar="M",
+                   help="route length [m] (default 2000)")
+    r.add_argument("--radius", type=_positive("radius"), default=None, metavar="R",
+                   help="arc radius [m] (arc, s-curve; default 200)")
+    r.add_argument("--angle-deg", type=float, default=90.0, help="arc turning angle [deg]; "
+                                                                 "negative turns right")
+    r.add_argument("--turn-deg", type=_positive("turn-deg"), default=90.0,
+                   help="turning per arc of an s-curve [deg] (default 90)")
+    r.add_argument("--lead-in", type=_nonneg("lead-in"), default=200.0,
+                   help="straight before the first curve [m] (default 200)")
+    r.add_argument("--start-radius", type=_positive("start-radius"), default=1000.0,
+                   help="spiral start radius [m]")
+    r.add_argument("--end-radius", type=_positive("end-radius"), default=200.0,
+                   help="spiral end radius [m]")
+    r.add_argument("--max-curvature", type=_positive("max-curvature"), default=1 / 200,
+                   help="random route curvature bound [1/m] (default 1/200)")
+    r.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    r.add_argument("--name", default=None,
+                   help="thesis route name: straight, r200…r1000, random, spiral")
+    r.add_argument("--json", action="store_true")
+    r.set_defaults(func=cmd_route)
+
+    c = sub.add_parser("cover", help="plan and simulate one run on a known route",
+                       description="Plan a UAV path over the corridor and simulate which cells "
+                                   "are seen before the deadline passes them.")
+    _add_corridor_args(c, uav_speed=True)
+    c.add_argument("--plot", metavar="PNG", help="write a coverage figure (PNG or SVG)")
+    c.add_argument("--plan-out", metavar="CSV", help="write the flown plan: t_s,x_m,y_m,heading_rad")
+    c.set_defaults(func=cmd_cover)
+
+    m = sub.add_parser("min-speed", help="smallest UAV speed for full coverage, with the bounds",
+                       description="Bisect the UAV speed until the planner covers the required "
+                                   "fraction of cells; report the bounds w/f·v_gv and 2w/f·v_gv.")
+    _add_corridor_args(m, uav_speed=False)
+    m.add_argument("--required-coverage", type=_fraction, default=0.995, metavar="FRAC",
+                   help="fraction of cells that must be seen in time (default 0.995, the "
+                        "thesis's own Table 3.2 convention; 1 = every cell)")
+    m.add_argument("--tolerance", type=_positive("tolerance"), default=0.05,
+                   help="speed tolerance [m/s] (default 0.05)")
+    m.add_argument("--max-speed", type=_positive("max-speed"), default=None,
+                   help="give up above this speed [m/s] (default 4·2w/f·v_gv)")
+    m.add_argument("--plot", metavar="PNG", help="write coverage against speed")
+    m.set_defaults(func=cmd_min_speed)
+
+    b = sub.add_parser("bounds", help="closed-form and numeric speed bounds (ch. 3, ch. 4)",
+                       description="known: w/f·v_gv and 2w/f·v_gv; predictive: the deadline-set "
+                                   "radii and UAV speeds of ch. 4.")
+    b.add_argument("which", choices=("known", "predictive"))
+    b.add_argument("--width", type=_positive("width"), required=True, help="corridor width w [m]")
+    b.add_argument("--footprint", type=_positive("footprint"), required=True,
+                   help="footprint side f [m]")
+    b.add_argument("--gv-speed", type=_positive("gv-speed"), required=True,
+                   help="vehicle speed [m/s]")
+    b.add_argument("--d-map", type=_positive("d-map"), default=None,
+                   help="map distance [m] (predictive)")
+    b.add_argument("--rho", type=_positive("rho"), default=None,
+                   help="vehicle minimum turning radius [m] (predictive)")
+    b.add_argument("--json", action="store_true")
+    b.set_defaults(func=cmd_bounds)
+
+    d = sub.add_parser("demo", help="end-to-end demo on embedded defaults (the main job)",
+                       description="Make the thesis's r200 route, plan it with Conformal and the "
+                                   "lawn mower, simulate, search the minimum speed, and write a "
+                                   "summary, figures and the plan to an output folder.")
+    d.add_argument("--out", default="out/demo", help="output folder (default out/demo)")
+    d.add_argument("--cell", type=_positive("cell"), default=2.0, help="cell size [m] (default 2)")
+    d.add_argument("--json", action="store_true")
+    d.add_argument("--quiet", action="store_true")
+    d.set_defaults(func=cmd_demo)
+    return p
+
+
+def _one_line_warnings(message: Any, category: Any, filename: str, lineno: int,
+                       file: Any = None, line: Any = None) -> None:
+    sys.stderr.write(f"aheadcover: warning: {message}\n")
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point; returns the exit status."""
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:
+        return int(exc.code or 0)
+    warnings.showwarning = _one_line_warnings
+    try:
+        return int(args.func(args))
+    except AheadcoverError as exc:
+        sys.stderr.write(f"aheadcover: error: {exc}\n")
+        return exc.exit_code
+    except KeyboardInterrupt:
+        sys.stderr.write("aheadcover: interrupted\n")
+        return 130
+    except Exception as exc:
+        sys.stderr.write(f"aheadcover: internal error: {type(exc).__name__}: {exc} "
+                         "(please report this with the command you ran)\n")
+        return 1
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,71 @@
+"""The end-to-end demo (the main job): embedded defaults, no input files.
+
+Thesis setting of ch. 3.5 (v_gv = 5 m/s, w = 400 m, f = 100 m) on the r200 route
+(alternating 90° arcs of radius 200 m = w/2, the tightest curvature in ℙ):
+Conformal and the static lawn mower at two speeds, the minimum Conformal speed,
+figures, the plan CSV, the route and a JSON summary, all in one folder.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from aheadcover.geometry.corridor import Corridor
+from aheadcover.io.atomic import write_text_atomic
+from aheadcover.io.plans import write_plan_csv
+from aheadcover.io.routes import write_route
+from aheadcover.plans.conformal import ConformalPlanner
+from aheadcover.plans.lawnmower import LawnmowerPlanner
+from aheadcover.routes.generators import thesis_route
+from aheadcover.simulation.raster import rasterize
+from aheadcover.simulation.simulate import simulate
+from aheadcover.simulation.speed import min_uav_speed
+
+ROUTE = "r200"
+WIDTH_M, FOOTPRINT_M, GV_SPEED_MPS = 400.0, 100.0, 5.0
+SPEEDS_MPS = (30.0, 40.0)
+
+
+def run_demo(out: Path, cell_m: float = 2.0,
+             progress: Callable[[float], None] | None = None) -> dict[str, Any]:
+    """Run the demo and write its files to ``out``; return the summary."""
+    from aheadcover.plotting.coverage import plot_coverage, plot_speed_curve
+
+    out.mkdir(parents=True, exist_ok=True)
+    route = thesis_route(ROUTE, width_m=WIDTH_M)
+    corridor = Corridor(route, WIDTH_M, GV_SPEED_MPS, FOOTPRINT_M)
+    raster = rasterize(corridor, cell_m)
+    files = ["route.geojson"]
+    write_route(route, out / "route.geojson")
+    runs = []
+    steps = 2 * len(SPEEDS_MPS) + 1
+    done = 0
+    for planner in (ConformalPlanner(), LawnmowerPlanner()):
+        for v in SPEEDS_MPS:
+            plan = planner.plan(corridor, v)
+            res = simulate(plan, raster)
+            name = f"coverage_{planner.name}_{v:g}mps.png"
+            plot_coverage(res, path=out / name)
+            files.append(name)
+            if planner.name == "conformal" and v == SPEEDS_MPS[-1]:
+                write_plan_csv(plan, out / "plan_conformal.csv")
+                files.append("plan_conformal.csv")
+            runs.append(res.summary())
+            done += 1
+            if progress:
+                progress(done / steps)
+    ms = min_uav_speed(ConformalPlanner(), corridor, raster, required_fraction=0.995,
+                       tolerance_mps=0.1)
+    plot_speed_curve(list(ms.evaluations), ms.lower_bound_mps, ms.upper_bound_mps,
+                     path=out / "speed_curve_conformal.png", label="Conformal, r200")
+    files.append("speed_curve_conformal.png")
+    if progress:
+        progress(1.0)
+    summary = {"route": ROUTE, "width_m": WIDTH_M, "footprint_m": FOOTPRINT_M,
+               "gv_speed_mps": GV_SPEED_MPS, "cell_m": cell_m, "runs": runs,
+               "min_speed": ms.summary(), "files": [*files, "summary.json"]}
+    write_text_atomic(out / "summary.json", json.dumps(summary, indent=2))
+    return summary

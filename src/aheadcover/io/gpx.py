@@ -1,0 +1,179 @@
+"""GPX 1.1 (and 1.0) tracks and routes, in and out (WGS84 degrees).
+
+Reading takes the track points (``trk/trkseg/trkpt``) if the file has any, else
+the route points (``rte/rtept``), each in document order; several segments or
+tracks are joined into one line (a logger that lost the signal splits a drive
+into segments). Elevations are ignored: plans are 2-D. Files are parsed with
+:func:`parse_xml_file` (DOCTYPE/entities rejected).
+
+Writing produces GPX 1.1 (``http://www.topografix.com/GPX/1/1``) with one track
+segment or one route, atomically.
+
+This module also holds the careful XML parsing shared with :mod:`aheadcover.io.kml`:
+:mod:`xml.etree.ElementTree` never fetches external entities, but it does expand
+internal ones (the "billion laughs" attack). Route files have no business
+declaring either, so a first pass with a bare expat parser rejects any DOCTYPE or
+ENTITY declaration (what ``defusedxml`` does), then ElementTree builds the tree.
+"""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+from pathlib import Path
+from xml.parsers import expat
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from aheadcover.errors import FileFormatError, check_choice
+from aheadcover.io.atomic import write_text_atomic
+from aheadcover.io.geodetic import DEG_DECIMALS, validate_lonlat
+
+GPX_NS = "http://www.topografix.com/GPX/1/1"
+GPX_NAMESPACES = (GPX_NS, "http://www.topografix.com/GPX/1/0")
+
+
+# ---------------------------------------------------------------------- safe XML
+class _Forbidden(Exception):
+    pass
+
+
+def _forbid(*_args: object) -> None:
+    raise _Forbidden
+
+
+def parse_xml_file(path: Path, what: str) -> ET.Element:
+    """Parse ``path`` safely and return its root element.
+
+    Raises :class:`FileFormatError` for a missing or unreadable file, malformed
+    XML, or any DOCTYPE/ENTITY declaration.
+    """
+    try:
+        data = path.read_bytes()
+    except FileNotFoundError:
+        raise FileFormatError(f"{what} file not found: {path}") from None
+    except OSError as exc:
+        raise FileFormatError(f"cannot read {what} file {path}: {exc.strerror or exc}") from None
+    if not data.strip():
+        raise FileFormatError(f"{path}: empty {what} file")
+    check = expat.ParserCreate()
+    check.StartDoctypeDeclHandler = _forbid
+    check.EntityDeclHandler = _forbid
+    check.ExternalEntityRefHandler = _forbid  # type: ignore[assignment]
+    try:
+        check.Parse(data, True)
+    except _Forbidden:
+        raise FileFormatError(f"{path}: DOCTYPE/ENTITY declarations are not accepted in "
+                              f"{what} files") from None
+    except expat.ExpatError as exc:
+        raise FileFormatError(f"{path} is not well-formed XML: "
+                              f"{expat.ErrorString(exc.code)} at line {exc.lineno}") from None
+    try:
+        return ET.fromstring(data)
+    except ET.ParseError as exc:  # pragma: no cover - expat accepted it above
+        raise FileFormatError(f"{path} is not well-formed XML: {exc}") from None
+
+
+def local_name(tag: str) -> str:
+    """``'{namespace}name'`` → ``'name'``."""
+    return tag.rsplit("}", 1)[-1]
+
+
+def iter_local(root: ET.Element, name: str) -> list[ET.Element]:
+    """All descendants (document order) whose local tag name is ``name``."""
+    return [e for e in root.iter() if isinstance(e.tag, str) and local_name(e.tag) == name]
+
+
+def serialise(root: ET.Element) -> str:
+    """Indented XML text with an XML declaration."""
+    ET.indent(root, space="  ")
+    return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="unicode") \
+        + "\n"
+
+
+# ---------------------------------------------------------------------- GPX
+
+
+def read_gpx_lonlat(path: str | Path, kind: str = "auto") -> NDArray[np.float64]:
+    """Points of a GPX track or route as ``(N, 2)`` longitude/latitude [deg].
+
+    Parameters
+    ----------
+    path : path
+        The GPX file.
+    kind : {'auto', 'trk', 'rte'}
+        ``'trk'``: track points; ``'rte'``: route points; ``'auto'``: track
+        points if there are any, else route points.
+    """
+    check_choice("GPX point kind", kind, ("auto", "trk", "rte"))
+    path = Path(path)
+    root = parse_xml_file(path, "GPX")
+    if local_name(root.tag) != "gpx":
+        raise FileFormatError(f"{path}: root element is <{local_name(root.tag)}>, not <gpx>")
+    ns = root.tag[1:].split("}", 1)[0] if root.tag.startswith("{") else ""
+    if ns and ns not in GPX_NAMESPACES:
+        raise FileFormatError(f"{path}: unknown GPX namespace {ns!r}")
+    trkpts = iter_local(root, "trkpt")
+    rtepts = iter_local(root, "rtept")
+    if kind == "trk" or (kind == "auto" and trkpts):
+        pts, tag = trkpts, "trkpt"
+    else:
+        pts, tag = rtepts, "rtept"
+    if not pts:
+        wanted = {"auto": "track or route points (trkpt/rtept)", "trk": "track points (trkpt)",
+                  "rte": "route points (rtept)"}[kind]
+        raise FileFormatError(f"{path}: GPX has no {wanted}")
+    out = []
+    for k, p in enumerate(pts):
+        vals = []
+        for attr in ("lon", "lat"):
+            raw = p.get(attr)
+            if raw is None:
+                raise FileFormatError(f"{path}: {tag} {k} has no '{attr}' attribute")
+            try:
+                vals.append(float(raw))
+            except ValueError:
+                raise FileFormatError(f"{path}: {tag} {k} '{attr}' = {raw!r} is not a number"
+                                      ) from None
+        out.append(vals)
+    if len(out) < 2:
+        raise FileFormatError(f"{path}: GPX has {len(out)} {tag}; a route needs at least 2")
+    return validate_lonlat(np.asarray(out, dtype=float), f"{path}: {tag}", order="named")
+
+
+def gpx_document(lonlat_deg: ArrayLike, kind: str = "trk", name: str = "",
+                 ele_m: ArrayLike | None = None) -> str:
+    """GPX 1.1 text holding one track segment (``kind='trk'``) or one route (``'rte'``).
+
+    Parameters
+    ----------
+    lonlat_deg : (N, 2) array_like
+        Longitude, latitude [deg].
+    kind : {'trk', 'rte'}
+    name : str
+        Track/route name.
+    ele_m : (N,) array_like, optional
+        Elevations [m] written as ``<ele>``.
+    """
+    check_choice("GPX kind", kind, ("trk", "rte"))
+    ll = validate_lonlat(lonlat_deg, "GPX output", order="named")
+    ET.register_namespace("", GPX_NS)
+    q = lambda t: f"{{{GPX_NS}}}{t}"  # noqa: E731
+    root = ET.Element(q("gpx"), {"version": "1.1", "creator": "aheadcover"})
+    container = ET.SubElement(root, q(kind))
+    if name:
+        ET.SubElement(container, q("name")).text = name
+    parent = ET.SubElement(container, q("trkseg")) if kind == "trk" else container
+    ele = None if ele_m is None else np.broadcast_to(np.asarray(ele_m, float), ll.shape[:1])
+    for k, (lon, lat) in enumerate(ll):
+        pt = ET.SubElement(parent, q("trkpt" if kind == "trk" else "rtept"),
+                           {"lat": f"{lat:.{DEG_DECIMALS}f}", "lon": f"{lon:.{DEG_DECIMALS}f}"})
+        if ele is not None:
+            ET.SubElement(pt, q("ele")).text = f"{ele[k]:.3f}"
+    return serialise(root)
+
+
+def write_gpx(lonlat_deg: ArrayLike, path: str | Path, kind: str = "trk", name: str = "",
+              ele_m: ArrayLike | None = None) -> None:
+    """Write :func:`gpx_document` to ``path`` atomically."""
+    write_text_atomic(path, gpx_document(lonlat_deg, kind, name, ele_m))

@@ -1,0 +1,96 @@
+"""Coverage figures in the thesis's convention (Fig. 3.7/3.8): dark = seen in time, light = expired.
+
+This package is the only one that imports matplotlib (Agg backend, no screen needed).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.colors import ListedColormap
+from matplotlib.patches import Patch
+
+from aheadcover.simulation.simulate import CoverageResult
+
+#: Colour-blind-safe palette (Okabe–Ito) plus the thesis's greys.
+COVERED = "#4d4d4d"
+EXPIRED = "#c8c8c8"
+UNSEEN = "#E69F00"
+PLAN = "#0072B2"
+ROUTE = "#000000"
+
+
+def coverage_image(result: CoverageResult) -> np.ma.MaskedArray:
+    """Grid image of codes: 0 covered in time, 1 expired (seen late), 2 never seen; masked outside."""
+    ras = result.raster
+    img = np.full(ras.grid.size, -1, dtype=np.int8)
+    code = np.where(result.covered, 0, np.where(result.expired, 1, 2)).astype(np.int8)
+    img[ras.flat] = code
+    return np.ma.masked_less(img.reshape(ras.grid.ny, ras.grid.nx), 0)
+
+
+def plot_coverage(result: CoverageResult, ax: Any = None, path: str | Path | None = None,
+                  show_plan: bool = True, title: str | None = None) -> Any:
+    """Draw corridor cells (dark covered, light expired, orange unseen), route and plan.
+
+    Returns the matplotlib Figure; writes it to ``path`` (PNG/SVG by extension) if given.
+    """
+    ras = result.raster
+    g = ras.grid
+    if ax is None:
+        w = g.nx * g.cell_m
+        h = g.ny * g.cell_m
+        aspect = h / max(w, 1e-9)
+        fig, ax = plt.subplots(figsize=(8.0, float(np.clip(8.0 * aspect, 3.0, 10.0)) + 0.6),
+                               constrained_layout=True)
+    else:
+        fig = ax.figure
+    img = coverage_image(result)
+    extent = (g.x0, g.x0 + g.nx * g.cell_m, g.y0, g.y0 + g.ny * g.cell_m)
+    ax.imshow(img, origin="lower", extent=extent, cmap=ListedColormap([COVERED, EXPIRED, UNSEEN]),
+              vmin=0, vmax=2, interpolation="nearest")
+    route = ras.corridor.route
+    pts = route.sample(max(1.0, route.length_m / 2000))
+    ax.plot(pts[:, 0], pts[:, 1], color=ROUTE, lw=0.8, ls="-", label="route")
+    if show_plan:
+        rows = result.plan.sample(max(1.0, result.plan.distance_m / 20000))
+        ax.plot(rows[:, 1], rows[:, 2], color=PLAN, lw=0.7, ls="--", label="UAV plan")
+    ax.plot(*route.position(0.0), marker="o", color=ROUTE, ms=5, ls="none")
+    s = result.summary()
+    handles = [Patch(color=COVERED, label=f"seen in time ({s['cells_covered']:,} cells)"),
+               Patch(color=EXPIRED, label=f"expired ({s['cells_expired']:,})"),
+               Patch(color=UNSEEN, label=f"never seen ({s['cells_unseen']:,})")]
+    h2, _ = ax.get_legend_handles_labels()
+    ax.legend(handles=handles + h2, loc="best", fontsize=8, framealpha=0.9)
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_aspect("equal")
+    ax.set_title(title or (f"{s['planner']} at {s['uav_speed_mps']:.3g} m/s: "
+                           f"{100 * s['coverage_fraction']:.2f} % covered in time"), fontsize=10)
+    if path is not None:
+        fig.savefig(path, dpi=150)
+    return fig
+
+
+def plot_speed_curve(evaluations: list[tuple[float, float]], lower_mps: float, upper_mps: float,
+                     path: str | Path | None = None, label: str = "") -> Any:
+    """Coverage fraction against UAV speed with the bounds w/f·v and 2w/f·v as lines."""
+    fig, ax = plt.subplots(figsize=(6.4, 4.0), constrained_layout=True)
+    ev = sorted(evaluations)
+    ax.plot([v for v, _ in ev], [100 * c for _, c in ev], marker="o", ms=3, color=PLAN,
+            label=label or "simulated")
+    ax.axvline(lower_mps, color="#009E73", ls=":", label=f"w/f·v_gv = {lower_mps:.3g} m/s")
+    ax.axvline(upper_mps, color="#D55E00", ls=":", label=f"2w/f·v_gv = {upper_mps:.3g} m/s")
+    ax.set_xlabel("UAV speed [m/s]")
+    ax.set_ylabel("cells seen in time [%]")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    if path is not None:
+        fig.savefig(path, dpi=150)
+    return fig

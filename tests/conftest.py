@@ -1,0 +1,39 @@
+"""Shared fixtures and strategies."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, settings
+
+sys.path.insert(0, str(Path(__file__).parent))  # tests/reference.py
+
+settings.register_profile("ci", derandomize=True, deadline=None, max_examples=25,
+                          suppress_health_check=[HealthCheck.too_slow])
+settings.load_profile("ci")
+
+from aheadcover.geometry.corridor import Corridor  # noqa: E402
+from aheadcover.geometry.route import Route  # noqa: E402
+from aheadcover.routes.generators import random_route  # noqa: E402
+
+THESIS = {"width_m": 400.0, "footprint_m": 100.0, "gv_speed_mps": 5.0}
+
+
+@pytest.fixture
+def straight_corridor() -> Corridor:
+    return Corridor(Route.straight(2000.0), **THESIS)
+
+
+@pytest.fixture
+def curvy_route() -> Route:
+    return Route.from_primitives([("straight", 60.0), ("arc", 200.0, np.pi / 2),
+                                  ("arc", 300.0, -np.pi / 3), ("straight", 40.0)])
+
+
+def small_random_route(seed: int, width_m: float = 400.0, length_m: float = 900.0) -> Route:
+    """A random route in the class P = {c <= 2/w}."""
+    return random_route(seed, 2.0 / width_m, length_m, min_stretch_m=40.0, max_stretch_m=250.0,
+                        lead_in_m=50.0)

@@ -1,0 +1,53 @@
+import pytest
+
+from aheadcover.errors import ParameterError
+from aheadcover.plans.conformal import ConformalPlanner
+from aheadcover.plans.lawnmower import LawnmowerPlanner
+from aheadcover.simulation.raster import rasterize
+from aheadcover.simulation.speed import min_uav_speed
+
+
+def test_straight_min_speed_matches_thesis(straight_corridor):
+    """Table 3.2 control case: between 20 (theory, w/f·v_gv) and 21 m/s (thesis simulation)."""
+    res = min_uav_speed(ConformalPlanner(), straight_corridor, cell_m=1.0, tolerance_mps=0.05)
+    assert 20.0 <= res.min_uav_speed_mps <= 21.0
+    assert res.lower_bound_mps == pytest.approx(20.0)
+    assert res.upper_bound_mps == pytest.approx(40.0)
+    assert res.coverage_fraction >= res.required_fraction
+    # the answer is a threshold: just below it the requirement fails
+    below = [fr for v, fr in res.evaluations if v < res.min_uav_speed_mps]
+    assert below and max(v for v, _ in res.evaluations if v < res.min_uav_speed_mps) >= (
+        res.min_uav_speed_mps - 0.05 - 1e-9)
+    assert all(fr < res.required_fraction for v, fr in res.evaluations
+               if v < res.min_uav_speed_mps)
+
+
+def test_strict_full_coverage_needs_the_startup_margin(straight_corridor):
+    """Every cell (fraction 1): after the thesis's delay Δt = f/v_gv the second traversal's far
+    end is the last to be reached in time: its corner cell at lateral ℓ, δ past the swath
+    boundary, is seen at (w + ℓ + (w - f)/2 - f/2)/v = (500 + ℓ)/v and expires at 30 + δ/5 s,
+    so v* = (500 + ℓ)/(30 + δ/5) — 23.24 m/s for the 1 m cells' ℓ = 199.5, δ = 0.5
+    (docs/thesis-notes.md, ch. 3.2)."""
+    ras = rasterize(straight_corridor, 1.0)
+    res = min_uav_speed(ConformalPlanner(), straight_corridor, ras, required_fraction=1.0,
+                        tolerance_mps=0.02)
+    assert res.min_uav_speed_mps == pytest.approx(699.5 / 30.1, abs=0.03)
+
+
+def test_tighter_curves_need_more_speed():
+    from aheadcover.geometry.corridor import Corridor
+    from aheadcover.routes.generators import thesis_route
+
+    speeds = {}
+    for name in ("straight", "r200", "r1000"):
+        c = Corridor(thesis_route(name), 400.0, 5.0, 100.0)
+        speeds[name] = min_uav_speed(ConformalPlanner(), c, cell_m=4.0,
+                                     tolerance_mps=0.25).min_uav_speed_mps
+    assert speeds["r200"] > speeds["r1000"] > speeds["straight"]
+
+
+def test_lawnmower_search_and_bad_fraction(straight_corridor):
+    res = min_uav_speed(LawnmowerPlanner(), straight_corridor, cell_m=4.0, tolerance_mps=0.2)
+    assert 18.0 < res.min_uav_speed_mps <= 21.0
+    with pytest.raises(ParameterError):
+        min_uav_speed(LawnmowerPlanner(), straight_corridor, cell_m=4.0, required_fraction=1.5)

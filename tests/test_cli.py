@@ -1,0 +1,164 @@
+"""The command line as a user meets it: JSON on stdout, one-line errors, exit statuses."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from aheadcover.cli import main
+
+
+def run(capsys, *argv: str) -> tuple[int, str, str]:
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+@pytest.fixture
+def route_file(tmp_path, capsys):
+    p = tmp_path / "r.geojson"
+    code, out, _ = run(capsys, "route", "s-curve", "--radius", "300", "--length", "900",
+                       "--out", str(p), "--json")
+    assert code == 0 and json.loads(out)["length_m"] == pytest.approx(900.0)
+    return p
+
+
+COMMON = ("--width", "400", "--footprint", "100", "--gv-speed", "5")
+
+
+def test_cover_json_has_the_documented_keys(route_file, tmp_path, capsys):
+    plan = tmp_path / "plan.csv"
+    png = tmp_path / "cov.png"
+    code, out, err = run(capsys, "cover", "--route", str(route_file), *COMMON, "--uav-speed",
+                         "30", "--cell", "4", "--json", "--plan-out", str(plan), "--plot",
+                         str(png))
+    assert code == 0, err
+    data = json.loads(out)  # exactly one JSON object
+    for key in ("coverage_fraction", "cells_total", "cells_expired", "cells_unseen",
+                "uav_distance_m", "gv_distance_m", "planner"):
+        assert key in data
+    assert data["cells_total"] == data["cells_covered"] + data["cells_expired"] + data[
+        "cells_unseen"]
+    assert png.stat().st_size > 10_000
+    # the plan CSV rows are <= 0.5 m of flight apart and start with the header
+    import numpy as np
+
+    from aheadcover.io.plans import read_plan_csv
+
+    rows = read_plan_csv(plan)
+    step = np.hypot(*np.diff(rows[:, 1:3], axis=0).T)
+    assert step.max() <= 0.5 + 1e-5  # CSV rounds to micrometres
+    assert data["plan_rows"] == rows.shape[0]
+
+
+def test_plan_csv_reproduces_coverage_independently(route_file, tmp_path, capsys):
+    """Anyone can re-check coverage from plan.csv: sample it, test the footprint."""
+    import numpy as np
+
+    from aheadcover.geometry.corridor import Corridor
+    from aheadcover.io.plans import read_plan_csv
+    from aheadcover.io.routes import read_route
+    from aheadcover.simulation.raster import rasterize
+
+    plan = tmp_path / "plan.csv"
+    _code, out, _ = run(capsys, "cover", "--route", str(route_file), *COMMON, "--uav-speed", "35",
+                       "--cell", "10", "--json", "--plan-out", str(plan))
+    data = json.loads(out)
+    rows = read_plan_csv(plan)
+    ras = rasterize(Corridor(read_route(route_file), 400, 5, 100), 10.0)
+    seen = np.full(ras.n_cells, np.inf)
+    for t, x, y, h in rows:
+        a = (ras.x - x) * np.cos(h) + (ras.y - y) * np.sin(h)
+        b = -(ras.x - x) * np.sin(h) + (ras.y - y) * np.cos(h)
+        hit = (np.abs(a) <= 50) & (np.abs(b) <= 50) & np.isinf(seen)
+        seen[hit] = t
+    frac = np.mean(seen <= ras.expiry_s + 0.5 / 35)
+    assert frac == pytest.approx(data["coverage_fraction"], abs=0.002)
+
+
+def test_min_speed_and_bounds(route_file, capsys):
+    code, out, _ = run(capsys, "min-speed", "--route", str(route_file), *COMMON, "--cell", "8",
+                       "--tolerance", "0.5", "--json")
+    assert code == 0
+    d = json.loads(out)
+    assert d["lower_bound_mps"] == 20.0 and d["upper_bound_mps"] == 40.0
+    assert 20.0 <= d["min_uav_speed_mps"] <= 40.0
+    code, out, _ = run(capsys, "bounds", "known", *COMMON, "--json")
+    assert json.loads(out) == {"lower_bound_mps": 20.0, "upper_bound_mps": 40.0,
+                               "lower_ratio": 4.0, "upper_ratio": 8.0}
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["cover", "--route", "missing.geojson", *COMMON, "--uav-speed", "20"], "not found"),
+    (["cover", "--route", "x", "--width", "-4", "--footprint", "1", "--gv-speed", "1",
+      "--uav-speed", "1"], "width must be a finite number > 0"),
+    (["cover", "--route", "x", "--width", "nan", "--footprint", "1", "--gv-speed", "1",
+      "--uav-speed", "1"], "width must be a finite number > 0"),
+    (["cover", "--route", "x", *COMMON, "--uav-speed", "0"], "uav-speed must be"),
+    (["cover", "--route", "x", *COMMON, "--uav-speed", "20", "--planner", "magic"],
+     "invalid choice"),
+    (["min-speed", "--route", "x", *COMMON, "--required-coverage", "2"], "(0, 1]"),
+    (["frobnicate"], "invalid choice"),
+])
+def test_bad_input_is_one_line_and_exit_2(argv, needle, capsys):
+    code, out, err = run(capsys, *argv)
+    assert code == 2
+    assert out == ""
+    assert err.count("\n") == 1 and needle in err
+    assert "Traceback" not in err
+
+
+@pytest.mark.parametrize("content, needle", [
+    ("", "not valid JSON"),
+    ('{"type": "Point", "coordinates": [0, 0]}', "not a LineString"),
+    ('{"type": "LineString", "coordinates": [[0, 0]]}', "at least 2 points"),
+    ('{"type": "LineString", "coordinates": [[0, 0], [0, 0]]}', "2 distinct points"),
+    ('{"type": "LineString", "coordinates": [[0, 0], ["a", 1]]}', "must be numbers"),
+])
+def test_bad_route_files(tmp_path, capsys, content, needle):
+    p = tmp_path / "bad.geojson"
+    p.write_text(content)
+    code, out, err = run(capsys, "cover", "--route", str(p), *COMMON, "--uav-speed", "20")
+    assert code == 2 and out == "" and needle in err and err.count("\n") == 1
+
+
+def test_bad_csv_route(tmp_path, capsys):
+    p = tmp_path / "bad.csv"
+    p.write_text("x,y\n0,0\n1,1\n")
+    code, _, err = run(capsys, "cover", "--route", str(p), *COMMON, "--uav-speed", "20")
+    assert code == 2 and "x_m and y_m" in err
+
+
+def test_footprint_wider_than_corridor_is_handled_as_the_thesis_says(route_file, capsys):
+    code, out, _ = run(capsys, "cover", "--route", str(route_file), "--width", "80",
+                       "--footprint", "100", "--gv-speed", "5", "--uav-speed", "5", "--cell",
+                       "4", "--json")
+    assert code == 0 and json.loads(out)["coverage_fraction"] > 0.99
+    code, out, _ = run(capsys, "bounds", "known", "--width", "80", "--footprint", "100",
+                       "--gv-speed", "5", "--json")
+    assert json.loads(out)["upper_bound_mps"] == 5.0
+
+
+def test_curvature_warning_is_one_line(tmp_path, capsys):
+    p = tmp_path / "tight.geojson"
+    assert main(["route", "arc", "--radius", "100", "--out", str(p)]) == 0
+    capsys.readouterr()
+    code, out, err = run(capsys, "cover", "--route", str(p), *COMMON, "--uav-speed", "40",
+                         "--cell", "8", "--json")
+    assert code == 0 and json.loads(out)["curvature_violations"] == 1
+    assert err.count("\n") == 1 and "warning: route leaves the curvature class" in err
+
+
+def test_real_process_json_is_clean(route_file):
+    """A fresh interpreter: --json stdout parses, nothing else on stdout, no traceback."""
+    p = subprocess.run([sys.executable, "-m", "aheadcover", "cover", "--route", str(route_file),
+                        *COMMON, "--uav-speed", "30", "--cell", "8", "--json"],
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
+    json.loads(p.stdout)
+    p = subprocess.run([sys.executable, "-m", "aheadcover", "cover", "--route", "/nonexistent",
+                        *COMMON, "--uav-speed", "30"], capture_output=True, text=True, timeout=60)
+    assert p.returncode == 2 and "Traceback" not in p.stderr and p.stderr.count("\n") == 1
