@@ -114,26 +114,30 @@ def road_files(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
 
 
 # ---------------------------------------------------------------------- the must-show
-@pytest.mark.parametrize("source", ["geojson", "gpx"])
-def test_wgs84_route_to_plan_and_wpl_read_back_by_real_parsers(
-        tmp_path: Path, road_files: dict[str, Path], source: str,
-        mavsdk_import: Callable[[Path, str], list[Any]]) -> None:
-    route, frame = read_geo_route(road_files[source])
+@pytest.fixture(scope="module", params=["geojson", "gpx"])
+def road_export(request: pytest.FixtureRequest, road_files: dict[str, Path],
+                tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
+    """The road read from GeoJSON or GPX, planned, and exported as .plan and WPL."""
+    route, frame = read_geo_route(road_files[request.param])
     assert frame.lat0_deg == pytest.approx(47.3977419)
     plan = ConformalPlanner().plan(Corridor(route, WIDTH_M, GV_MPS, FOOT_M), UAV_MPS)
     assert np.any(plan.path.curvature != 0.0)  # the bend gives arcs to chord
     cam = preset("sony-a6000-16mm")
     alt = float(cam.altitude_for_footprint_m(FOOT_M))
     trig = cam.trigger_distance_m(alt)
-
-    plan_path = tmp_path / "mission.plan"
-    wpl_path = tmp_path / "mission.waypoints"
-    mission = M.export_mission(plan, frame, plan_path, altitude_m=alt, camera_trigger_m=trig)
-    assert M.export_mission(plan, frame, wpl_path, altitude_m=alt,
+    out = tmp_path_factory.mktemp(f"export-{request.param}")
+    mission = M.export_mission(plan, frame, out / "mission.plan", altitude_m=alt,
+                               camera_trigger_m=trig)
+    assert M.export_mission(plan, frame, out / "mission.waypoints", altitude_m=alt,
                             camera_trigger_m=trig).items == mission.items
+    return {"route": route, "frame": frame, "plan": plan, "mission": mission, "alt": alt,
+            "plan_path": out / "mission.plan", "wpl_path": out / "mission.waypoints"}
 
-    # --- .plan through MAVSDK (PX4: no home item inserted)
-    got = mavsdk_import(plan_path, "px4")
+
+def test_wgs84_route_to_plan_read_back_by_mavsdk(
+        road_export: dict[str, Any], mavsdk_import: Callable[[Path, str], list[Any]]) -> None:
+    mission, frame, alt = road_export["mission"], road_export["frame"], road_export["alt"]
+    got = mavsdk_import(road_export["plan_path"], "px4")  # PX4: no home item inserted
     assert len(got) == len(mission.items)
     assert [g.command for g in got] == [it.command for it in mission.items]
     assert [g.frame for g in got] == [it.frame for it in mission.items]
@@ -151,10 +155,12 @@ def test_wgs84_route_to_plan_and_wpl_read_back_by_real_parsers(
                                                                                    rel=1e-6)
     nav = [g for g, it in zip(got, mission.items, strict=True) if it.kind in ("waypoint", "wait")]
     xy = frame.lonlat_to_xy(np.array([[g.y * 1e-7, g.x * 1e-7] for g in nav]))
-    _plan_checks(plan, mission, xy, route, pos_tol_m=0.02)
+    _plan_checks(road_export["plan"], mission, xy, road_export["route"], pos_tol_m=0.02)
 
-    # --- WPL through pymavlink (row 0 = home)
-    rows = _wpl_items(wpl_path)
+
+def test_wgs84_route_to_wpl_read_back_by_pymavlink(road_export: dict[str, Any]) -> None:
+    mission, frame = road_export["mission"], road_export["frame"]
+    rows = _wpl_items(road_export["wpl_path"])  # row 0 = home
     assert len(rows) == len(mission.items) + 1
     home = rows[0]
     assert (home.seq, home.current, home.frame, home.command) == (0, 1, M.MAV_FRAME_GLOBAL, 16)
@@ -168,30 +174,42 @@ def test_wgs84_route_to_plan_and_wpl_read_back_by_real_parsers(
     nav_rows = [r for r, it in zip(rows[1:], mission.items, strict=True)
                 if it.kind in ("waypoint", "wait")]
     xy = frame.lonlat_to_xy(np.array([[r.y, r.x] for r in nav_rows]))
-    _plan_checks(plan, mission, xy, route, pos_tol_m=0.12)  # %f: 1e-6 deg
+    _plan_checks(road_export["plan"], mission, xy, road_export["route"], pos_tol_m=0.12)
 
 
-def test_export_from_plan_csv_reads_back(tmp_path: Path, zurich: LocalFrame,
-                                         curved_route: Route, curved_plan: Plan,
-                                         mavsdk_import: Callable[[Path, str], list[Any]]
-                                         ) -> None:
-    """``aheadcover export --plan plan.csv``: rows in, .plan and WPL out, read back."""
-    csv_path = tmp_path / "plan.csv"
-    write_plan_csv(curved_plan, csv_path)
-    rows = read_plan_csv(csv_path)
-    out = tmp_path / "out"
-    mission = M.export_mission(rows, zurich, out / "m.plan", altitude_m=100.0,
+@pytest.fixture(scope="module")
+def csv_export(tmp_path_factory: pytest.TempPathFactory, curved_plan: Plan) -> dict[str, Any]:
+    """``aheadcover export --plan plan.csv``: rows in, .plan and WPL out."""
+    d = tmp_path_factory.mktemp("csv-export")
+    write_plan_csv(curved_plan, d / "plan.csv")
+    rows = read_plan_csv(d / "plan.csv")
+    frame = LocalFrame(47.3977419, 8.5455938, 488.0)
+    out = d / "out"
+    mission = M.export_mission(rows, frame, out / "m.plan", altitude_m=100.0,
                                camera_trigger_m=90.0)
-    M.export_mission(rows, zurich, out / "m.waypoints", altitude_m=100.0, camera_trigger_m=90.0)
+    M.export_mission(rows, frame, out / "m.waypoints", altitude_m=100.0, camera_trigger_m=90.0)
     assert sorted(p.name for p in out.iterdir()) == ["m.plan", "m.waypoints"]  # no temp files
-    got = mavsdk_import(out / "m.plan", "px4")
+    return {"mission": mission, "frame": frame, "out": out}
+
+
+def test_export_from_plan_csv_read_back_by_mavsdk(
+        csv_export: dict[str, Any], curved_route: Route, curved_plan: Plan,
+        mavsdk_import: Callable[[Path, str], list[Any]]) -> None:
+    mission, frame = csv_export["mission"], csv_export["frame"]
+    got = mavsdk_import(csv_export["out"] / "m.plan", "px4")
     assert [g.command for g in got] == [it.command for it in mission.items]
     nav = [g for g, it in zip(got, mission.items, strict=True) if it.kind in ("waypoint", "wait")]
-    xy = zurich.lonlat_to_xy(np.array([[g.y * 1e-7, g.x * 1e-7] for g in nav]))
+    xy = frame.lonlat_to_xy(np.array([[g.y * 1e-7, g.x * 1e-7] for g in nav]))
     _plan_checks(curved_plan, mission, xy, curved_route, pos_tol_m=0.02)
-    wpl = _wpl_items(out / "m.waypoints")[1:]
+
+
+def test_export_from_plan_csv_read_back_by_pymavlink(
+        csv_export: dict[str, Any], curved_route: Route, curved_plan: Plan) -> None:
+    mission, frame = csv_export["mission"], csv_export["frame"]
+    wpl = _wpl_items(csv_export["out"] / "m.waypoints")[1:]
+    assert [r.command for r in wpl] == [it.command for it in mission.items]
     nav = [r for r, it in zip(wpl, mission.items, strict=True) if it.kind in ("waypoint", "wait")]
-    xy = zurich.lonlat_to_xy(np.array([[r.y, r.x] for r in nav]))
+    xy = frame.lonlat_to_xy(np.array([[r.y, r.x] for r in nav]))
     _plan_checks(curved_plan, mission, xy, curved_route, pos_tol_m=0.12)
 
 

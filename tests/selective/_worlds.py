@@ -51,8 +51,18 @@ def line_of_sight(env: Environment, viewpoints: np.ndarray, x: np.ndarray,
     return out
 
 
-def footprint_union(lines: np.ndarray, angles: np.ndarray, f: float):  # type: ignore[no-untyped-def]
-    """Union of the f × f footprints swept along lines, built as shapely rectangles."""
+def footprint_covered(lines: np.ndarray, angles: np.ndarray, f: float, x: np.ndarray,
+                      y: np.ndarray, tol_m: float = 1e-6) -> np.ndarray:
+    """Points inside some f × f footprint swept along the lines (shapely rectangles, an
+    independent construction; no union, which GEOS gets wrong for abutting rectangles)."""
+    out = np.zeros(np.asarray(x).shape, dtype=bool)
+    for r in footprint_rectangles(lines, angles, f):
+        out |= shapely.intersects_xy(r.buffer(tol_m, join_style="mitre"), x, y)
+    return out
+
+
+def footprint_rectangles(lines: np.ndarray, angles: np.ndarray, f: float) -> list[Polygon]:
+    """The f × f footprint swept along each line, as a shapely rectangle."""
     rects = []
     for (p, q), th in zip(lines, angles, strict=True):
         u = np.array([math.cos(th), math.sin(th)])
@@ -62,4 +72,4 @@ def footprint_union(lines: np.ndarray, angles: np.ndarray, f: float):  # type: i
         c = float(np.dot(p, n))
         rects.append(Polygon([a * u + (c - f / 2) * n, b * u + (c - f / 2) * n,
                               b * u + (c + f / 2) * n, a * u + (c + f / 2) * n]))
-    return shapely.union_all(rects)
+    return rects

@@ -24,8 +24,10 @@ FloatArray = NDArray[np.float64]
 RASTER_MAX_TURN_RAD = np.radians(5.0)
 
 
-def sweep_polygons(path: ArcPath, half_width: float) -> FloatArray:
+def sweep_polygons(path: ArcPath, half_width: float | FloatArray) -> FloatArray:
     """Enclosing polygons ``(n_pieces, 6, 2)`` of the band of half-width ``half_width``.
+
+    ``half_width`` is a scalar or one value per piece.
 
     The band of a piece is the union of its normal segments of half-width
     ``half_width``. The polygon is ``[L0, L_mid, L1, R1, R_mid, R0]`` (L = left
@@ -37,7 +39,7 @@ def sweep_polygons(path: ArcPath, half_width: float) -> FloatArray:
     at most (see :meth:`ArcPath.split_for_raster`); the construction is valid
     for turns below 180°.
     """
-    hw = float(half_width)
+    hw = np.broadcast_to(np.asarray(half_width, dtype=float), path.length.shape)
     k = path.curvature
     h0 = path.heading0
     turn = k * path.length
@@ -56,8 +58,8 @@ def sweep_polygons(path: ArcPath, half_width: float) -> FloatArray:
     out = np.empty((path.n_pieces, 6, 2))
     for side, (ia, im, ib) in ((1.0, (0, 1, 2)), (-1.0, (5, 4, 3))):
         lat = side * hw
-        a = p0 + lat * n0
-        b = p1 + lat * n1
+        a = p0 + lat[:, None] * n0
+        b = p1 + lat[:, None] * n1
         factor = 1.0 - k * lat  # side radius / route radius (signed)
         bulge = curved & ((factor > 1.0) | (factor < 0.0))
         apex = np.where(bulge[:, None], centre + ((lat - r) / cos_half)[:, None] * nm,

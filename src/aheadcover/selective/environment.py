@@ -87,11 +87,13 @@ def _as_obstacle(k: int, value: Any) -> Polygon:
         if not np.all(np.isfinite(ring)):
             raise WorldError(f"obstacle {k}: vertices contain NaN or infinite values")
         poly = Polygon(ring)
-    if poly.is_empty or poly.area <= 0.0:
-        raise WorldError(f"obstacle {k}: polygon has zero area")
+    if poly.is_empty:
+        raise WorldError(f"obstacle {k}: polygon is empty")
     if not poly.is_valid:
         raise WorldError(f"obstacle {k}: invalid polygon ({explain_validity(poly)}); "
                          "obstacles must be simple (not self-intersecting)")
+    if poly.area <= 0.0:
+        raise WorldError(f"obstacle {k}: polygon has zero area")
     # a courtyard enclosed by a building is invisible from outside: fill interior rings
     return orient(Polygon(poly.exterior), sign=1.0)
 
@@ -242,7 +244,8 @@ class Environment:
         feats = doc.get("features")
         if not isinstance(feats, list):
             raise FileFormatError(f"{source}: 'features' must be a list")
-        meta = doc.get("aheadcover") if isinstance(doc.get("aheadcover"), dict) else {}
+        raw_meta = doc.get("aheadcover")
+        meta: dict[str, Any] = raw_meta if isinstance(raw_meta, dict) else {}
         boundary: list[Any] = []
         obstacles: list[Any] = []
         start: list[Any] = []
@@ -251,7 +254,8 @@ class Environment:
         for k, f in enumerate(feats):
             if not isinstance(f, dict) or not isinstance(f.get("geometry"), dict):
                 raise FileFormatError(f"{source}: feature {k} has no geometry")
-            props = f.get("properties") if isinstance(f.get("properties"), dict) else {}
+            raw_props = f.get("properties")
+            props: dict[str, Any] = raw_props if isinstance(raw_props, dict) else {}
             kind = props.get("kind")
             geom = f["geometry"]
             gtype = geom.get("type")

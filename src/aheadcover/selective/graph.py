@@ -52,7 +52,7 @@ TRAVEL_MODELS = ("straight", "dubins")
 
 def _vec(name: str, value: ArrayLike, n: int | None, dtype: type = float) -> NDArray:
     try:
-        arr = np.array(value, dtype=dtype)
+        arr: NDArray = np.array(value, dtype=dtype)
     except (TypeError, ValueError):
         raise InputError(f"{name} must be numeric") from None
     if arr.ndim != 1 or (n is not None and arr.shape[0] != n):
@@ -305,7 +305,8 @@ class SelectiveGraph:
             raise FileFormatError(f"{source}: unsupported {GRAPH_FORMAT} version "
                                   f"{data.get('version')!r}")
         try:
-            heading = [math.nan if h is None else h for h in data["heading_rad"]]
+            heading = np.array([math.nan if h is None else h for h in data["heading_rad"]],
+                               dtype=float)
             return cls(open_s=data["open_s"], close_s=data["close_s"],
                        service_s=data["service_s"], reward=data["reward"],
                        travel_s=data["travel_s"], pair=data["pair"], entry_m=data["entry_m"],

@@ -248,7 +248,7 @@ def compute_hidden(
                             d_map_m=d, startup_delay_s=0.0)
         raster = rasterize(corridor, check_positive("cell_m", cell_m))
     if visibility is None:
-        visibility = sample_visibility(env, route, step_m, v)
+        visibility = sample_visibility(env, route, step_m, v, width_m=w)
     t_close, t_open = cell_times(raster.s_m, d, v)
     xmin, ymin, xmax, ymax = env.bounds_m
     x, y = raster.x, raster.y

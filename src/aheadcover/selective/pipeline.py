@@ -204,7 +204,8 @@ def build_selective_graph(env: Environment, params: SelectiveParams | None = Non
     route = env.route
     assert route is not None
     vis: VisibilitySamples = timed(
-        "visibility", lambda: sample_visibility(env, route, p.step_m, p.gv_speed_mps))
+        "visibility", lambda: sample_visibility(env, route, p.step_m, p.gv_speed_mps,
+                                                p.width_m))
     hidden: HiddenCells = timed("hidden", lambda: compute_hidden(
         env, route, width_m=p.width_m, d_m=p.d_m, gv_speed_mps=p.gv_speed_mps,
         footprint_m=p.footprint_m, cell_m=p.cell_m, cutoff=p.cutoff,

@@ -441,7 +441,7 @@ def tour_length(lines: FloatArray, exact_max_lines: int = EXACT_TSP_MAX_LINES
         nn.append(j)
         left.remove(j)
     starts.append(nn)
-    best = (math.inf, [], [])
+    best: tuple[float, list[int], list[bool]] = (math.inf, [], [])
     for order in starts:
         order = [int(o) for o in order]
         flip, cost = _orient(order, L)
@@ -525,7 +525,7 @@ def merge_polygons(polys: Sequence[HiddenPolygon], x_m: FloatArray, y_m: FloatAr
     """
     cur = list(polys)
     totals = [float(sum(p.tour_m for p in cur))]
-    cache: dict[tuple[int, int], tuple[float, HiddenPolygon | None]] = {}
+    cache: dict[tuple[int, int], tuple[float, HiddenPolygon]] = {}
     ids = list(range(len(cur)))
     next_id = len(cur)
     while True:
@@ -544,9 +544,9 @@ def merge_polygons(polys: Sequence[HiddenPolygon], x_m: FloatArray, y_m: FloatAr
                 m = make_polygon(cells, x_m, y_m, footprint_m, hull, concave_ratio,
                                  cur[a].merged_from + cur[b].merged_from)
                 cache[key] = (cur[a].tour_m + cur[b].tour_m - m.tour_m, m)
-            gain, m = cache[key]
+            gain, cand = cache[key]
             if gain > best_gain:
-                best_gain, best_pair, best_poly = gain, (a, b), m
+                best_gain, best_pair, best_poly = gain, (a, b), cand
         if best_pair is None or best_poly is None:
             break
         a, b = best_pair

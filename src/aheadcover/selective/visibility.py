@@ -13,8 +13,10 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+import shapely
 from numpy.typing import NDArray
 from shapely.geometry import Polygon
+from shapely.geometry.polygon import orient
 
 from aheadcover.errors import check_positive
 from aheadcover.geometry.route import Route
@@ -40,7 +42,7 @@ def sample_arc_lengths(length_m: float, step_m: float) -> FloatArray:
     """
     length = float(length_m)
     step = check_positive("visibility step", step_m)
-    k = int(math.floor(length / step + 1e-9))
+    k = math.floor(length / step + 1e-9)
     s = np.arange(k + 1, dtype=float) * step
     if length - s[-1] > 1e-9 * max(1.0, length):
         s = np.append(s, length)
@@ -55,14 +57,29 @@ class VisibilitySolver:
     env : Environment
         The world; the free space is the part of the world rectangle outside the obstacles
         that holds the start (outer boundary counter-clockwise, holes clockwise).
+    region : shapely Polygon, optional
+        A **convex** region holding every viewpoint and every point that will be queried
+        (e.g. the convex hull of the corridor). The free space is clipped to it: a segment
+        between two points of a convex region stays inside it, so obstacles outside cannot
+        block it and visibility inside the region is unchanged, while CGAL has fewer holes
+        to process.
     """
 
-    def __init__(self, env: Environment) -> None:
+    def __init__(self, env: Environment, region: Polygon | None = None) -> None:
         from pyvispoly import Point, PolygonWithHoles, VisibilityPolygonCalculator
         from pyvispoly import Polygon as VPolygon
 
         self._Point = Point
-        free = env.free_space()
+        if region is None:
+            free = env.free_space()
+        else:
+            free = env.world.intersection(region.convex_hull).difference(env.obstacle_union)
+            if free.geom_type != "Polygon":
+                parts = [g for g in getattr(free, "geoms", []) if g.geom_type == "Polygon"]
+                if not parts:
+                    raise WorldError("the visibility region holds no free space")
+                free = max(parts, key=lambda g: g.area)
+            free = orient(free, sign=1.0)
         self.free_space = free
 
         def ring(coords: Any) -> Any:
@@ -123,8 +140,8 @@ class VisibilitySamples:
         return int(self.s_m.size)
 
 
-def sample_visibility(env: Environment, route: Route, step_m: float,
-                      gv_speed_mps: float) -> VisibilitySamples:
+def sample_visibility(env: Environment, route: Route, step_m: float, gv_speed_mps: float,
+                      width_m: float | None = None) -> VisibilitySamples:
     """Visibility polygons from the route every ``step_m`` of arc length.
 
     Parameters
@@ -137,6 +154,10 @@ def sample_visibility(env: Environment, route: Route, step_m: float,
         Sampling step [m] (a time step of ``step_m / gv_speed_mps`` seconds).
     gv_speed_mps : float
         Ground vehicle speed ``V_gv`` [m/s].
+    width_m : float, optional
+        Corridor width ``w`` [m]. When given, visibility is computed only inside the convex
+        hull of the corridor (the route grown by ``w/2`` plus 1 m): exact for every point
+        of that hull, and faster. The polygons then stop at the hull.
 
     Returns
     -------
@@ -150,7 +171,11 @@ def sample_visibility(env: Environment, route: Route, step_m: float,
     v = check_positive("gv_speed_mps", gv_speed_mps)
     s = sample_arc_lengths(route.length_m, step_m)
     pos = np.asarray(route.position(s), dtype=float).reshape(-1, 2)
-    solver = VisibilitySolver(env)
+    region = None
+    if width_m is not None:
+        hw = 0.5 * check_positive("width_m", width_m) + 1.0
+        region = shapely.MultiPoint(route.sample(max(1.0, hw / 4.0))).convex_hull.buffer(hw)
+    solver = VisibilitySolver(env, region)
     polys = tuple(solver.polygon(x, y) for x, y in pos)
     for a in (s, pos):
         a.setflags(write=False)

@@ -160,10 +160,10 @@ def _directed_windows(lines: FloatArray, angles: FloatArray, covers: NDArray[np.
                       hx: FloatArray, hy: FloatArray, t_close: FloatArray,
                       t_open: FloatArray, f: float, v_uav: float) -> tuple[FloatArray,
                                                                             FloatArray]:
-    """Exact (O, C) per line and direction; ``(n, 2)`` each (inf/-inf where no cell)."""
+    """Exact (O, C) per line and direction; ``(n, 2)`` each (-inf/inf where no cell)."""
     n = lines.shape[0]
-    O = np.full((n, 2), -np.inf)
-    C = np.full((n, 2), np.inf)
+    o_mat = np.full((n, 2), -np.inf)
+    c_mat = np.full((n, 2), np.inf)
     d = lines[:, 1] - lines[:, 0]
     ln = np.hypot(d[:, 0], d[:, 1])
     u = np.stack([np.cos(angles), np.sin(angles)], axis=1)
@@ -175,9 +175,9 @@ def _directed_windows(lines: FloatArray, angles: FloatArray, covers: NDArray[np.
         for k, xx in enumerate((x, ln[i] - x)):
             first = np.clip(xx - 0.5 * f, 0.0, ln[i]) / v_uav
             last = np.clip(xx + 0.5 * f, 0.0, ln[i]) / v_uav
-            C[i, k] = float(np.min(t_close[cells] - first))
-            O[i, k] = float(np.max(t_open[cells] - last))
-    return O, C
+            c_mat[i, k] = float(np.min(t_close[cells] - first))
+            o_mat[i, k] = float(np.max(t_open[cells] - last))
+    return o_mat, c_mat
 
 
 def line_windows(sweeps: SweepSet, hidden: HiddenCells, uav_speed_mps: float = 5.0, *,
@@ -221,7 +221,7 @@ def line_windows(sweeps: SweepSet, hidden: HiddenCells, uav_speed_mps: float = 5
         ln = float(np.hypot(*(base[i, 1] - base[i, 0])))
         pieces = 1
         if mode == "thesis" and ln >= l_max:
-            pieces = int(math.floor((ln + f) / (l_max + f))) + 1
+            pieces = math.floor((ln + f) / (l_max + f)) + 1
             n_split += 1
         parts = split_line(base[i, 0], base[i, 1], base_ang[i], f, pieces) if pieces > 1 \
             else base[i:i + 1]
@@ -243,10 +243,10 @@ def line_windows(sweeps: SweepSet, hidden: HiddenCells, uav_speed_mps: float = 5
 
     cov = covers_of(lines, angles)
     if mode == "directed":
-        O, C = _directed_windows(lines, angles, cov, hx, hy, tc_h, to_h, f, v_uav)
+        o_mat, c_mat = _directed_windows(lines, angles, cov, hx, hy, tc_h, to_h, f, v_uav)
         for _ in range(_MAX_DEPTH):
             has = cov.any(axis=1)
-            bad = has & np.any(O >= C, axis=1)
+            bad = has & np.any(o_mat >= c_mat, axis=1)
             lens = np.hypot(*(lines[:, 1] - lines[:, 0]).T)
             bad &= lens > 0
             if not bad.any():
@@ -266,7 +266,7 @@ def line_windows(sweeps: SweepSet, hidden: HiddenCells, uav_speed_mps: float = 5
             polys = np.asarray(new_p, dtype=np.int64)
             parents = np.asarray(new_par, dtype=np.int64)
             cov = covers_of(lines, angles)
-            O, C = _directed_windows(lines, angles, cov, hx, hy, tc_h, to_h, f, v_uav)
+            o_mat, c_mat = _directed_windows(lines, angles, cov, hx, hy, tc_h, to_h, f, v_uav)
     reward = cov.sum(axis=1).astype(np.int64)
     length = np.hypot(*(lines[:, 1] - lines[:, 0]).T) if lines.shape[0] else np.empty(0)
     if lines.shape[0] and hid.size:
@@ -276,10 +276,10 @@ def line_windows(sweeps: SweepSet, hidden: HiddenCells, uav_speed_mps: float = 5
     if mode == "thesis":
         o1 = tmin - d / v_gv
         c1 = tmin - length / v_uav
-        O = np.stack([o1, o1], axis=1)
-        C = np.stack([c1, c1], axis=1)
+        o_mat = np.stack([o1, o1], axis=1)
+        c_mat = np.stack([c1, c1], axis=1)
     with np.errstate(invalid="ignore"):
-        keep = (reward > 0) & np.all(O < C, axis=1)
+        keep = (reward > 0) & np.all(o_mat < c_mat, axis=1)
     n_dropped = int((~keep).sum())
     idx = np.flatnonzero(keep)
     cov_k = cov[idx]
@@ -289,8 +289,9 @@ def line_windows(sweeps: SweepSet, hidden: HiddenCells, uav_speed_mps: float = 5
     cells = hid[cols].astype(np.int64)
     out = SweepLines(start_m=lines[idx, 0].copy(), end_m=lines[idx, 1].copy(),
                      angle_rad=angles[idx], length_m=length[idx], polygon=polys[idx],
-                     parent=parents[idx], close_min_s=tmin[idx], open_s=O[idx].copy(),
-                     close_s=C[idx].copy(), reward=reward[idx], service_s=length[idx] / v_uav,
+                     parent=parents[idx], close_min_s=tmin[idx],
+                     open_s=o_mat[idx].copy(), close_s=c_mat[idx].copy(), reward=reward[idx],
+                     service_s=length[idx] / v_uav,
                      cells_indptr=indptr, cells=cells, mode=mode, n_split=n_split,
                      n_dropped=n_dropped)
     for a in (out.start_m, out.end_m, out.angle_rad, out.length_m, out.polygon, out.parent,

@@ -41,6 +41,13 @@ def first_contact(
                           half, speed, orientation)
     arc = ~line
     if np.any(arc):
+        if orientation == "heading":  # split the fast common case (radius > f/2) from the rest
+            wide = arc & (np.abs(kappa) * half <= 1.0)
+            for sel in (wide, arc & ~wide):
+                if np.any(sel):
+                    out[sel] = _arc(px[sel], py[sel], x0[sel], y0[sel], h0[sel], kappa[sel],
+                                    length[sel], half, speed, orientation)
+            return out
         out[arc] = _arc(px[arc], py[arc], x0[arc], y0[arc], h0[arc], kappa[arc], length[arc],
                         half, speed, orientation)
     return out
@@ -109,7 +116,22 @@ def _arc(px: FloatArray, py: FloatArray, x0: FloatArray, y0: FloatArray, h0: Flo
     hh = half + eps
     omega = speed / r  # angular rate [rad/s]; the angle moves by sk*omega*τ
     T = length / speed
-    if orientation == "heading":
+    if orientation == "heading" and np.all(r >= half):
+        # common case (radius > f/2): cos δ > 0 inside the square, so the set is the two
+        # intervals ±[δ_min, δ_max], δ_max = min(asin(f/2ρ), acos((r - f/2)/ρ)),
+        # δ_min = acos(min(1, (r + f/2)/ρ)) (the outer corners)
+        rho = np.hypot(vx, vy)
+        psi = np.arctan2(vy, vx)
+        inv = 1.0 / np.maximum(rho, 1e-12)
+        c_lo = np.maximum((r - hh) * inv, -1.0)
+        d_max = np.minimum(np.arcsin(np.minimum(1.0, hh * inv)), np.arccos(np.minimum(1.0, c_lo)))
+        d_min = np.arccos(np.minimum(1.0, (r + hh) * inv))
+        ok = (c_lo <= 1.0) & (d_min <= d_max)
+        lo_phi = np.stack([psi - d_max, psi + d_min], -1)
+        hi_phi = np.stack([psi - d_min, psi + d_max], -1)
+        lo_phi[~ok] = np.nan
+        hi_phi[~ok] = np.nan
+    elif orientation == "heading":
         rho = np.hypot(vx, vy)
         psi = np.arctan2(vy, vx)
         with np.errstate(divide="ignore", invalid="ignore"):

@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from aheadcover.errors import check_choice, check_positive
+from aheadcover.geometry.path import ArcPath, advance
 from aheadcover.geometry.sweep import RASTER_MAX_TURN_RAD, square_caps, sweep_polygons
 from aheadcover.plans.plan import Plan
 from aheadcover.simulation.footprint import ORIENTATIONS, first_contact
@@ -97,6 +98,72 @@ class CoverageResult:
         }
 
 
+def footprint_candidate_polygons(path: ArcPath, footprint_m: float, orientation: str
+                                 ) -> tuple[FloatArray, NDArray[np.intp]]:
+    """Polygons containing the footprint sweep of every piece, and the piece each belongs to.
+
+    Each piece is extended at both ends by the footprint's reach along the path (a line:
+    f/2 heading-aligned; an arc: the angle the square subtends from the centre) and cut
+    into sub-pieces that turn at most 5°; the band of each sub-piece, of half-width the
+    square's largest lateral extent, contains everything the footprint touches while the
+    UAV flies the piece. Tight arcs (radius <= f) get one square around their centre.
+    """
+    f = footprint_m
+    half = 0.5 * f
+    diag = half * np.sqrt(2.0)
+    eps = 1e-9 * max(1.0, f)
+    k = path.curvature
+    line = k == 0
+    R = 1.0 / np.abs(np.where(line, 1.0, k))  # (lines: a dummy radius, never used)
+    tight = ~line & (R <= f)
+    h = path.heading0
+    if orientation == "heading":
+        hw = np.where(line, half, np.sqrt((R + half) ** 2 + half**2) - R)
+        ext = np.where(line, half, R * np.arctan(half / np.maximum(R - half, eps)))
+    else:
+        hw = np.where(line, half * (np.abs(np.cos(h)) + np.abs(np.sin(h))), diag)
+        ext = np.where(line, hw, R * np.arcsin(np.minimum(1.0, diag / np.where(line, 1.0, R))))
+    hw = hw + eps
+    ext = np.where(tight, 0.0, ext + eps)
+    smooth = np.flatnonzero(~tight)
+    x0, y0, h0 = advance(path.x0[smooth], path.y0[smooth], h[smooth], k[smooth], -ext[smooth])
+    extended = ArcPath(x0, y0, h0, k[smooth], path.length[smooth] + 2 * ext[smooth])
+    sub, parent = extended.split_with_parent(RASTER_MAX_TURN_RAD, max(4.0 * f, 10.0))
+    polys = [sweep_polygons(sub, hw[smooth][parent])]
+    owner = [smooth[parent]]
+    if tight.any():
+        t = np.flatnonzero(tight)
+        hulls = [_tight_arc_hull(path, int(i), half, orientation) for i in t]
+        kmax = max(max(len(hh) for hh in hulls), 6)
+        polys.append(np.stack([np.concatenate([hh, np.repeat(hh[-1:], kmax - len(hh), 0)])
+                               for hh in hulls]))
+        owner.append(t)
+        polys[0] = np.concatenate([polys[0], np.repeat(polys[0][:, -1:], kmax - 6, 1)], axis=1)
+    return np.concatenate(polys), np.concatenate(owner)
+
+
+def _tight_arc_hull(path: ArcPath, i: int, half: float, orientation: str) -> FloatArray:
+    """Convex hull of the footprint squares along a tight arc (sampled every <= 5°, padded)."""
+    from scipy.spatial import ConvexHull
+
+    k, ln = float(path.curvature[i]), float(path.length[i])
+    n = max(2, int(np.ceil(abs(k) * ln / RASTER_MAX_TURN_RAD)) + 1)
+    ds = np.linspace(0.0, ln, n)
+    x, y, h = advance(path.x0[i], path.y0[i], path.heading0[i], k, ds)
+    r_corner = 1.0 / abs(k) + half * np.sqrt(2.0)
+    hs = half + 2.0 * r_corner * (1.0 - np.cos(0.5 * RASTER_MAX_TURN_RAD)) + 1e-9 * max(1.0, half)
+    unit = np.array([[1, 1], [1, -1], [-1, -1], [-1, 1]], dtype=float) * hs
+    if orientation == "heading":
+        c, s_ = np.cos(h)[:, None], np.sin(h)[:, None]
+        cx = x[:, None] + unit[:, 0] * c - unit[:, 1] * s_
+        cy = y[:, None] + unit[:, 0] * s_ + unit[:, 1] * c
+    else:
+        cx = x[:, None] + unit[:, 0]
+        cy = y[:, None] + unit[:, 1]
+    pts = np.stack([cx.ravel(), cy.ravel()], -1)
+    return pts[ConvexHull(pts).vertices]
+
+
 def simulate(
     plan: Plan,
     raster: CorridorRaster,
@@ -119,19 +186,8 @@ def simulate(
                        else raster.corridor.footprint_m)
     check_choice("footprint orientation", orientation, ORIENTATIONS)
     half = 0.5 * f
-    reach = half * np.sqrt(2.0) * (1.0 + 1e-9) + 1e-9  # circumradius: any orientation
-    # Scan-convert short sub-pieces (bands) plus squares at each piece's ends; the
-    # union over a piece's sub-pieces contains its whole footprint sweep (every point
-    # within f/√2 of a curve is on a normal of an interior point or near an end).
-    # Contact times are then solved on the original piece, so duplicates agree.
     full = plan.path
-    path, parent = full.split_with_parent(RASTER_MAX_TURN_RAD, max(4.0 * f, 10.0))
-    bands = sweep_polygons(path, reach)
-    ends = full.piece_ends()
-    caps_start = square_caps(np.stack([full.x0, full.y0], -1), reach)
-    caps_end = square_caps(ends[:, :2], reach)
-    polys = np.concatenate([bands, caps_start, caps_end])
-    owner = np.concatenate([parent, np.arange(full.n_pieces), np.arange(full.n_pieces)])
+    polys, owner = footprint_candidate_polygons(full, f, orientation)
     cover = np.full(raster.n_cells, np.inf)
     grid = raster.grid
     # batches of polygons sized to bound the candidate arrays

@@ -30,6 +30,7 @@ from __future__ import annotations
 import heapq
 import math
 import time
+from bisect import bisect_left
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -48,7 +49,6 @@ FORMULATIONS = ("dssr",)
 DEFAULT_FORMULATION = "dssr"
 
 _MAX_GRID = 20000
-_MAX_CRITICAL = 62
 
 
 @dataclass
@@ -94,6 +94,16 @@ class DssrEngine:
                 nxt += 1
         self.line = line
         self.n_lines = nxt
+        # latest (tightened) close of each line: after it the line can never be flown
+        lclose = np.full(nxt, -np.inf)
+        np.maximum.at(lclose, line[cust], self.c[cust])
+        self.line_close = lclose
+        lbest = np.zeros(nxt)
+        np.maximum.at(lbest, line[cust], self.ro.w_v[cust])
+        self.line_weight = lbest
+        order = np.argsort(lclose, kind="stable")
+        self._close_sorted = lclose[order]
+        self._suffix = np.concatenate([np.cumsum(lbest[order][::-1])[::-1], [0.0]])
         self.succ = [np.flatnonzero(adm[v]) for v in range(inst.n)]
         self.weight = np.zeros(inst.n)
         self.weight[cust] = self.ro.w_v[cust]
@@ -109,7 +119,8 @@ class DssrEngine:
         self.incumbent: list[int] | None = None
         self.fixed_obj: float | None = None
         self.fixed_len: float | None = None
-        self.theta: set[int] = set()
+        init = req.options.get("dssr_init", "all")
+        self.theta: set[int] = set(range(self.n_lines)) if init == "all" else set()
 
     # ----------------------------------------------------------- bounds
     def _completion_bound(self, adm: NDArray) -> NDArray | None:
@@ -199,6 +210,22 @@ class DssrEngine:
         for v in range(inst.n):
             if int(self.line[v]) in crit:
                 bit[v] = crit[int(self.line[v])]
+        # open_after[k]: bits of the critical lines still open at any time >= closes[k-1]
+        crit_lines = sorted(crit, key=lambda ln: self.line_close[ln])
+        closes = [float(self.line_close[ln]) for ln in crit_lines]
+        open_after = [0] * (len(crit_lines) + 1)
+        for k in range(len(crit_lines) - 1, -1, -1):
+            open_after[k] = open_after[k + 1] | (1 << crit[crit_lines[k]])
+
+        def still_open(tau: float) -> int:
+            return open_after[bisect_left(closes, tau - TIME_TOL)]
+
+        bit_close = np.zeros(len(crit))
+        bit_weight = np.zeros(len(crit))
+        for ln, k in crit.items():
+            bit_close[k] = self.line_close[ln]
+            bit_weight[k] = self.line_weight[ln]
+        line_of = self.line
         maximize = mode == "reward"
         tol_obj = 0.5 if self.ro.integral else 1e-9 * max(1.0, float(self.weight.sum()))
         target = -math.inf if maximize else float(self.fixed_obj)  # type: ignore[arg-type]
@@ -240,7 +267,9 @@ class DssrEngine:
             arr = np.maximum(tau + s[v] + t[v, heads], o[heads])
             ok = arr <= c[heads] + TIME_TOL
             b = bit[heads]
-            ok &= (b < 0) | (((mask >> np.maximum(b, 0)) & 1) == 0)
+            if mask:  # python-int bitset: any number of critical lines
+                ok &= np.fromiter(((mask >> int(x)) & 1 == 0 if x >= 0 else True for x in b),
+                                  dtype=bool, count=len(b))
             fin_h = self.is_fin[heads]
             for k in np.flatnonzero(ok & fin_h):  # completed routes
                 f = int(heads[k])
@@ -261,7 +290,14 @@ class DssrEngine:
             h, a = heads[idx], arr[idx]
             new_rho = rho + weight[h]
             new_len = ln + t[v, h] + s[h]
-            ub = new_rho + self._bound(h, a)
+            # elementary bound: lines still open at a, not yet flown (each once)
+            u_el = self._suffix[np.searchsorted(self._close_sorted, a - TIME_TOL)] \
+                - self.line_weight[line_of[h]]
+            if mask:
+                bits = [k for k in range(mask.bit_length()) if (mask >> k) & 1]
+                open_bits = bit_close[bits][None, :] >= a[:, None] - TIME_TOL
+                u_el = u_el - (open_bits * bit_weight[bits][None, :]).sum(axis=1)
+            ub = new_rho + np.minimum(self._bound(h, a), u_el)
             if maximize:
                 step = 1.0 if self.ro.integral else tol_obj
                 keep = ub >= best_el_val + step - 1e-9
@@ -276,16 +312,20 @@ class DssrEngine:
                 w = int(h[k])
                 tw_, rw, lw = float(a[k]), float(new_rho[k]), float(new_len[k])
                 mw = mask | (1 << int(bit[w])) if bit[w] >= 0 else mask
+                if mw:
+                    mw &= still_open(tw_)  # closed lines cannot be flown again: forget them
                 dominated = False
                 survivors = []
                 for e in at_vertex[w]:
                     if not L_alive[e]:
                         continue
                     te, re_, le, me = L_tau[e], L_rho[e], L_len[e], L_mask[e]
-                    if te <= tw_ and re_ >= rw and le <= lw and (me & ~mw) == 0:
+                    if te <= tw_ and re_ >= rw and le <= lw and (
+                            me & ~mw == 0 or me & ~mw & still_open(tw_) == 0):
                         dominated = True
                         break
-                    if tw_ <= te and rw >= re_ and lw <= le and (mw & ~me) == 0:
+                    if tw_ <= te and rw >= re_ and lw <= le and (
+                            mw & ~me == 0 or mw & ~me & still_open(te) == 0):
                         L_alive[e] = False
                     else:
                         survivors.append(e)
@@ -353,9 +393,6 @@ class DssrEngine:
         maximize = phase == "reward"
         bound = math.inf if maximize else -math.inf
         while True:
-            if len(self.theta) > _MAX_CRITICAL:
-                return EngineResult("time-limit", self._val_or_nan(phase), bound,
-                                    self.incumbent, "critical set too large for the bitmask")
             run = self._label(phase, deadline)
             self.req.notify(event="dssr-iteration", phase=phase, critical=len(self.theta),
                             labels=run.n_labels, relaxed=run.best_value,
