@@ -162,3 +162,35 @@ def test_real_process_json_is_clean(route_file):
     p = subprocess.run([sys.executable, "-m", "aheadcover", "cover", "--route", "/nonexistent",
                         *COMMON, "--uav-speed", "30"], capture_output=True, text=True, timeout=60)
     assert p.returncode == 2 and "Traceback" not in p.stderr and p.stderr.count("\n") == 1
+
+
+def test_mission_out_and_export_read_back_with_pymavlink(route_file, tmp_path, capsys):
+    from pymavlink import mavutil, mavwp
+
+    plan_csv = tmp_path / "plan.csv"
+    mission = tmp_path / "m.plan"
+    code, out, err = run(capsys, "cover", "--route", str(route_file), *COMMON, "--uav-speed", "30",
+                         "--cell", "8", "--json", "--plan-out", str(plan_csv), "--mission-out",
+                         str(mission), "--origin", "47.397,8.545", "--altitude", "120")
+    assert code == 0, err
+    d = json.loads(out)
+    assert d["mission"]["items"] > 10 and json.loads(mission.read_text())["fileType"] == "Plan"
+    # waypoint legs follow the plan within 0.1 %
+    assert d["mission"]["waypoint_distance_m"] == pytest.approx(d["uav_distance_m"], rel=1e-3)
+    wpl = tmp_path / "m.waypoints"
+    code, out, err = run(capsys, "export", "--plan", str(plan_csv), "--origin", "47.397,8.545",
+                         "--altitude", "120", "--out", str(wpl), "--json")
+    assert code == 0, err
+    loader = mavwp.MAVWPLoader()
+    n = loader.load(str(wpl))
+    cmds = [loader.wp(i).command for i in range(n)]
+    assert cmds.count(mavutil.mavlink.MAV_CMD_NAV_WAYPOINT) >= 10
+    assert mavutil.mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH in cmds
+    lat = [loader.wp(i).x for i in range(1, n) if loader.wp(i).command == 16]
+    assert all(47.38 < v < 47.42 for v in lat)
+
+
+def test_mission_needs_origin(route_file, tmp_path, capsys):
+    code, out, err = run(capsys, "cover", "--route", str(route_file), *COMMON, "--uav-speed", "30",
+                         "--cell", "8", "--mission-out", str(tmp_path / "m.plan"))
+    assert code == 2 and "--origin" in err and err.count("\n") == 1

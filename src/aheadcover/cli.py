@@ -154,6 +154,35 @@ def _add_corridor_args(p: argparse.ArgumentParser, uav_speed: bool) -> None:
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
 
 
+def _add_mission_args(p: argparse.ArgumentParser, required: bool) -> None:
+    if not required:
+        p.add_argument("--mission-out", metavar="FILE",
+                       help="also write the plan as a mission (.plan, .waypoints, .geojson, .kml); "
+                            "needs --origin and --altitude")
+    p.add_argument("--origin", metavar="LAT,LON[,ALT]", required=required,
+                   help="WGS84 position of the local origin (x east, y north) [deg, deg, m AMSL]")
+    p.add_argument("--altitude", type=_positive("altitude"), default=None, metavar="A",
+                   required=required, help="flight altitude above home [m]")
+    p.add_argument("--vehicle", choices=("multirotor", "fixed-wing"), default="multirotor",
+                   help="waits as hold time (multirotor) or loiter time (fixed wing)")
+    p.add_argument("--max-chord-error", type=_positive("max-chord-error"), default=None,
+                   metavar="M", help="largest distance of the flown arcs from the waypoint legs [m]")
+
+
+def _export(plan: Any, args: argparse.Namespace, path: str, fmt: str | None = None) -> dict[str, Any]:
+    from aheadcover.io.geodetic import LocalFrame
+    from aheadcover.io.missions import export_mission
+
+    if args.origin is None or args.altitude is None:
+        raise ParameterError("writing a mission needs --origin LAT,LON and --altitude")
+    frame = LocalFrame.parse(args.origin)
+    opts: dict[str, Any] = {"vehicle": args.vehicle}
+    if args.max_chord_error is not None:
+        opts["max_chord_error_m"] = args.max_chord_error
+    mission = export_mission(plan, frame, path, fmt, altitude_m=args.altitude, **opts)
+    return {"mission_out": str(path), **mission.summary()}
+
+
 def _load_corridor(args: argparse.Namespace) -> Any:
     from aheadcover.geometry.corridor import Corridor
     from aheadcover.io.routes import read_route
@@ -224,12 +253,23 @@ def cmd_cover(args: argparse.Namespace) -> int:
 
         plot_coverage(result, path=args.plot)
         data["plot"] = str(args.plot)
+    if args.mission_out:
+        data["mission"] = _export(plan, args, args.mission_out)
     text = (f"{data['planner']} at {data['uav_speed_mps']:g} m/s: "
             f"{100 * data['coverage_fraction']:.3f} % of {data['cells_total']:,} cells seen in time "
             f"({data['cells_expired']:,} expired, {data['cells_unseen']:,} never seen); "
             f"UAV flew {data['uav_distance_m']:.0f} m (waited {data['uav_wait_s']:.1f} s), "
             f"vehicle {data['gv_distance_m']:.0f} m")
     _emit(args, _clean(data), text)
+    return 0
+
+
+def cmd_export(args: argparse.Namespace) -> int:
+    from aheadcover.io.plans import read_plan_csv
+
+    rows = read_plan_csv(args.plan)
+    data = _export(rows, args, args.out, args.format)
+    _emit(args, _clean(data), f"wrote {args.out}: {data.get('items', '?')} mission items")
     return 0
 
 
@@ -347,7 +387,20 @@ def build_parser() -> argparse.ArgumentParser:
     _add_corridor_args(c, uav_speed=True)
     c.add_argument("--plot", metavar="PNG", help="write a coverage figure (PNG or SVG)")
     c.add_argument("--plan-out", metavar="CSV", help="write the flown plan: t_s,x_m,y_m,heading_rad")
+    _add_mission_args(c, required=False)
     c.set_defaults(func=cmd_cover)
+
+    e = sub.add_parser("export", help="write a plan CSV as a mission an autopilot accepts",
+                       description="Turn a plan CSV (local metres about --origin, as written by "
+                                   "cover --plan-out) into a QGroundControl .plan, a MAVLink "
+                                   "QGC WPL 110 file, GeoJSON, KML or CSV in WGS84.")
+    e.add_argument("--plan", required=True, metavar="CSV", help="plan CSV: t_s,x_m,y_m,heading_rad")
+    e.add_argument("--out", required=True, metavar="FILE", help="output file")
+    e.add_argument("--format", choices=("qgc-plan", "wpl", "geojson", "kml", "csv"), default=None,
+                   help="default: from the extension (.plan, .waypoints, .geojson, .kml, .csv)")
+    _add_mission_args(e, required=True)
+    e.add_argument("--json", action="store_true")
+    e.set_defaults(func=cmd_export)
 
     m = sub.add_parser("min-speed", help="smallest UAV speed for full coverage, with the bounds",
                        description="Bisect the UAV speed until the planner covers the required "

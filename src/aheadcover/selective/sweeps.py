@@ -61,6 +61,8 @@ IntArray = NDArray[np.int64]
 HULLS = ("convex", "concave")
 #: Largest number of lines whose closed tour is solved exactly.
 EXACT_TSP_MAX_LINES = 9
+#: Largest number of lines improved by 2-opt (beyond: construction + re-orientation only).
+TWO_OPT_MAX_LINES = 16
 #: Geometric tolerance [m].
 GEOM_EPS_M = 1e-7
 
@@ -398,8 +400,9 @@ def tour_length(lines: FloatArray, exact_max_lines: int = EXACT_TSP_MAX_LINES
     Tour length = line lengths + straight connections from the end of each line to the start
     of the next, and back to the first. Exact (Held–Karp over subsets × directions) for up
     to ``exact_max_lines`` lines; otherwise the better of the boustrophedon order (lines
-    sorted across their common normal) and nearest neighbour, each improved by 2-opt on the
-    order with exact re-orientation of every line (DP) after each move, until no move
+    sorted across their common normal) and nearest neighbour, each with the best directions
+    of its lines (exact DP for a fixed order) and, up to :data:`TWO_OPT_MAX_LINES` lines,
+    improved by 2-opt on the order with exact re-orientation after each move until no move
     shortens the tour.
 
     Returns
@@ -445,7 +448,7 @@ def tour_length(lines: FloatArray, exact_max_lines: int = EXACT_TSP_MAX_LINES
     for order in starts:
         order = [int(o) for o in order]
         flip, cost = _orient(order, L)
-        improved = True
+        improved = m <= TWO_OPT_MAX_LINES
         while improved:
             improved = False
             for i in range(1, m - 1):
