@@ -191,6 +191,6 @@ def test_mission_out_and_export_read_back_with_pymavlink(route_file, tmp_path, c
 
 
 def test_mission_needs_origin(route_file, tmp_path, capsys):
-    code, out, err = run(capsys, "cover", "--route", str(route_file), *COMMON, "--uav-speed", "30",
-                         "--cell", "8", "--mission-out", str(tmp_path / "m.plan"))
+    code, _, err = run(capsys, "cover", "--route", str(route_file), *COMMON, "--uav-speed", "30",
+                       "--cell", "8", "--mission-out", str(tmp_path / "m.plan"))
     assert code == 2 and "--origin" in err and err.count("\n") == 1

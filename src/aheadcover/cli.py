@@ -327,6 +327,27 @@ def cmd_bounds(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    from aheadcover.experiments.registry import get
+
+    entry = get(args.name)
+    out = Path(args.out) if args.out else Path("out") / args.name
+    prog = Progress(args.name, not args.quiet)
+    data = {"experiment": entry.name, "out": str(out),
+            **entry.run(out, args.cell or entry.default_cell_m, prog)}
+    prog.done()
+    rows = data.get("rows", [])
+    lines = [f"{entry.name}: {entry.description} -> {out}/"]
+    for r in rows[:40]:
+        lines.append("  " + ", ".join(f"{k}={_fmt(v)}" for k, v in r.items()))
+    _emit(args, _clean(data), "\n".join(lines))
+    return 0
+
+
+def _fmt(v: Any) -> str:
+    return f"{v:.4g}" if isinstance(v, float) else str(v)
+
+
 def cmd_demo(args: argparse.Namespace) -> int:
     from aheadcover.demo import run_demo
 
@@ -431,6 +452,19 @@ def build_parser() -> argparse.ArgumentParser:
                    help="vehicle minimum turning radius [m] (predictive)")
     b.add_argument("--json", action="store_true")
     b.set_defaults(func=cmd_bounds)
+
+    from aheadcover.experiments.registry import REGISTRY
+
+    rp = sub.add_parser("reproduce", help="a thesis table or figure (" + ", ".join(REGISTRY) + ")",
+                        description="Reproduce a table or figure of the thesis; writes CSV and PNG "
+                                    "to --out (default out/NAME).")
+    rp.add_argument("name", choices=tuple(REGISTRY))
+    rp.add_argument("--out", default=None, metavar="DIR", help="output folder (default out/NAME)")
+    rp.add_argument("--cell", type=_positive("cell"), default=None,
+                    help="simulation cell size [m] (default 2; the thesis-quality run: 1)")
+    rp.add_argument("--json", action="store_true")
+    rp.add_argument("--quiet", action="store_true")
+    rp.set_defaults(func=cmd_reproduce)
 
     d = sub.add_parser("demo", help="end-to-end demo on embedded defaults (the main job)",
                        description="Make the thesis's r200 route, plan it with Conformal and the "

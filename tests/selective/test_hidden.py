@@ -134,3 +134,16 @@ def test_clipping_visibility_to_the_corridor_hull_changes_nothing(world60) -> No
     b = compute_hidden(world60, route, visibility=clipped, step_m=20.0, raster=a.raster)
     assert a.n_hidden > 100
     np.testing.assert_array_equal(a.hidden, b.hidden)
+
+
+def test_corridor_region_holds_every_corridor_cell(result60) -> None:  # type: ignore[no-untyped-def]
+    """The clipping region must contain A(T), also on the outer side of tight fillets."""
+    from aheadcover.selective.visibility import corridor_region
+
+    tight = Route.from_polyline([(0.0, 0.0), (300.0, 0.0), (300.0, 300.0), (0.0, 320.0)],
+                                method="fillet", fillet_radius_m=5.0)
+    env = Environment((-400, -400, 800, 800), (), (0, 0), (0, 320), route=tight)
+    for h in (result60.hidden, compute_hidden(env, tight, cell_m=5.0, step_m=50.0)):
+        region = corridor_region(h.raster.corridor.route, 200.0)
+        inside = shapely.intersects_xy(region, h.raster.x, h.raster.y)
+        assert inside.all(), int((~inside).sum())

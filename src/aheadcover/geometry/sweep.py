@@ -68,14 +68,6 @@ def sweep_polygons(path: ArcPath, half_width: float | FloatArray) -> FloatArray:
     return out
 
 
-def square_caps(points: FloatArray, half_size: float) -> FloatArray:
-    """Axis-aligned squares ``(n, 6, 2)`` of half-size ``half_size`` around ``points``."""
-    p = np.asarray(points, dtype=float).reshape(-1, 2)
-    h = float(half_size)
-    offs = np.array([[-h, -h], [h, -h], [h, -h], [h, h], [-h, h], [-h, h]])
-    return p[:, None, :] + offs[None, :, :]
-
-
 def solve_deadline_sweep(
     px: FloatArray, py: FloatArray, path: ArcPath, piece: NDArray[np.int64],
     half_width: float, tol: float = 1e-9,

@@ -22,7 +22,8 @@ from aheadcover.errors import check_positive
 from aheadcover.geometry.route import Route
 from aheadcover.selective.environment import Environment, WorldError
 
-__all__ = ["VisibilitySamples", "VisibilitySolver", "sample_arc_lengths", "sample_visibility"]
+__all__ = ["VisibilitySamples", "VisibilitySolver", "corridor_region", "sample_arc_lengths",
+           "sample_visibility"]
 
 FloatArray = NDArray[np.float64]
 
@@ -140,6 +141,19 @@ class VisibilitySamples:
         return int(self.s_m.size)
 
 
+def corridor_region(route: Route, width_m: float, margin_m: float = 1.0) -> Polygon:
+    """A convex polygon holding every point within ``width_m / 2`` of the route.
+
+    The convex hull of the route sampled every 1 m, grown by ``w/2 + margin_m``. The hull's
+    chords cut a curve's outer side by at most the sagitta ``1 / (8 R)`` m (2.5 mm at
+    R = 50 m); the buffer's chords lose ``(w/2)(1 − cos(π/64))`` (0.12 m at w = 200 m); the
+    margin covers both.
+    """
+    hw = 0.5 * check_positive("width_m", width_m) + float(margin_m)
+    hull = shapely.MultiPoint(route.sample(1.0)).convex_hull
+    return hull.buffer(hw, quad_segs=16)
+
+
 def sample_visibility(env: Environment, route: Route, step_m: float, gv_speed_mps: float,
                       width_m: float | None = None) -> VisibilitySamples:
     """Visibility polygons from the route every ``step_m`` of arc length.
@@ -157,7 +171,7 @@ def sample_visibility(env: Environment, route: Route, step_m: float, gv_speed_mp
     width_m : float, optional
         Corridor width ``w`` [m]. When given, visibility is computed only inside the convex
         hull of the corridor (the route grown by ``w/2`` plus 1 m): exact for every point
-        of that hull, and faster. The polygons then stop at the hull.
+        of that hull (:func:`corridor_region`), and faster. The polygons then stop there.
 
     Returns
     -------
@@ -171,10 +185,7 @@ def sample_visibility(env: Environment, route: Route, step_m: float, gv_speed_mp
     v = check_positive("gv_speed_mps", gv_speed_mps)
     s = sample_arc_lengths(route.length_m, step_m)
     pos = np.asarray(route.position(s), dtype=float).reshape(-1, 2)
-    region = None
-    if width_m is not None:
-        hw = 0.5 * check_positive("width_m", width_m) + 1.0
-        region = shapely.MultiPoint(route.sample(max(1.0, hw / 4.0))).convex_hull.buffer(hw)
+    region = None if width_m is None else corridor_region(route, width_m)
     solver = VisibilitySolver(env, region)
     polys = tuple(solver.polygon(x, y) for x, y in pos)
     for a in (s, pos):

@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 
 from aheadcover.errors import check_choice, check_positive
 from aheadcover.geometry.path import ArcPath, advance
-from aheadcover.geometry.sweep import RASTER_MAX_TURN_RAD, square_caps, sweep_polygons
+from aheadcover.geometry.sweep import RASTER_MAX_TURN_RAD, sweep_polygons
 from aheadcover.plans.plan import Plan
 from aheadcover.simulation.footprint import ORIENTATIONS, first_contact
 from aheadcover.simulation.raster import CorridorRaster

@@ -115,6 +115,7 @@ class DssrEngine:
         self.positive = self.min_st > 1e-9
         self.t0, self.step = inst.start_time, 1.0
         self.G = self._completion_bound(adm) if self.positive else None
+        self._knap_grid, self._knap = self._knapsack_bound(adm, cust)
         self.len_lb = self._length_to_finish(adm)
         self.incumbent: list[int] | None = None
         self.fixed_obj: float | None = None
@@ -173,6 +174,39 @@ class DssrEngine:
             np.maximum.at(col2, tail, other)
             g1[:, k], g2[:, k], l1[:, k] = col1, col2, lbest
         return g1
+
+    def _knapsack_bound(self, adm: NDArray, cust: NDArray) -> tuple[NDArray, NDArray]:
+        """Fractional-knapsack bound on the objective still collectable after time tau.
+
+        Every line flown after ``tau`` costs at least its cheapest service plus cheapest
+        entering arc, and all of it fits between ``tau`` and the latest finish close; the
+        LP of that knapsack over the lines still open is computed on a time grid (rounded
+        down: more capacity and more lines, so the bound stays valid).
+        """
+        inst = self.inst
+        n_l = self.n_lines
+        if n_l == 0:
+            return np.array([inst.start_time]), np.zeros(1)
+        enter = np.where(adm, inst.travel, np.inf).min(axis=0)
+        cost = np.full(n_l, np.inf)
+        np.minimum.at(cost, self.line[cust], inst.service[cust] + enter[cust])
+        weight = self.line_weight
+        end = max(inst.finish_close(f) for f in inst.finish)
+        grid = np.linspace(inst.start_time, end, 2001)
+        order = np.argsort(-(weight / np.maximum(cost, 1e-12)), kind="stable")
+        w_o, c_o, close_o = weight[order], cost[order], self.line_close[order]
+        out = np.empty(len(grid))
+        for k, tk in enumerate(grid):
+            keep = close_o >= tk - TIME_TOL
+            cw, cc = w_o[keep], c_o[keep]
+            cap = end - tk
+            csum = np.cumsum(cc)
+            full = np.searchsorted(csum, cap + 1e-12, side="right")
+            val = float(cw[:full].sum())
+            if full < len(cc) and cc[full] > 0:
+                val += cw[full] * (cap - (csum[full - 1] if full else 0.0)) / cc[full]
+            out[k] = val
+        return grid, out
 
     def _bound(self, v: NDArray, tau: NDArray) -> NDArray:
         if self.G is None:
@@ -297,7 +331,9 @@ class DssrEngine:
                 bits = [k for k in range(mask.bit_length()) if (mask >> k) & 1]
                 open_bits = bit_close[bits][None, :] >= a[:, None] - TIME_TOL
                 u_el = u_el - (open_bits * bit_weight[bits][None, :]).sum(axis=1)
-            ub = new_rho + np.minimum(self._bound(h, a), u_el)
+            u_kn = self._knap[np.clip(np.searchsorted(self._knap_grid, a, side="right") - 1, 0,
+                                      len(self._knap) - 1)]
+            ub = new_rho + np.minimum(np.minimum(self._bound(h, a), u_el), u_kn)
             if maximize:
                 step = 1.0 if self.ro.integral else tol_obj
                 keep = ub >= best_el_val + step - 1e-9

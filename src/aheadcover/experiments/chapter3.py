@@ -1,0 +1,143 @@
+"""Chapter 3 reproductions: Table 3.2, Fig. 3.6, Fig. 3.7/3.8.
+
+Each function computes rows (plain dicts, SI units) and, given an output folder, writes
+its figure and CSV there. Settings of ch. 3.5: v_gv = 5 m/s, w = 400 m, f = 100 m; the
+route shapes are defined in :mod:`aheadcover.routes.generators`.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from aheadcover.geometry.corridor import Corridor
+from aheadcover.io.atomic import write_text_atomic
+from aheadcover.plans.conformal import ConformalPlanner
+from aheadcover.routes.generators import THESIS_ROUTES, thesis_route
+from aheadcover.simulation.raster import rasterize
+from aheadcover.simulation.simulate import simulate
+from aheadcover.simulation.speed import min_uav_speed
+
+WIDTH_M, FOOTPRINT_M, GV_SPEED_MPS = 400.0, 100.0, 5.0
+#: Table 3.2 of the thesis: minimum speed [m/s] and % coverage at it.
+TABLE_3_2 = {"straight": (21, 99.96), "r200": (29, 99.89), "r400": (25, 99.91),
+             "r600": (25, 99.95), "r800": (23, 99.96), "r1000": (23, 99.94),
+             "random": (25, 99.63), "spiral": (29, 99.92)}
+
+Progress = Callable[[float], None] | None
+
+
+def _corridor(name: str) -> Corridor:
+    return Corridor(thesis_route(name, width_m=WIDTH_M), WIDTH_M, GV_SPEED_MPS, FOOTPRINT_M)
+
+
+def _write_csv(path: Path, rows: Sequence[dict[str, Any]]) -> None:
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=list(rows[0]), lineterminator="\n")
+    w.writeheader()
+    w.writerows(rows)
+    write_text_atomic(path, buf.getvalue())
+
+
+def table_3_2(out: Path | None = None, cell_m: float = 1.0, required_fraction: float = 0.995,
+              tolerance_mps: float = 0.05, routes: Sequence[str] = THESIS_ROUTES,
+              progress: Progress = None) -> list[dict[str, Any]]:
+    """Minimum Conformal speed for (near-)complete coverage per route type (Table 3.2)."""
+    rows = []
+    for k, name in enumerate(routes):
+        c = _corridor(name)
+        res = min_uav_speed(ConformalPlanner(), c, rasterize(c, cell_m),
+                            required_fraction=required_fraction, tolerance_mps=tolerance_mps)
+        thesis_v, thesis_cov = TABLE_3_2.get(name, (None, None))
+        rows.append({"route": name, "min_uav_speed_mps": res.min_uav_speed_mps,
+                     "coverage_fraction": res.coverage_fraction,
+                     "thesis_min_uav_speed_mps": thesis_v,
+                     "thesis_coverage_fraction": None if thesis_cov is None else thesis_cov / 100,
+                     "lower_bound_mps": res.lower_bound_mps, "upper_bound_mps": res.upper_bound_mps,
+                     "required_fraction": required_fraction, "cell_m": cell_m})
+        if progress:
+            progress((k + 1) / len(routes))
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+        _write_csv(out / "table-3.2.csv", rows)
+    return rows
+
+
+def fig_3_6(out: Path | None = None, cell_m: float = 2.0,
+            speeds_mps: Sequence[float] = tuple(range(15, 41)),
+            routes: Sequence[str] = THESIS_ROUTES, progress: Progress = None
+            ) -> list[dict[str, Any]]:
+    """Coverage fraction against UAV speed for every route type (Fig. 3.6)."""
+    rows = []
+    total = len(routes) * len(speeds_mps)
+    done = 0
+    for name in routes:
+        c = _corridor(name)
+        ras = rasterize(c, cell_m)
+        for v in speeds_mps:
+            s = simulate(ConformalPlanner().plan(c, float(v)), ras).summary()
+            rows.append({"route": name, "uav_speed_mps": float(v),
+                         "coverage_fraction": s["coverage_fraction"],
+                         "cells_expired": s["cells_expired"], "cells_unseen": s["cells_unseen"],
+                         "uav_distance_m": s["uav_distance_m"], "cell_m": cell_m})
+            done += 1
+            if progress:
+                progress(done / total)
+    if out is not None:
+        from aheadcover.plotting.chapter3 import plot_fig_3_6
+
+        out.mkdir(parents=True, exist_ok=True)
+        _write_csv(out / "fig-3.6.csv", rows)
+        plot_fig_3_6(rows, path=out / "fig-3.6.png")
+    return rows
+
+
+def coverage_maps(out: Path | None, routes: Sequence[str], speeds_mps: Sequence[float],
+                  cell_m: float = 2.0, name: str = "fig-3.7", progress: Progress = None,
+                  ncols: int | None = None) -> list[dict[str, Any]]:
+    """Covered (dark) and expired (light) cells on routes at speeds (Fig. 3.7 / 3.8)."""
+    results = []
+    rows = []
+    for i, rname in enumerate(routes):
+        c = _corridor(rname)
+        ras = rasterize(c, cell_m)
+        for v in speeds_mps:
+            res = simulate(ConformalPlanner().plan(c, float(v)), ras)
+            results.append(res)
+            rows.append({"route": rname, "uav_speed_mps": float(v),
+                         "coverage_fraction": res.coverage_fraction})
+        if progress:
+            progress((i + 1) / len(routes))
+    if out is not None:
+        from aheadcover.plotting.chapter3 import plot_coverage_grid
+
+        out.mkdir(parents=True, exist_ok=True)
+        _write_csv(out / f"{name}.csv", rows)
+        plot_coverage_grid(results, ncols=ncols or len(speeds_mps),
+                           labels=[r["route"] for r in rows], path=out / f"{name}.png")
+    return rows
+
+
+def fig_3_7(out: Path | None = None, cell_m: float = 2.0, progress: Progress = None
+            ) -> list[dict[str, Any]]:
+    """Fig. 3.7: increasing UAV speed over several route types."""
+    return coverage_maps(out, ("straight", "r200", "random", "spiral"), (20.0, 25.0, 30.0),
+                         cell_m, "fig-3.7", progress)
+
+
+def fig_3_8(out: Path | None = None, cell_m: float = 2.0, progress: Progress = None
+            ) -> list[dict[str, Any]]:
+    """Fig. 3.8: coverage at 25 m/s as the route's minimum radius grows."""
+    return coverage_maps(out, ("r200", "r400", "r600", "r800", "r1000"), (25.0,), cell_m,
+                         "fig-3.8", progress, ncols=5)
+
+
+def monotone_trend(rows: Sequence[dict[str, Any]]) -> bool:
+    """True if tighter curves need at least as much speed: r200 >= r1000 >= straight."""
+    v = {r["route"]: r["min_uav_speed_mps"] for r in rows}
+    return bool(np.all(np.diff([v["straight"], v["r1000"], v["r200"]]) >= 0))

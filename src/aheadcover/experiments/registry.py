@@ -1,0 +1,88 @@
+"""The thesis's tables and figures by name, for ``aheadcover reproduce NAME``.
+
+An entry computes its rows and, given a folder, writes its figure/CSV there. Defaults are
+sized to finish in about a minute; ``--cell 1`` and the full settings run on demand.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from aheadcover.errors import check_choice
+
+
+@dataclass(frozen=True)
+class Entry:
+    name: str
+    description: str
+    run: Callable[..., Any]
+    default_cell_m: float | None
+
+
+def _table_3_2(out: Path | None, cell_m: float | None, progress: Any) -> dict[str, Any]:
+    from aheadcover.experiments.chapter3 import monotone_trend, table_3_2
+
+    rows = table_3_2(out, cell_m=cell_m or 2.0, progress=progress)
+    return {"rows": rows, "tighter_curves_need_more_speed": monotone_trend(rows)}
+
+
+def _fig(fn_name: str) -> Callable[..., dict[str, Any]]:
+    def run(out: Path | None, cell_m: float | None, progress: Any) -> dict[str, Any]:
+        from aheadcover.experiments import chapter3
+
+        fn = getattr(chapter3, fn_name)
+        return {"rows": fn(out, cell_m=cell_m or 2.0, progress=progress)}
+
+    return run
+
+
+def _fig_4(which: str) -> Callable[..., dict[str, Any]]:
+    def run(out: Path | None, cell_m: float | None, progress: Any) -> dict[str, Any]:
+        from aheadcover.plotting import predictive
+
+        if out is None:
+            raise ValueError("unreachable")  # the CLI always gives a folder for figures
+        out.mkdir(parents=True, exist_ok=True)
+        path = out / f"{which}.png"
+        if which == "fig-4.1":
+            predictive.plot_shifted_deadlines(path=path)
+        else:
+            predictive.plot_sampled_deadlines(path=path)
+        return {"rows": [], "figure": str(path)}
+
+    return run
+
+
+def _ch4_example(out: Path | None, cell_m: float | None, progress: Any) -> dict[str, Any]:
+    from aheadcover.theory.predictive import worked_example_ratio, worked_example_rho
+
+    rows = []
+    for f in (50.0, 100.0, 150.0):
+        for rho in (10.0, 20.0, 50.0, None):
+            rows.append({"footprint_m": f, "rho_m": rho,
+                         "ratio_corrected": worked_example_ratio(f, rho),
+                         "ratio_printed": worked_example_ratio(f, rho, reading="printed")})
+    return {"rows": rows, "rho_reproducing_60_at_f100_m": worked_example_rho(100.0),
+            "note": "d_map = 500 m, w = 200 m; the thesis states ≈ 60·v_gv without f or rho"}
+
+
+REGISTRY: dict[str, Entry] = {e.name: e for e in (
+    Entry("table-3.2", "minimum UAV speed per route type (Conformal)", _table_3_2, 2.0),
+    Entry("fig-3.6", "coverage against UAV speed, 15–40 m/s, per route type", _fig("fig_3_6"), 2.0),
+    Entry("fig-3.7", "coverage maps at increasing speed", _fig("fig_3_7"), 2.0),
+    Entry("fig-3.8", "coverage maps at 25 m/s as the radius grows", _fig("fig_3_8"), 2.0),
+    Entry("fig-4.1", "possible deadlines shifted by t_mov = 0.01, 0.1, 1, 10 s", _fig_4("fig-4.1"),
+          None),
+    Entry("fig-4.2", "deadlines of 5000 random vehicle paths with the bound arcs",
+          _fig_4("fig-4.2"), None),
+    Entry("ch4-example", "the worked example of ch. 4.3 (≈ 60·v_gv) under both readings",
+          _ch4_example, None),
+)}
+
+
+def get(name: str) -> Entry:
+    check_choice("experiment", name, tuple(REGISTRY))
+    return REGISTRY[name]
