@@ -37,7 +37,7 @@ def median_time(fn, repeat: int) -> float:
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeat", type=int, default=7)
-    ap.add_argument("--routes", default="straight,r200")
+    ap.add_argument("--routes", default="straight,r200,random,spiral")
     ap.add_argument("--speed", type=float, default=30.0)
     args = ap.parse_args()
     rows = []
@@ -50,16 +50,20 @@ def main() -> None:
         plan = planner.plan(c, args.speed)
         cover = simulate(plan, ras).cover_time_s
         out = np.empty_like(cover)
-        sims, passes = [], []
-        for _ in range(args.repeat):  # interleave, so both see the same machine load
-            sims.append(median_time(lambda p=plan, r=ras: simulate(p, r), 1))
+        simulate(plan, ras, engine="numba")  # compile (cached on disk after the first run)
+        sims, sims_np, passes = [], [], []
+        for _ in range(args.repeat):  # interleave, so all see the same machine load
+            sims.append(median_time(lambda p=plan, r=ras: simulate(p, r, engine="numba"), 3))
+            sims_np.append(median_time(lambda p=plan, r=ras: simulate(p, r, engine="numpy"), 1))
             passes.append(median_time(
                 lambda r=ras, cv=cover, o=out: np.minimum(r.expiry_s, cv, out=o), 21))
-        t_sim, t_pass = statistics.median(sims), statistics.median(passes)
+        t_sim, t_np = statistics.median(sims), statistics.median(sims_np)
+        t_pass = statistics.median(passes)
         rows.append({"route": name, "cells": ras.n_cells, "plan_pieces": plan.path.n_pieces,
-                     "raster_s": t_raster, "plan_s": t_plan, "simulate_s": t_sim,
-                     "cells_per_s": ras.n_cells / t_sim, "numpy_pass_s": t_pass,
-                     "simulate_over_pass": t_sim / t_pass})
+                     "raster_s": t_raster, "plan_s": t_plan, "simulate_numba_s": t_sim,
+                     "simulate_numpy_s": t_np, "cells_per_s": ras.n_cells / t_sim,
+                     "numpy_pass_s": t_pass, "numba_over_pass": t_sim / t_pass,
+                     "numpy_engine_over_pass": t_np / t_pass})
     print(json.dumps({"machine": platform.processor() or platform.machine(),
                       "python": platform.python_version(), "numpy": np.__version__,
                       "repeat": args.repeat, "rows": rows}, indent=1))

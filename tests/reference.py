@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from aheadcover.geometry.path import advance
+from aheadcover.geometry.path import ArcPath, advance
+from aheadcover.plans.plan import Plan
 
 
 def reference_cover_times(plan, x, y, footprint_m, orientation="heading", dt_s=None):
@@ -58,3 +59,21 @@ def reference_sweep(route, width_m, x, y, ds_m=0.01):
             np.abs(lat) <= 0.5 * width_m) & np.isinf(out)
         out[hit] = s[k]
     return out
+
+
+def random_plan(rng: np.random.Generator, speed: float) -> Plan:
+    """Lines and arcs (some tighter than f/2, like Dubins turns) with corners and waits."""
+    segs, labels, earliest = [], [], []
+    x, y, h = 0.0, 0.0, rng.uniform(-np.pi, np.pi)
+    t = 0.0
+    for _ in range(6):
+        k = rng.choice([0.0, rng.uniform(-0.05, 0.05), rng.choice([-1, 1]) / rng.uniform(5, 40)])
+        ln = rng.uniform(5.0, 120.0)
+        seg = ArcPath.from_lengths_curvatures([ln], [k], (x, y, h))
+        segs.append(seg)
+        labels.append("transit")
+        t += ln / speed + rng.choice([0.0, rng.uniform(0, 5)])
+        earliest.append(t - ln / speed)
+        x, y, h = seg.end_pose()
+        h += rng.choice([0.0, rng.uniform(-2, 2)])  # corner
+    return Plan.from_segments(segs, labels, speed, earliest)

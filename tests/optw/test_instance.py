@@ -107,7 +107,7 @@ def test_tightened_windows_keep_every_feasible_route(inst):
     for route, _, _, _ in routes:
         ev = evaluate_route(inst, route)
         assert ev.feasible
-        for v, u in zip(route[1:-1], ev.start[1:-1]):
+        for v, u in zip(route[1:-1], ev.start[1:-1], strict=False):
             assert tw.alive[v]
             assert tw.open[v] - 1e-9 <= u <= tw.close[v] + 1e-9
     # and the tightening is not vacuous on these instances

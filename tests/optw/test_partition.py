@@ -24,7 +24,7 @@ from aheadcover.optw.partition import (
     solve_limited_loss,
 )
 
-SETTINGS = settings(derandomize=True, deadline=None, max_examples=30,
+SETTINGS = settings(derandomize=True, deadline=None, max_examples=60,
                     suppress_health_check=[HealthCheck.too_slow])
 
 
@@ -57,8 +57,8 @@ def test_lemma_541_single_edge(inst):
             assert cut_is_exact(inst, cut.time)
             lower = _sides(inst, cut.time)
             side = [v in lower for v in bf.route]
-            crossings = sum(a and not b for a, b in zip(side[:-1], side[1:]))
-            back = sum(b and not a for a, b in zip(side[:-1], side[1:]))
+            crossings = sum(a and not b for a, b in itertools.pairwise(side))
+            back = sum(b and not a for a, b in itertools.pairwise(side))
             assert (crossings, back) == (1, 0)
 
 
@@ -101,7 +101,7 @@ def test_limited_loss_partitions_more_than_exact():
     inst = random_instance(30, 3)
     exact = [c for c in candidate_cuts(inst)[:-1] if c.loss == 0]
     lossy = [c for c in candidate_cuts(inst)[:-1] if math.isfinite(c.loss)]
-    chosen, largest = min_max_cuts([c.count for c in candidate_cuts(inst)],
+    _chosen, largest = min_max_cuts([c.count for c in candidate_cuts(inst)],
                                    [c.loss for c in candidate_cuts(inst)],
                                    0.3 * inst.reward_total)
     assert len(lossy) > len(exact)
@@ -110,7 +110,7 @@ def test_limited_loss_partitions_more_than_exact():
 
 def test_close_order_marks_a_superset():
     inst = random_instance(20, 5)
-    for a, b in zip(candidate_cuts(inst, "violators"), candidate_cuts(inst, "close-order")):
+    for a, b in zip(candidate_cuts(inst, "violators"), candidate_cuts(inst, "close-order"), strict=False):
         assert a.loss <= b.loss
         if math.isfinite(b.loss):
             assert set(a.marked) <= set(b.marked)
@@ -125,13 +125,13 @@ def _brute_min_max(counts, losses, budget):
             if sum(losses[j - 1] for j in sub) > budget + 1e-12:
                 continue
             edges = [0, *sub, n]
-            best = min(best, max(sum(counts[a:b]) for a, b in zip(edges[:-1], edges[1:])))
+            best = min(best, max(sum(counts[a:b]) for a, b in itertools.pairwise(edges)))
     return best
 
 
 def _segments(counts, chosen):
     edges = [0, *chosen, len(counts)]
-    return max(sum(counts[a:b]) for a, b in zip(edges[:-1], edges[1:]))
+    return max(sum(counts[a:b]) for a, b in itertools.pairwise(edges))
 
 
 def _thesis_recursion(counts, losses, budget):

@@ -164,3 +164,28 @@ def test_reward_only_phase_bound_is_valid():
         assert sol.status == "optimal"
         assert sol.reward == OPTIMA[inst.name].reward
         assert math.isfinite(sol.bound) and sol.bound == sol.reward
+
+
+@pytest.mark.parametrize("inst", INSTANCES, ids=lambda i: i.name)
+def test_classic_dssr_from_an_empty_critical_set(inst):
+    """The DP with decremental state-space relaxation started from Theta = {} (repeated
+    lines become critical one iteration at a time) reaches the same optimum."""
+    bf = OPTIMA[inst.name]
+    sol = solve(inst, backend="dp", warm_start=False, time_limit_s=30, dssr_init="none")
+    assert sol.status == "optimal"
+    assert (sol.reward, inst.finish_rank(sol.route[-1])) == (bf.reward, bf.finish_rank)
+    assert sol.length == pytest.approx(bf.length, abs=1e-6)
+    assert sol.finish_time == pytest.approx(bf.finish_time, abs=1e-6)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_dp_and_milp_agree_beyond_brute_force(seed):
+    """20-vertex thesis-like graphs (too big to enumerate): two independent exact methods
+    prove the same optimal reward."""
+    from aheadcover.optw.generate import random_instance
+
+    inst = random_instance(10, seed, route_length_m=1500.0, v_uav_mps=3.0)
+    dp = solve(inst, backend="dp", time_limit_s=30, phases=("reward",))
+    milp = solve(inst, backend="highs", time_limit_s=30, phases=("reward",))
+    assert dp.status == milp.status == "optimal"
+    assert dp.reward == milp.reward

@@ -55,7 +55,9 @@ def test_world_and_graph_commands(tmp_path) -> None:  # type: ignore[no-untyped-
     graph = SelectiveGraph.load_json(g)
     assert graph.n_vertices == s["vertices"] and graph.n_edges == s["edges"]
     # the saved route is reused: same graph again
-    assert graph_command(w, None)["edges"] == s["edges"]
+    again = graph_command(w, None, plot=tmp_path / "g.png")
+    assert again["edges"] == s["edges"]
+    assert (tmp_path / "g.png").read_bytes()[:4] == b"\x89PNG"
     with pytest.raises(ParameterError, match="unknown graph parameter"):
         graph_command(w, None, colour="red")
     with pytest.raises(InputError):

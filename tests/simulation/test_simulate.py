@@ -4,35 +4,15 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from aheadcover.geometry.corridor import Corridor
-from aheadcover.geometry.path import ArcPath
 from aheadcover.geometry.route import Route
 from aheadcover.plans.conformal import ConformalPlanner
 from aheadcover.plans.lawnmower import LawnmowerPlanner
-from aheadcover.plans.plan import Plan
 from aheadcover.simulation.raster import rasterize
 from aheadcover.simulation.simulate import simulate
 from conftest import small_random_route
-from reference import reference_cover_times
+from reference import random_plan, reference_cover_times
 
 W, F, V = 400.0, 100.0, 5.0
-
-
-def _random_plan(rng: np.random.Generator, speed: float) -> Plan:
-    """Lines and arcs (some tighter than f/2, like Dubins turns) with corners and waits."""
-    segs, labels, earliest = [], [], []
-    x, y, h = 0.0, 0.0, rng.uniform(-np.pi, np.pi)
-    t = 0.0
-    for _ in range(6):
-        k = rng.choice([0.0, rng.uniform(-0.05, 0.05), rng.choice([-1, 1]) / rng.uniform(5, 40)])
-        ln = rng.uniform(5.0, 120.0)
-        seg = ArcPath.from_lengths_curvatures([ln], [k], (x, y, h))
-        segs.append(seg)
-        labels.append("transit")
-        t += ln / speed + rng.choice([0.0, rng.uniform(0, 5)])
-        earliest.append(t - ln / speed)
-        x, y, h = seg.end_pose()
-        h += rng.choice([0.0, rng.uniform(-2, 2)])  # corner
-    return Plan.from_segments(segs, labels, speed, earliest)
 
 
 @settings(max_examples=8)
@@ -46,7 +26,7 @@ def test_fast_simulator_matches_reference_cell_by_cell(seed, orientation):
     """
     rng = np.random.default_rng(seed)
     speed = 10.0
-    plan = _random_plan(rng, speed)
+    plan = random_plan(rng, speed)
     route = Route.straight(1400.0, start=(-700.0, 0.0, 0.0))  # a 1400 m square of cells
     ras = rasterize(Corridor(route, 1400.0, V, 30.0), 3.0)
     f, delta = 30.0, 0.05

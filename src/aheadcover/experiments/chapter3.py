@@ -119,7 +119,7 @@ def coverage_maps(out: Path | None, routes: Sequence[str], speeds_mps: Sequence[
         out.mkdir(parents=True, exist_ok=True)
         _write_csv(out / f"{name}.csv", rows)
         plot_coverage_grid(results, ncols=ncols or len(speeds_mps),
-                           labels=[r["route"] for r in rows], path=out / f"{name}.png")
+                           labels=[str(r["route"]) for r in rows], path=out / f"{name}.png")
     return rows
 
 

@@ -43,6 +43,7 @@ bound).
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -276,7 +277,7 @@ class OPTWModel:
         self.col_u[u_vertices] = nv + nz + na + np.arange(len(u_vertices))
         n_cols = nv + nz + na + len(u_vertices)
         self.customers = cust
-        self._arc_index = {(int(a), int(b)): k for k, (a, b) in enumerate(zip(tail, head))}
+        self._arc_index = {(int(a), int(b)): k for k, (a, b) in enumerate(zip(tail, head, strict=False))}
 
         lb = np.zeros(n_cols)
         ub = np.ones(n_cols)
@@ -404,17 +405,18 @@ class OPTWModel:
         return phase.objective, -math.inf, value + LENGTH_FIX_RTOL * max(1.0, abs(value)) + 1e-7
 
     # -------------------------------------------------------- route <-> columns
-    def encode(self, route: Sequence[int], start_times: Sequence[float]) -> NDArray | None:
+    def encode(self, route: Sequence[int],
+               start_times: Sequence[float] | NDArray) -> NDArray | None:
         """Column values of a route with the given service start times, None if the
         route uses an arc or vertex the model does not have."""
         x = np.where(self.lp.integer, 0.0, self.lp.lb)  # unvisited: u at its window open
         r = [int(v) for v in route]
-        for a, bb in zip(r[:-1], r[1:]):
+        for a, bb in itertools.pairwise(r):
             k = self._arc_index.get((a, bb))
             if k is None:
                 return None
             x[self.col_x[k]] = 1.0
-        for v, tv in zip(r, start_times):
+        for v, tv in zip(r, start_times, strict=False):
             if self.col_u[v] < 0:
                 return None
             x[self.col_u[v]] = tv

@@ -126,7 +126,7 @@ def random_small_instance(n_customers: int, seed: int = 0, *, n_finish: int = 1,
     r[1:1 + k] = rng.integers(1, 11, k)
     pair = -np.ones(n, dtype=np.int64)
     pair[1:1 + k] = np.arange(k)
-    n_pairs = int(round(pair_fraction * k / 2))
+    n_pairs = round(pair_fraction * k / 2)
     for p in range(n_pairs):
         pair[1 + 2 * p + 1] = pair[1 + 2 * p]
     return OPTWInstance(open=np.round(o, 2), close=np.round(c, 2), service=np.round(s, 2),

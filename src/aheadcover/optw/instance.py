@@ -44,7 +44,7 @@ TIME_TOL = 1e-6
 
 def _as_vector(name: str, value: ArrayLike, n: int | None, dtype: type = float) -> NDArray:
     try:
-        arr = np.array(value, dtype=dtype)
+        arr: NDArray = np.array(value, dtype=dtype)
     except (TypeError, ValueError):
         raise InputError(f"{name} must be a numeric vector") from None
     if arr.ndim != 1:
@@ -109,7 +109,7 @@ class OPTWInstance:
     service: NDArray[np.float64]
     reward: NDArray[np.float64]
     travel: NDArray[np.float64]
-    pair: NDArray[np.int64] = field(default=None)  # type: ignore[assignment]
+    pair: NDArray[np.int64] = field(default=None)  # type: ignore[arg-type]
     finish: tuple[int, ...] = ()
     t_max: float = math.nan
     start_time: float = 0.0

@@ -26,6 +26,7 @@ lost), which can only help (5.15). See ``docs/notes/optw.md`` for the loose poin
 
 from __future__ import annotations
 
+import itertools
 import math
 import time
 from collections.abc import Sequence
@@ -287,7 +288,8 @@ class TimeBudget:
 
 
 # ------------------------------------------------------------------ pieces
-def _piece(inst: OPTWInstance, w: _Windows, members: Sequence[int], start_row: NDArray,
+def _piece(inst: OPTWInstance, w: _Windows, members: Sequence[int] | NDArray,
+           start_row: NDArray,
            start_time: float, start_service: float, real_finish: bool,
            finish_row: NDArray | None = None) -> tuple[OPTWInstance, NDArray[np.int64]]:
     """Sub-instance: a start, ``members``, and the real finishes or one dummy finish.
@@ -296,7 +298,7 @@ def _piece(inst: OPTWInstance, w: _Windows, members: Sequence[int], start_row: N
     """
     mem = np.asarray(members, dtype=np.int64)
     k = len(mem)
-    fin = list(inst.finish) if real_finish else []
+    fin = np.array(inst.finish if real_finish else (), dtype=np.int64)
     nf = len(fin) if real_finish else 1
     n = 1 + k + nf
     travel = np.full((n, n), np.inf)
@@ -368,7 +370,7 @@ def solve_exact_dnc(inst: OPTWInstance, backend: str = "highs", time_limit_s: fl
             if c.loss == 0 and not c.marked]
     bounds = [-math.inf, *[c.time for c in cuts], math.inf]
     groups = [cust[(w.close[cust] > lo) & (w.close[cust] <= hi)]
-              for lo, hi in zip(bounds[:-1], bounds[1:])]
+              for lo, hi in itertools.pairwise(bounds)]
     budget = TimeBudget([len(g) + 2 for g in groups], time_limit_s)
     route = [0]
     all_opt, total_bound = True, 0.0

@@ -102,7 +102,7 @@ def plot_selective(result: object, path: str | PathLike[str] | None = None, *,
             poly = vis.polygons[i]
             xy = np.asarray(poly.exterior.coords)
             ax.add_patch(MplPolygon(xy, closed=True, fc=ORANGE, ec=ORANGE, alpha=0.10, lw=0.6,
-                                    zorder=1, label="V(t) samples" if k == 0 else None))
+                                    zorder=1, label="V(t) samples (in corridor hull)" if k == 0 else None))
             ax.plot(*vis.positions_m[i], "^", color=ORANGE, ms=6, zorder=6)
     r = hidden.raster
     g = r.grid

@@ -288,14 +288,17 @@ def graph_command(world: str | Path, out: str | Path | None = None, *,
                   cell: float = 5.0, width: float = 200.0, d: float = 300.0,
                   footprint: float = 25.0, gv_speed: float = 1.0, uav_speed: float = 5.0,
                   step: float = 5.0, seed: int = 0, replan: bool = False,
-                  progress: ProgressHook | None = None, **extra: Any) -> dict[str, Any]:
+                  plot: str | Path | None = None, progress: ProgressHook | None = None,
+                  **extra: Any) -> dict[str, Any]:
     """``aheadcover selective graph --world world.geojson … --out graph.json``.
 
     Reads the world (planning a route if it has none, with RRT* seed ``seed``), builds the
     graph, writes it as JSON when ``out`` is given, and returns ``hidden_cells``,
     ``hidden_area_m2``, ``polygons``, ``sweep_lines``, ``vertices``, ``edges`` (and more).
     Extra keyword arguments are :class:`SelectiveParams` fields (``cutoff``, ``hull``,
-    ``windows``, ``travel``, ``turn_radius_m``, …).
+    ``windows``, ``travel``, ``turn_radius_m``, …). ``plot``: write the Fig. 5.5-style PNG
+    there (:func:`aheadcover.plotting.selective.plot_selective`; matplotlib is imported only
+    then).
     """
     env = Environment.load(world)
     known = set(SelectiveParams.__dataclass_fields__)
@@ -308,7 +311,12 @@ def graph_command(world: str | Path, out: str | Path | None = None, *,
     res = build_selective_graph(env, params, progress=progress, replan=replan)
     if out is not None:
         res.graph.save_json(out)
+    if plot is not None:
+        from aheadcover.plotting.selective import plot_selective
+
+        plot_selective(res, plot)
     summary = res.summary()
+    summary["plot"] = None if plot is None else str(plot)
     summary["out"] = None if out is None else str(out)
     summary["world"] = str(world)
     return summary

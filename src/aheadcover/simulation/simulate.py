@@ -15,16 +15,20 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+import shapely
 from numpy.typing import NDArray
 
-from aheadcover.errors import check_choice, check_positive
+from aheadcover.errors import ParameterError, check_choice, check_positive
 from aheadcover.geometry.path import ArcPath, advance
 from aheadcover.geometry.sweep import RASTER_MAX_TURN_RAD, sweep_polygons
 from aheadcover.plans.plan import Plan
+from aheadcover.simulation import kernels
 from aheadcover.simulation.footprint import ORIENTATIONS, first_contact
 from aheadcover.simulation.raster import CorridorRaster
 
 FloatArray = NDArray[np.float64]
+
+ENGINES = ("auto", "numba", "numpy")
 
 #: Candidate (cell, piece) pairs processed per batch.
 BATCH = 2_000_000
@@ -143,7 +147,12 @@ def footprint_candidate_polygons(path: ArcPath, footprint_m: float, orientation:
 
 
 def _tight_arc_hull(path: ArcPath, i: int, half: float, orientation: str) -> FloatArray:
-    """Convex hull of the footprint squares along a tight arc (sampled every <= 5°, padded)."""
+    """Convex polygon around the footprint squares along a tight arc (sampled every <= 5°).
+
+    The squares are padded by twice the corners' sagitta between samples, so the hull of
+    the samples contains the continuous sweep; hulls with more than 6 vertices are replaced
+    by their minimum-area bounding rectangle.
+    """
     from scipy.spatial import ConvexHull
 
     k, ln = float(path.curvature[i]), float(path.length[i])
@@ -161,7 +170,12 @@ def _tight_arc_hull(path: ArcPath, i: int, half: float, orientation: str) -> Flo
         cx = x[:, None] + unit[:, 0]
         cy = y[:, None] + unit[:, 1]
     pts = np.stack([cx.ravel(), cy.ravel()], -1)
-    return pts[ConvexHull(pts).vertices]
+    hull = pts[ConvexHull(pts).vertices]
+    if len(hull) <= 6:
+        return hull
+    # few vertices keep the row scan cheap: the hull's minimum-area bounding rectangle
+    rect = shapely.minimum_rotated_rectangle(shapely.MultiPoint(hull))
+    return np.asarray(rect.exterior.coords)[:4]
 
 
 def simulate(
@@ -170,6 +184,7 @@ def simulate(
     footprint_m: float | None = None,
     orientation: str = "heading",
     progress: Callable[[float], None] | None = None,
+    engine: str = "auto",
 ) -> CoverageResult:
     """Simulate ``plan`` over ``raster``.
 
@@ -181,6 +196,9 @@ def simulate(
         Footprint side ``f`` [m]; default the corridor's.
     orientation : {'heading', 'north'}
         Footprint aligned with the UAV's heading (default) or fixed north-up.
+    engine : {'auto', 'numba', 'numpy'}
+        ``'numba'``: the compiled row-scanning kernel (:mod:`.kernels`); ``'numpy'``: the
+        vectorised reference path; ``'auto'``: numba when it is installed.
     """
     f = check_positive("footprint", footprint_m if footprint_m is not None
                        else raster.corridor.footprint_m)
@@ -188,6 +206,19 @@ def simulate(
     half = 0.5 * f
     full = plan.path
     polys, owner = footprint_candidate_polygons(full, f, orientation)
+    check_choice("engine", engine, ENGINES)
+    if engine == "numba" or (engine == "auto" and kernels.AVAILABLE):
+        if not kernels.AVAILABLE:
+            raise ParameterError("engine 'numba' needs the numba package")
+        cover = np.full(raster.n_cells, np.inf)
+        g = raster.grid
+        kernels.sweep_kernel(cover, raster.lookup, raster.x, raster.y, g.x0, g.y0, g.cell_m,
+                             g.nx, g.ny, np.ascontiguousarray(polys), owner.astype(np.intp),
+                             full.x0, full.y0, full.heading0, full.curvature, full.length,
+                             plan.start_time_s, half, plan.speed_mps, orientation == "heading")
+        if progress is not None:
+            progress(1.0)
+        return CoverageResult(raster, plan, f, orientation, cover)
     cover = np.full(raster.n_cells, np.inf)
     grid = raster.grid
     # batches of polygons sized to bound the candidate arrays

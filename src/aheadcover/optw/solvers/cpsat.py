@@ -20,8 +20,10 @@ returned route is re-evaluated in floating point by the feasibility checker.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 from ortools.sat.python import cp_model
@@ -74,11 +76,11 @@ class CpSatEngine:
         start_u = round(S * inst.start_time)
         m.add(self.U[0] == start_u)
         idx = {int(v): k for k, v in enumerate(self.nodes)}
-        arcs = []
+        arcs: list[tuple[int, int, Any]] = []
         self.x: dict[tuple[int, int], cp_model.IntVar] = {}
         dur = np.ceil(S * (inst.service[:, None] + inst.travel) - 1e-6)
         tail, head = np.nonzero(adm[np.ix_(self.nodes, self.nodes)])
-        for a, b in zip(self.nodes[tail].tolist(), self.nodes[head].tolist()):
+        for a, b in zip(self.nodes[tail].tolist(), self.nodes[head].tolist(), strict=False):
             lit = m.new_bool_var(f"x{a}_{b}")
             self.x[(a, b)] = lit
             arcs.append((idx[a], idx[b], lit))
@@ -125,14 +127,14 @@ class CpSatEngine:
             return
         m = self.m
         m.clear_hints()
-        on = set(zip(route[:-1], route[1:]))
+        on = set(itertools.pairwise(route))
         for key, lit in self.x.items():
             m.add_hint(lit, key in on)
         for v, lit in self.visit.items():
             m.add_hint(lit, v in route)
         for f, lit in self.z.items():
             m.add_hint(lit, f == route[-1])
-        for v, tv in zip(route, ev.start):
+        for v, tv in zip(route, ev.start, strict=False):
             m.add_hint(self.U[v], math.ceil(self.S * tv - 1e-6))
 
     def run(self, phase: str, time_limit_s: float) -> EngineResult:

@@ -15,6 +15,7 @@ Used on its own (``backend="heuristic"``) and as the warm start of the exact bac
 
 from __future__ import annotations
 
+import itertools
 import time
 
 import numpy as np
@@ -115,7 +116,7 @@ class _Search:
         improved = True
         while improved:
             improved = False
-            best = (0.0, None)
+            best: tuple[float, list[int] | None] = (0.0, None)
             for i in range(1, len(route) - 1):
                 k = route[i]
                 rest = route[:i] + route[i + 1:]
@@ -139,7 +140,7 @@ class _Search:
 
     def key(self, route: list[int]) -> tuple[float, int, float]:
         inst = self.inst
-        length = sum(self.t[a, b] for a, b in zip(route[:-1], route[1:])) \
+        length = sum(self.t[a, b] for a, b in itertools.pairwise(route)) \
             + float(self.s[route[1:-1]].sum())
         return (float(self.r[route].sum()), -inst.finish_rank(route[-1]), -length)
 

@@ -31,7 +31,7 @@ import heapq
 import math
 import time
 from bisect import bisect_left
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -63,6 +63,71 @@ class _Run:
     n_labels: int
 
 
+class _LabelStore:
+    """The non-dominated labels at one vertex, as growable numpy columns.
+
+    Label ``a`` dominates ``b`` when ``tau_a <= tau_b``, ``rho_a >= rho_b``,
+    ``len_a <= len_b`` and every critical line flown by ``a`` that is still open at
+    ``tau_b`` was flown by ``b`` too.
+    """
+
+    def __init__(self) -> None:
+        self.n = 0
+        self.tau = np.empty(16)
+        self.rho = np.empty(16)
+        self.len = np.empty(16)
+        self.alive = np.zeros(16, dtype=bool)
+        self.gid = np.empty(16, dtype=np.int64)
+        self.mask: list[int] = []
+
+    def dominated(self, tau: float, rho: float, ln: float, mask: int,
+                  still_open: Callable[[float], int]) -> bool:
+        n = self.n
+        if n == 0:
+            return False
+        cand = np.flatnonzero(self.alive[:n] & (self.tau[:n] <= tau) & (self.rho[:n] >= rho)
+                              & (self.len[:n] <= ln))
+        if cand.size == 0:
+            return False
+        now = still_open(tau)
+        return any((self.mask[i] & ~mask & now) == 0 for i in cand.tolist())
+
+    def insert(self, tau: float, rho: float, ln: float, mask: int, gid: int,
+               still_open: Callable[[float], int]) -> list[int]:
+        """Add a label; return the ids of the labels it dominates (now removed)."""
+        n = self.n
+        killed: list[int] = []
+        if n:
+            cand = np.flatnonzero(self.alive[:n] & (self.tau[:n] >= tau)
+                                  & (self.rho[:n] <= rho) & (self.len[:n] >= ln))
+            for i in cand.tolist():
+                if (mask & ~self.mask[i] & still_open(float(self.tau[i]))) == 0:
+                    self.alive[i] = False
+                    killed.append(int(self.gid[i]))
+        if n == len(self.tau):
+            self._grow()
+            n = self.n
+        self.tau[n], self.rho[n], self.len[n] = tau, rho, ln
+        self.alive[n], self.gid[n] = True, gid
+        self.mask.append(mask)
+        self.n = n + 1
+        return killed
+
+    def _grow(self) -> None:
+        keep = np.flatnonzero(self.alive[: self.n])
+        cap = max(16, 2 * len(keep) + 16)
+        for name in ("tau", "rho", "len", "gid"):
+            col = getattr(self, name)
+            new = np.empty(cap, dtype=col.dtype)
+            new[: len(keep)] = col[keep]
+            setattr(self, name, new)
+        alive = np.zeros(cap, dtype=bool)
+        alive[: len(keep)] = True
+        self.alive = alive
+        self.mask = [self.mask[i] for i in keep.tolist()]
+        self.n = len(keep)
+
+
 class DssrEngine:
     """Labelling DP engine implementing the phase protocol of :mod:`.base`."""
 
@@ -86,7 +151,7 @@ class DssrEngine:
         pairs = inst.pair[cust]
         uniq = {int(p): k for k, p in enumerate(np.unique(pairs[pairs >= 0]))}
         nxt = len(uniq)
-        for v, p in zip(cust.tolist(), pairs.tolist()):
+        for v, p in zip(cust.tolist(), pairs.tolist(), strict=False):
             if p >= 0:
                 line[v] = uniq[p]
             else:
@@ -134,7 +199,7 @@ class DssrEngine:
             return None  # grid too fine (or no customer arcs): no completion bound
         step = self.min_st  # every customer arc advances at least one grid step
         self.step = step
-        K = int(math.floor(horizon / step)) + 2
+        K = math.floor(horizon / step) + 2
         n = inst.n
         adm = adm & ~self.is_fin[:, None]
         adm[0, :] = False  # the start is never a successor: its bound is not needed
@@ -148,9 +213,6 @@ class DssrEngine:
         g1 = np.full((n, K + 1), -np.inf)
         g2 = np.full((n, K + 1), -np.inf)
         l1 = np.full((n, K + 1), -2, dtype=np.int64)
-        order = np.argsort(tail, kind="stable")
-        tail, head, st, o_h, c_h, fin_head, w_h, line_t, line_h = (
-            a[order] for a in (tail, head, st, o_h, c_h, fin_head, w_h, line_t, line_h))
         for k in range(K - 1, -1, -1):
             tk = t0 + k * step
             arr = np.maximum(tk + st, o_h)
@@ -256,9 +318,9 @@ class DssrEngine:
 
         bit_close = np.zeros(len(crit))
         bit_weight = np.zeros(len(crit))
-        for ln, k in crit.items():
-            bit_close[k] = self.line_close[ln]
-            bit_weight[k] = self.line_weight[ln]
+        for line_id, kb in crit.items():
+            bit_close[kb] = self.line_close[line_id]
+            bit_weight[kb] = self.line_weight[line_id]
         line_of = self.line
         maximize = mode == "reward"
         tol_obj = 0.5 if self.ro.integral else 1e-9 * max(1.0, float(self.weight.sum()))
@@ -274,8 +336,7 @@ class DssrEngine:
         # label store (parallel lists; label 0 is the start)
         L_v, L_tau, L_rho, L_len = [0], [inst.start_time], [0.0], [0.0]
         L_mask, L_par, L_alive = [0], [-1], [True]
-        at_vertex: list[list[int]] = [[] for _ in range(inst.n)]
-        at_vertex[0].append(0)
+        stores = [_LabelStore() for _ in range(inst.n)]
         heap = [(inst.start_time, 0)]
 
         def path(gid: int, f: int) -> list[int]:
@@ -305,8 +366,8 @@ class DssrEngine:
                 ok &= np.fromiter(((mask >> int(x)) & 1 == 0 if x >= 0 else True for x in b),
                                   dtype=bool, count=len(b))
             fin_h = self.is_fin[heads]
-            for k in np.flatnonzero(ok & fin_h):  # completed routes
-                f = int(heads[k])
+            for kf in np.flatnonzero(ok & fin_h).tolist():  # completed routes
+                f = int(heads[kf])
                 obj = rho - self.penalty[f]
                 if not maximize and obj < target - tol_obj:
                     continue
@@ -344,28 +405,14 @@ class DssrEngine:
                     keep &= lb_len <= -best_el_val + 1e-9
                 else:
                     keep &= (lb_len <= len_cap) & (a <= -best_el_val + 1e-9)
-            for k in np.flatnonzero(keep):
-                w = int(h[k])
-                tw_, rw, lw = float(a[k]), float(new_rho[k]), float(new_len[k])
+            for kn in np.flatnonzero(keep).tolist():
+                w = int(h[kn])
+                tw_, rw, lw = float(a[kn]), float(new_rho[kn]), float(new_len[kn])
                 mw = mask | (1 << int(bit[w])) if bit[w] >= 0 else mask
                 if mw:
                     mw &= still_open(tw_)  # closed lines cannot be flown again: forget them
-                dominated = False
-                survivors = []
-                for e in at_vertex[w]:
-                    if not L_alive[e]:
-                        continue
-                    te, re_, le, me = L_tau[e], L_rho[e], L_len[e], L_mask[e]
-                    if te <= tw_ and re_ >= rw and le <= lw and (
-                            me & ~mw == 0 or me & ~mw & still_open(tw_) == 0):
-                        dominated = True
-                        break
-                    if tw_ <= te and rw >= re_ and lw <= le and (
-                            mw & ~me == 0 or mw & ~me & still_open(te) == 0):
-                        L_alive[e] = False
-                    else:
-                        survivors.append(e)
-                if dominated:
+                store = stores[w]
+                if store.dominated(tw_, rw, lw, mw, still_open):
                     continue
                 nid = len(L_v)
                 L_v.append(w)
@@ -375,8 +422,8 @@ class DssrEngine:
                 L_mask.append(mw)
                 L_par.append(gid)
                 L_alive.append(True)
-                survivors.append(nid)
-                at_vertex[w] = survivors
+                for e in store.insert(tw_, rw, lw, mw, nid, still_open):
+                    L_alive[e] = False
                 heapq.heappush(heap, (tw_, nid))
         return _Run(True, best_route, sign * best_val, best_el, sign * best_el_val, len(L_v))
 
