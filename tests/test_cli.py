@@ -194,3 +194,23 @@ def test_mission_needs_origin(route_file, tmp_path, capsys):
     code, _, err = run(capsys, "cover", "--route", str(route_file), *COMMON, "--uav-speed", "30",
                        "--cell", "8", "--mission-out", str(tmp_path / "m.plan"))
     assert code == 2 and "--origin" in err and err.count("\n") == 1
+
+
+def test_selective_world_and_graph(tmp_path, capsys):
+    world = tmp_path / "w.geojson"
+    code, out, err = run(capsys, "selective", "world", "--obstacles", "30", "--seed", "2",
+                         "--out", str(world), "--json")
+    assert code == 0, err
+    assert json.loads(out)["start_finish_distance_m"] == pytest.approx(3000.0)
+    graph = tmp_path / "g.json"
+    code, out, err = run(capsys, "selective", "graph", "--world", str(world), "--out", str(graph),
+                         "--cell", "10", "--json", "--quiet")
+    assert code == 0, err
+    d = json.loads(out)
+    for key in ("hidden_cells", "hidden_area_m2", "polygons", "sweep_lines", "vertices", "edges"):
+        assert key in d
+    assert d["vertices"] == 2 * d["sweep_lines"] + 2
+    assert d["hidden_area_m2"] == pytest.approx(d["hidden_cells"] * 100.0)
+    assert graph.exists()
+    code, _, err = run(capsys, "selective", "graph", "--world", str(tmp_path / "none.geojson"))
+    assert code == 2 and err.count("\n") == 1

@@ -327,6 +327,33 @@ def cmd_bounds(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_selective(args: argparse.Namespace) -> int:
+    from aheadcover.selective import pipeline
+
+    if args.which == "world":
+        data = pipeline.world_command(args.obstacles, args.seed, args.out, plan=not args.no_route)
+        text = (f"wrote {args.out}: {data['obstacles']} obstacles, start–finish "
+                f"{data['start_finish_distance_m']:.0f} m"
+                + (f", route {data['route_length_m']:.0f} m" if "route_length_m" in data else ""))
+    else:
+        if args.world is None:
+            raise ParameterError("selective graph needs --world FILE")
+        prog = Progress("building graph", not args.quiet)
+        extra = {"cutoff": args.cutoff, "hull": args.hull, "windows": args.windows,
+                 "travel": args.travel, "turn_radius_m": args.turn_radius}
+        data = pipeline.graph_command(args.world, args.out, cell=args.cell, width=args.width,
+                                      d=args.d, footprint=args.footprint, gv_speed=args.gv_speed,
+                                      uav_speed=args.uav_speed, step=args.step, seed=args.seed,
+                                      plot=args.plot, progress=prog, **extra)
+        prog.done()
+        text = (f"{data['hidden_cells']:,} hidden cells ({data['hidden_area_m2']:,.0f} m²) in "
+                f"{data['polygons']} polygons, {data['sweep_lines']} sweep lines; graph: "
+                f"{data['vertices']} vertices, {data['edges']} edges"
+                + (f"; wrote {args.out}" if args.out else ""))
+    _emit(args, _clean(data), text)
+    return 0
+
+
 def cmd_reproduce(args: argparse.Namespace) -> int:
     from aheadcover.experiments.registry import get
 
@@ -452,6 +479,43 @@ def build_parser() -> argparse.ArgumentParser:
                    help="vehicle minimum turning radius [m] (predictive)")
     b.add_argument("--json", action="store_true")
     b.set_defaults(func=cmd_bounds)
+
+    sl = sub.add_parser("selective", help="obstacles -> hidden regions -> OPTW graph (ch. 5)",
+                        description="world: a random world of buildings with an RRT* route "
+                                    "(ch. 5.5); graph: the hidden regions of its corridor, sweep "
+                                    "lines with time windows, and the OPTW graph (ch. 5.2-5.3).")
+    sl.add_argument("which", choices=("world", "graph"))
+    sl.add_argument("--obstacles", type=int, default=50, help="world: number of obstacles "
+                                                               "(default 50; thesis 20-100)")
+    sl.add_argument("--seed", type=int, default=0, help="world and RRT* seed (default 0)")
+    sl.add_argument("--no-route", action="store_true", help="world: do not plan the RRT* route")
+    sl.add_argument("--world", metavar="FILE", help="graph: world GeoJSON")
+    sl.add_argument("--out", metavar="FILE", help="world: GeoJSON out (required); graph: JSON out")
+    sl.add_argument("--cell", type=_positive("cell"), default=5.0, help="cell size [m] (default 5)")
+    sl.add_argument("--width", type=_positive("width"), default=200.0,
+                    help="corridor width [m] (default 200)")
+    sl.add_argument("--d", type=_positive("d"), default=300.0,
+                    help="observation distance ahead of the vehicle [m] (default 300)")
+    sl.add_argument("--footprint", type=_positive("footprint"), default=25.0,
+                    help="UAV footprint [m] (default 25)")
+    sl.add_argument("--gv-speed", type=_positive("gv-speed"), default=1.0,
+                    help="vehicle speed [m/s] (default 1)")
+    sl.add_argument("--uav-speed", type=_positive("uav-speed"), default=5.0,
+                    help="UAV speed [m/s] (default 5)")
+    sl.add_argument("--step", type=_positive("step"), default=5.0,
+                    help="visibility sampling step along the route [m] (default 5)")
+    sl.add_argument("--cutoff", choices=("close", "open"), default="close",
+                    help="hidden if unseen before the close time (default) or the open time")
+    sl.add_argument("--hull", choices=("convex", "concave"), default="convex")
+    sl.add_argument("--windows", choices=("thesis", "directed"), default="thesis",
+                    help="time windows as printed (5.3.1) or exact per direction of flight")
+    sl.add_argument("--travel", choices=("straight", "dubins"), default="straight")
+    sl.add_argument("--turn-radius", type=_positive("turn-radius"), default=1.0,
+                    help="Dubins turn radius [m] (default 1, as the thesis)")
+    sl.add_argument("--plot", metavar="PNG", help="graph: write the Fig. 5.5-style figure")
+    sl.add_argument("--json", action="store_true")
+    sl.add_argument("--quiet", action="store_true")
+    sl.set_defaults(func=cmd_selective)
 
     from aheadcover.experiments.registry import REGISTRY
 

@@ -374,7 +374,7 @@ class DssrEngine:
                 total_len = ln + t[v, f]
                 if total_len > len_cap:
                     continue
-                val = obj if maximize else -(total_len if mode == "length" else float(arr[k]))
+                val = obj if maximize else -(total_len if mode == "length" else float(arr[kf]))
                 if val > best_val + 1e-12:
                     best_val, best_route = val, path(gid, f)
                 if val > best_el_val + 1e-12 and self._elementary_ok(gid, L_v, L_par):
