@@ -10,6 +10,7 @@ simulator then uses the numpy path.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -17,19 +18,16 @@ from numpy.typing import NDArray
 try:  # pragma: no cover - exercised by whichever environment runs the tests
     import numba
 
+    _jit: Any = numba.njit(cache=True, fastmath=False, nogil=True)
     AVAILABLE = True
 except ImportError:  # pragma: no cover
-    numba = None
+
+    def _jit(fn: Any) -> Any:
+        return fn
+
     AVAILABLE = False
 
 TWO_PI = 2.0 * math.pi
-
-
-def _identity(fn):  # type: ignore[no-untyped-def]
-    return fn
-
-
-_jit = numba.njit(cache=True, fastmath=False, nogil=True) if AVAILABLE else _identity
 
 
 @_jit
@@ -163,8 +161,8 @@ def sweep_kernel(cover: NDArray[np.float64], lookup: NDArray[np.int32], cx: NDAr
         for v in range(K):
             ymin = min(ymin, polys[p, v, 1])
             ymax = max(ymax, polys[p, v, 1])
-        j0 = max(int(math.ceil((ymin - gy0) / cell - 0.5)), 0)
-        j1 = min(int(math.floor((ymax - gy0) / cell - 0.5)), ny - 1)
+        j0 = max(math.ceil((ymin - gy0) / cell - 0.5), 0)
+        j1 = min(math.floor((ymax - gy0) / cell - 0.5), ny - 1)
         q = owner[p]
         c = math.cos(h0[q])
         s = math.sin(h0[q])
@@ -193,8 +191,8 @@ def sweep_kernel(cover: NDArray[np.float64], lookup: NDArray[np.int32], cx: NDAr
                         xr = max(xr, x)
             if xl > xr:
                 continue
-            i0 = max(int(math.ceil((xl - gx0) / cell - 0.5 - 1e-9)), 0)
-            i1 = min(int(math.floor((xr - gx0) / cell - 0.5 + 1e-9)), nx - 1)
+            i0 = max(math.ceil((xl - gx0) / cell - 0.5 - 1e-9), 0)
+            i1 = min(math.floor((xr - gx0) / cell - 0.5 + 1e-9), nx - 1)
             base = j * nx
             if kq == 0.0 and heading:
                 # a line with a heading-aligned footprint: along/across offsets are affine in i
