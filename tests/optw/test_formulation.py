@@ -81,3 +81,29 @@ def test_thesis_big_m_counterexample():
     assert thesis.status == "infeasible"
     strong = solve(inst, formulation="strong", warm_start=False, time_limit_s=10)
     assert strong.status == "optimal" and strong.reward == bf.reward
+
+
+def test_fixing_only_the_reward_would_change_the_finish():
+    """Literal (5.9) fixes the reward only; the length phase may then move to a finish with a
+    larger penalty P_f. Fixing the whole (5.11) value keeps the preferred finish."""
+    from aheadcover.optw.generate import random_small_instance
+
+    inst = random_small_instance(7, 127, n_finish=3)
+    routes = list(enumerate_routes(inst))
+    best = max(r[1] for r in routes)
+    shortest = min((r for r in routes if r[1] == best), key=lambda r: r[2])
+    sol = solve(inst, backend="highs", warm_start=False, time_limit_s=10)
+    assert sol.reward == best
+    assert inst.finish_rank(shortest[0][-1]) == 3  # what reward-only fixing would pick
+    assert inst.finish_rank(sol.route[-1]) == 2 and sol.length > shortest[2]
+
+
+def test_empty_tour_is_allowed():
+    """Literal (5.4) sums x_0i over customers only, so the tour must visit one; with the
+    direct arc start -> finish an instance without reachable customer is solved (reward 0)."""
+    travel = np.array([[0, 2, 2, 1], [1, 0, 1, 1], [1, 1, 0, 1], [1, 1, 1, 0]], float)
+    inst = OPTWInstance(open=[0, 0, 0, 0], close=[0, 1, 1, 10], service=[0, 1, 1, 0],
+                        reward=[0, 5, 3, 0], travel=travel, finish=(3,), t_max=10.0)
+    for kind in ("thesis", "strong"):
+        sol = solve(inst, formulation=kind, warm_start=False, time_limit_s=10)
+        assert sol.status == "optimal" and sol.route == (0, 3) and sol.reward == 0

@@ -240,3 +240,16 @@ def test_prop_543_counterexample_for_the_literal_method():
     assert "cuts at [10.0, 20.0]" in literal.message
     assert literal.reward == 4 < opt - rho * inst.reward_total
     assert guarded.reward >= opt - rho * inst.reward_total
+
+
+def test_exact_dnc_is_reward_optimal_but_not_length_optimal():
+    """Prop. 5.4.2 is about the reward: the arc joining two subgraphs depends on both, so
+    minimising (5.10) per subgraph can give a longer path (1105.72 s vs 1090.58 s here)."""
+    inst = random_instance(4, 10, route_length_m=3000.0, v_uav_mps=3.0)
+    bf = brute_force(inst)
+    sol = solve_exact_dnc(inst, backend="dp", time_limit_s=20,
+                          phases=("reward", "length", "idle"))
+    assert sol.message.startswith("2 subgraphs")
+    assert sol.reward == bf.reward
+    assert sol.length > bf.length + 10.0
+    assert sol.status == "feasible"  # never claimed optimal for the length

@@ -189,3 +189,22 @@ def test_dp_and_milp_agree_beyond_brute_force(seed):
     milp = solve(inst, backend="highs", time_limit_s=30, phases=("reward",))
     assert dp.status == milp.status == "optimal"
     assert dp.reward == milp.reward
+
+
+def test_checker_gate_rejects_a_wrong_backend_answer(monkeypatch):
+    """A backend that claims an infeasible route optimal gets status 'error', no route."""
+    import types
+
+    from aheadcover.optw.solvers.base import BackendOutcome
+
+    inst = INSTANCES[0]
+    bad_route = (0, *inst.customers.tolist(), inst.finish[0])  # everything: infeasible
+    fake = types.ModuleType("fake_optw_backend")
+    fake.NAME, fake.FORMULATIONS, fake.DEFAULT_FORMULATION = "fake", ("x",), "x"
+    fake.solve = lambda i, req: BackendOutcome(bad_route, "optimal", 1e9, "fake")
+    monkeypatch.setitem(sys.modules, "fake_optw_backend", fake)
+    monkeypatch.setitem(registry.BACKENDS, "fake",
+                        registry.BackendInfo("fake", "fake_optw_backend", None, "test"))
+    sol = solve(inst, backend="fake", warm_start=False)
+    assert sol.status == "error" and sol.route == ()
+    assert "rejected by the feasibility checker" in sol.message

@@ -7,10 +7,14 @@ models (thesis and strong formulations), backends (HiGHS, CP-SAT, Gurobi, ILS) b
 
 from aheadcover.optw.feasibility import RouteEvaluation, check_route, evaluate_route
 from aheadcover.optw.instance import OPTWInstance
+from aheadcover.optw.io import benchmark_record, read_optw
+from aheadcover.optw.partition import solve_exact_dnc, solve_limited_loss
 from aheadcover.optw.solution import STATUSES, PhaseRecord, Solution
 from aheadcover.optw.solve import solve
+from aheadcover.optw.solvers.registry import available_backends
 
 __all__ = [
-    "STATUSES", "OPTWInstance", "PhaseRecord", "RouteEvaluation", "Solution", "check_route",
-    "evaluate_route", "solve",
+    "STATUSES", "OPTWInstance", "PhaseRecord", "RouteEvaluation", "Solution",
+    "available_backends", "benchmark_record", "check_route", "evaluate_route", "read_optw",
+    "solve", "solve_exact_dnc", "solve_limited_loss",
 ]

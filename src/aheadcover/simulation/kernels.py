@@ -233,7 +233,7 @@ def sweep_kernel(cover: NDArray[np.float64], lookup: NDArray[np.int32], cx: NDAr
                 vx = gx0 + (i0 + 0.5) * cell - ccx
                 for i in range(i0, i1 + 1):
                     idx = lookup[base + i]
-                    if idx >= 0:
+                    if idx >= 0 and cover[idx] > ts:  # else nothing this piece does can help
                         tested += 1
                         rho2 = vx * vx + vy * vy
                         if rho2 >= rmin2 and rho2 <= rmax2 and rho2 > 0.0:
@@ -265,7 +265,7 @@ def sweep_kernel(cover: NDArray[np.float64], lookup: NDArray[np.int32], cx: NDAr
                 continue
             for i in range(i0, i1 + 1):
                 idx = lookup[base + i]
-                if idx < 0:
+                if idx < 0 or cover[idx] <= t_start[q]:
                     continue
                 tested += 1
                 t = _contact(cx[idx], cy[idx], x0[q], y0[q], c, s, kq, length[q], half, speed,

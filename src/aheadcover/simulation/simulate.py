@@ -15,7 +15,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-import shapely
 from numpy.typing import NDArray
 
 from aheadcover.errors import ParameterError, check_choice, check_positive
@@ -147,14 +146,11 @@ def footprint_candidate_polygons(path: ArcPath, footprint_m: float, orientation:
 
 
 def _tight_arc_hull(path: ArcPath, i: int, half: float, orientation: str) -> FloatArray:
-    """Convex polygon around the footprint squares along a tight arc (sampled every <= 5°).
+    """A rectangle around the footprint squares along a tight arc (sampled every <= 5°).
 
-    The squares are padded by twice the corners' sagitta between samples, so the hull of
-    the samples contains the continuous sweep; hulls with more than 6 vertices are replaced
-    by their minimum-area bounding rectangle.
+    The squares are padded by twice the corners' sagitta between samples, so their
+    bounding rectangle — aligned with the arc's chord — contains the continuous sweep.
     """
-    from scipy.spatial import ConvexHull
-
     k, ln = float(path.curvature[i]), float(path.length[i])
     n = max(2, int(np.ceil(abs(k) * ln / RASTER_MAX_TURN_RAD)) + 1)
     ds = np.linspace(0.0, ln, n)
@@ -170,12 +166,12 @@ def _tight_arc_hull(path: ArcPath, i: int, half: float, orientation: str) -> Flo
         cx = x[:, None] + unit[:, 0]
         cy = y[:, None] + unit[:, 1]
     pts = np.stack([cx.ravel(), cy.ravel()], -1)
-    hull = pts[ConvexHull(pts).vertices]
-    if len(hull) <= 6:
-        return hull
-    # few vertices keep the row scan cheap: the hull's minimum-area bounding rectangle
-    rect = shapely.minimum_rotated_rectangle(shapely.MultiPoint(hull))
-    return np.asarray(rect.exterior.coords)[:4]
+    hm = float(path.heading0[i]) + 0.5 * k * ln  # chord direction
+    u = np.array([np.cos(hm), np.sin(hm)])
+    v = np.array([-u[1], u[0]])
+    a, b = pts @ u, pts @ v
+    a0, a1, b0, b1 = a.min(), a.max(), b.min(), b.max()
+    return np.array([a0 * u + b0 * v, a1 * u + b0 * v, a1 * u + b1 * v, a0 * u + b1 * v])
 
 
 def simulate(

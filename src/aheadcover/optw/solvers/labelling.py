@@ -48,7 +48,7 @@ NAME = "dp"
 FORMULATIONS = ("dssr",)
 DEFAULT_FORMULATION = "dssr"
 
-_MAX_GRID = 20000
+_MAX_GRID = 5000  # time-grid columns of the completion bound (memory ~ 3 * n * grid)
 
 
 @dataclass
@@ -323,7 +323,7 @@ class DssrEngine:
             bit_weight[kb] = self.line_weight[line_id]
         line_of = self.line
         maximize = mode == "reward"
-        tol_obj = 0.5 if self.ro.integral else 1e-9 * max(1.0, float(self.weight.sum()))
+        tol_obj = self._obj_tol()
         target = -math.inf if maximize else float(self.fixed_obj)  # type: ignore[arg-type]
         len_cap = math.inf
         if mode == "idle" and self.fixed_len is not None:
@@ -427,6 +427,10 @@ class DssrEngine:
                 heapq.heappush(heap, (tw_, nid))
         return _Run(True, best_route, sign * best_val, best_el, sign * best_el_val, len(L_v))
 
+    def _obj_tol(self) -> float:
+        """Tolerance below which two values of (5.11) are equal."""
+        return 0.5 if self.ro.integral else 1e-9 * max(1.0, float(self.weight.sum()))
+
     def _value(self, route: Sequence[int] | None, mode: str) -> float | None:
         if route is None:
             return None
@@ -463,7 +467,7 @@ class DssrEngine:
                 if self.incumbent is None or self._objective(route) > self._objective(
                         self.incumbent):
                     self.incumbent = list(route)
-            elif self._objective(route) >= self.fixed_obj - 0.5:
+            elif self._objective(route) >= self.fixed_obj - self._obj_tol():
                 self.incumbent = list(route)
 
     def run(self, phase: str, time_limit_s: float) -> EngineResult:
