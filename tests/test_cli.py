@@ -6,6 +6,7 @@ import json
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from aheadcover.cli import main
@@ -44,8 +45,6 @@ def test_cover_json_has_the_documented_keys(route_file, tmp_path, capsys):
         "cells_unseen"]
     assert png.stat().st_size > 10_000
     # the plan CSV rows are <= 0.5 m of flight apart and start with the header
-    import numpy as np
-
     from aheadcover.io.plans import read_plan_csv
 
     rows = read_plan_csv(plan)
@@ -56,8 +55,6 @@ def test_cover_json_has_the_documented_keys(route_file, tmp_path, capsys):
 
 def test_plan_csv_reproduces_coverage_independently(route_file, tmp_path, capsys):
     """Anyone can re-check coverage from plan.csv: sample it, test the footprint."""
-    import numpy as np
-
     from aheadcover.geometry.corridor import Corridor
     from aheadcover.io.plans import read_plan_csv
     from aheadcover.io.routes import read_route
@@ -214,3 +211,21 @@ def test_selective_world_and_graph(tmp_path, capsys):
     assert graph.exists()
     code, _, err = run(capsys, "selective", "graph", "--world", str(tmp_path / "none.geojson"))
     assert code == 2 and err.count("\n") == 1
+
+
+def test_animate_writes_a_gif_of_the_run(route_file, tmp_path, capsys):
+    from PIL import Image
+
+    gif = tmp_path / "run.gif"
+    code, out, err = run(capsys, "animate", "--route", str(route_file), *COMMON, "--uav-speed",
+                         "30", "--cell", "10", "--frames", "12", "--out", str(gif), "--json")
+    assert code == 0, err
+    assert json.loads(out)["frames"] == 12
+    im = Image.open(gif)
+    assert im.n_frames == 12 and im.size[0] >= 400
+    # the last frame shows more dark (seen) pixels than the first
+    im.seek(0)
+    first = np.asarray(im.convert("L"))
+    im.seek(11)
+    last = np.asarray(im.convert("L"))
+    assert (last < 100).sum() > (first < 100).sum() + 1000

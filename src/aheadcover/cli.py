@@ -273,6 +273,21 @@ def cmd_export(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_animate(args: argparse.Namespace) -> int:
+    from aheadcover.plotting.animation import animate_coverage
+    from aheadcover.simulation.raster import rasterize
+    from aheadcover.simulation.simulate import simulate
+
+    corridor = _load_corridor(args)
+    plan = _make_planner(args).plan(corridor, args.uav_speed)
+    result = simulate(plan, rasterize(corridor, args.cell), orientation=args.orientation)
+    frames = animate_coverage(result, args.out, frames=args.frames, fps=args.fps)
+    data = {"out": str(args.out), "frames": frames, **result.summary()}
+    _emit(args, _clean(data), f"wrote {args.out}: {frames} frames, "
+                              f"{100 * data['coverage_fraction']:.2f} % seen in time")
+    return 0
+
+
 def cmd_min_speed(args: argparse.Namespace) -> int:
     from aheadcover.simulation.raster import rasterize
     from aheadcover.simulation.speed import min_uav_speed
@@ -437,6 +452,15 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--plan-out", metavar="CSV", help="write the flown plan: t_s,x_m,y_m,heading_rad")
     _add_mission_args(c, required=False)
     c.set_defaults(func=cmd_cover)
+
+    an = sub.add_parser("animate", help="GIF of a run: vehicle, deadline, footprint, cells",
+                        description="Plan and simulate like cover, then write an animated GIF of "
+                                    "cells turning seen (dark) or expired (light).")
+    _add_corridor_args(an, uav_speed=True)
+    an.add_argument("--out", required=True, metavar="GIF", help="output .gif")
+    an.add_argument("--frames", type=_positive("frames"), default=80, help="frames (default 80)")
+    an.add_argument("--fps", type=_positive("fps"), default=12.0, help="frames per second")
+    an.set_defaults(func=cmd_animate, cell=4.0)
 
     e = sub.add_parser("export", help="write a plan CSV as a mission an autopilot accepts",
                        description="Turn a plan CSV (local metres about --origin, as written by "

@@ -1,0 +1,107 @@
+"""Animated GIF of a run: the vehicle, the deadline, the UAV footprint and cells turning
+covered (dark) or expired (light) as time passes. Frames are drawn with matplotlib (Agg) and
+written with Pillow.
+"""
+
+from __future__ import annotations
+
+import io
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.colors import ListedColormap
+from matplotlib.patches import Patch, Polygon
+from PIL import Image
+
+from aheadcover.errors import check_positive
+from aheadcover.io.atomic import write_bytes_atomic
+from aheadcover.plotting.coverage import COVERED, EXPIRED, PLAN, ROUTE
+from aheadcover.simulation.simulate import CoverageResult
+
+PENDING = "#eeeeee"
+GV = "#009E73"
+DEADLINE = "#D55E00"
+
+
+def frame_states(result: CoverageResult, t: float) -> np.ndarray:
+    """State of every cell at time ``t``: 0 seen (in time) by then, 1 expired unseen, 2 neither."""
+    ras = result.raster
+    seen = result.cover_time_s <= np.minimum(t, ras.expiry_s + 1e-9)
+    expired = (ras.expiry_s <= t) & ~seen
+    return np.where(seen, 0, np.where(expired, 1, 2)).astype(np.int8)
+
+
+def animate_coverage(result: CoverageResult, path: str | Path, frames: int = 80,
+                     fps: float = 12.0, dpi: int = 80, width_in: float = 7.0) -> int:
+    """Write a GIF of the run to ``path``; return the number of frames."""
+    n = int(check_positive("frames", frames))
+    check_positive("fps", fps)
+    ras = result.raster
+    g = ras.grid
+    corridor = ras.corridor
+    plan = result.plan
+    t_end = max(corridor.end_time_s, min(plan.end_time_s, 2 * corridor.end_time_s))
+    times = np.linspace(0.0, t_end, n)
+    aspect = (g.ny / max(g.nx, 1))
+    fig, ax = plt.subplots(figsize=(width_in, float(np.clip(width_in * aspect, 3, 9)) + 0.5),
+                           dpi=dpi, constrained_layout=True)
+    extent = (g.x0, g.x0 + g.nx * g.cell_m, g.y0, g.y0 + g.ny * g.cell_m)
+    img = np.full(g.size, -1, dtype=np.int8)
+    img[ras.flat] = 2
+    im = ax.imshow(np.ma.masked_less(img.reshape(g.ny, g.nx), 0), origin="lower", extent=extent,
+                   cmap=ListedColormap([COVERED, EXPIRED, PENDING]), vmin=0, vmax=2,
+                   interpolation="nearest")
+    route_pts = corridor.route.sample(max(1.0, corridor.length_m / 2000))
+    ax.plot(route_pts[:, 0], route_pts[:, 1], color=ROUTE, lw=0.6)
+    rows = plan.sample(max(1.0, plan.distance_m / 20000))
+    (trail,) = ax.plot([], [], color=PLAN, lw=0.8)
+    (deadline,) = ax.plot([], [], color=DEADLINE, lw=2.0)
+    (gv,) = ax.plot([], [], marker="o", color=GV, ms=6, ls="none")
+    foot = Polygon(np.zeros((4, 2)), closed=True, fill=False, ec=PLAN, lw=1.5)
+    ax.add_patch(foot)
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_aspect("equal")
+    ax.legend(handles=[Patch(color=COVERED, label="seen in time"),
+                       Patch(color=EXPIRED, label="expired"),
+                       Patch(color=PENDING, label="not yet due"),
+                       Patch(color=DEADLINE, label="deadline"), Patch(color=GV, label="vehicle"),
+                       Patch(color=PLAN, label="UAV, footprint")], loc="best", fontsize=7)
+    title = ax.set_title("")
+    half = 0.5 * result.footprint_m
+    corners = np.array([[1, 1], [1, -1], [-1, -1], [-1, 1]], dtype=float) * half
+    images = []
+    for t in times:
+        img[ras.flat] = frame_states(result, float(t))
+        im.set_data(np.ma.masked_less(img.reshape(g.ny, g.nx), 0))
+        k = np.searchsorted(rows[:, 0], t, side="right")
+        trail.set_data(rows[:k, 1], rows[:k, 2])
+        d = corridor.deadline(float(t))
+        deadline.set_data(d[:, 0], d[:, 1])
+        s_gv = float(corridor.gv_s(float(t)))
+        if s_gv >= 0:
+            gv.set_data(*[[v] for v in corridor.route.position(s_gv)])
+        else:
+            gv.set_data([], [])
+        x, y, h = (float(v) for v in plan.pose_at(float(t)))
+        if result.orientation == "heading":
+            c, s = np.cos(h), np.sin(h)
+            pts = corners @ np.array([[c, s], [-s, c]])
+        else:
+            pts = corners
+        foot.set_xy(pts + np.array([x, y]))
+        done = np.mean(img[ras.flat] == 0)
+        title.set_text(f"t = {t:6.1f} s   seen in time so far: {100 * done:5.1f} % of the corridor")
+        fig.canvas.draw()
+        buf = np.asarray(fig.canvas.buffer_rgba())[:, :, :3]
+        images.append(Image.fromarray(buf).convert("P", palette=Image.Palette.ADAPTIVE, colors=64))
+    plt.close(fig)
+    out = io.BytesIO()
+    images[0].save(out, format="GIF", save_all=True, append_images=images[1:],
+                   duration=int(1000 / fps), loop=0, optimize=False)
+    write_bytes_atomic(path, out.getvalue())
+    return len(images)
