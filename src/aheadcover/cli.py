@@ -48,6 +48,13 @@ class Progress:
             sys.stderr.write(f"\r{self.label}: {pct:3d} %")
             sys.stderr.flush()
 
+    def stage(self, name: str) -> None:
+        """Show the name of the current stage (for pipelines that report stages, not fractions)."""
+        if self.enabled:
+            sys.stderr.write(f"\r{self.label}: {name:<30}")
+            sys.stderr.flush()
+            self._last = 0
+
     def done(self) -> None:
         if self.enabled and self._last >= 0:
             sys.stderr.write("\r" + " " * (len(self.label) + 8) + "\r")
@@ -359,7 +366,7 @@ def cmd_selective(args: argparse.Namespace) -> int:
         data = pipeline.graph_command(args.world, args.out, cell=args.cell, width=args.width,
                                       d=args.d, footprint=args.footprint, gv_speed=args.gv_speed,
                                       uav_speed=args.uav_speed, step=args.step, seed=args.seed,
-                                      plot=args.plot, progress=prog, **extra)
+                                      plot=args.plot, progress=prog.stage, **extra)
         prog.done()
         text = (f"{data['hidden_cells']:,} hidden cells ({data['hidden_area_m2']:,.0f} m²) in "
                 f"{data['polygons']} polygons, {data['sweep_lines']} sweep lines; graph: "

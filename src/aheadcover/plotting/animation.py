@@ -97,7 +97,7 @@ def animate_coverage(result: CoverageResult, path: str | Path, frames: int = 80,
         done = np.mean(img[ras.flat] == 0)
         title.set_text(f"t = {t:6.1f} s   seen in time so far: {100 * done:5.1f} % of the corridor")
         fig.canvas.draw()
-        buf = np.asarray(fig.canvas.buffer_rgba())[:, :, :3]
+        buf = np.asarray(fig.canvas.buffer_rgba())[:, :, :3]  # type: ignore[attr-defined]
         images.append(Image.fromarray(buf).convert("P", palette=Image.Palette.ADAPTIVE, colors=64))
     plt.close(fig)
     out = io.BytesIO()
