@@ -229,3 +229,37 @@ def test_animate_writes_a_gif_of_the_run(route_file, tmp_path, capsys):
     im.seek(11)
     last = np.asarray(im.convert("L"))
     assert (last < 100).sum() > (first < 100).sum() + 1000
+
+
+def test_scenario_run_reproduces_the_flag_run_bit_for_bit(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(["init", "--out", "scenario.toml"]) == 0
+    capsys.readouterr()
+    code, out_a, err = run(capsys, "run", "scenario.toml")
+    assert code == 0, err
+    plan_a = (tmp_path / "out" / "plan.csv").read_bytes()
+    code, out_b, err = run(capsys, "cover", "--route", "route.geojson", "--width",
+                           "400", "--footprint", "100", "--gv-speed", "5", "--d-map", "500",
+                           "--uav-speed", "32", "--planner", "conformal", "--orientation",
+                           "heading", "--cell", "2", "--plot", "out/coverage.png",
+                           "--plan-out", "out/plan.csv", "--json")
+    assert code == 0, err
+    assert out_a == out_b
+    assert (tmp_path / "out" / "plan.csv").read_bytes() == plan_a
+    assert main(["init", "--out", "scenario.toml"]) == 2  # refuses to overwrite
+
+
+@pytest.mark.parametrize("body, needle", [
+    ('command = "cover"\nwidht = 4\n', "unknown key 'widht'"),
+    ('command = "cover"\nroute = "r.geojson"\nwidth = "wide"\n', "key 'width'"),
+    ('command = "cover"\nplanner = "magic"\nroute = "r"\n', "key 'planner' must be one of"),
+    ('command = "cover"\njson = "yes"\n', "key 'json' must be true or false"),
+    ('command = "fly"\n', "key 'command' must be one of"),
+    ('command = "cover"\nwidth = [1, 2]\n', "must be a string or a number"),
+    ('command = ', "not valid TOML"),
+])
+def test_bad_scenarios_name_the_key(tmp_path, capsys, body, needle):
+    p = tmp_path / "s.toml"
+    p.write_text(body)
+    code, out, err = run(capsys, "run", str(p))
+    assert code == 2 and out == "" and needle in err and err.count("\n") == 1

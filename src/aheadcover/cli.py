@@ -376,6 +376,23 @@ def cmd_selective(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_run(args: argparse.Namespace) -> int:
+    from aheadcover.scenario import scenario_argv
+
+    argv = scenario_argv(args.scenario, build_parser())
+    sub = build_parser().parse_args(argv)
+    return int(sub.func(sub))
+
+
+def cmd_init(args: argparse.Namespace) -> int:
+    from aheadcover.scenario import write_example
+
+    files = write_example(args.out, force=args.force)
+    _emit(args, {"files": files}, "wrote " + ", ".join(files)
+          + f"\nrun it with: aheadcover run {args.out}")
+    return 0
+
+
 def cmd_reproduce(args: argparse.Namespace) -> int:
     from aheadcover.experiments.registry import get
 
@@ -560,6 +577,17 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--json", action="store_true")
     rp.add_argument("--quiet", action="store_true")
     rp.set_defaults(func=cmd_reproduce)
+
+    ru = sub.add_parser("run", help="run a TOML scenario file (every CLI flag is a key)",
+                        description="Run the command a scenario file describes; keys are the "
+                                    "command's flags with dashes as underscores.")
+    ru.add_argument("scenario", metavar="FILE", help="scenario .toml")
+    ru.set_defaults(func=cmd_run)
+    it = sub.add_parser("init", help="write a commented example scenario (and its route)")
+    it.add_argument("--out", default="scenario.toml", help="scenario file to write")
+    it.add_argument("--force", action="store_true", help="overwrite existing files")
+    it.add_argument("--json", action="store_true")
+    it.set_defaults(func=cmd_init)
 
     d = sub.add_parser("demo", help="end-to-end demo on embedded defaults (the main job)",
                        description="Make the thesis's r200 route, plan it with Conformal and the "

@@ -11,7 +11,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
-from aheadcover.plotting.coverage import plot_coverage
+from aheadcover.plotting.coverage import plot_coverage, save_figure
 from aheadcover.simulation.simulate import CoverageResult
 
 #: Okabe–Ito colours, one per route type, with distinct markers.
@@ -37,7 +37,7 @@ def plot_fig_3_6(rows: Sequence[dict[str, Any]], path: str | Path | None = None)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, ncol=2, loc="lower right")
     if path is not None:
-        fig.savefig(path, dpi=150)
+        save_figure(fig, path, dpi=150)
     return fig
 
 
@@ -60,5 +60,5 @@ def plot_coverage_grid(results: Sequence[CoverageResult], ncols: int,
     for ax in axes.ravel()[n:]:
         ax.set_visible(False)
     if path is not None:
-        fig.savefig(path, dpi=130)
+        save_figure(fig, path, dpi=130)
     return fig

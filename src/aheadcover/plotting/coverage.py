@@ -26,6 +26,12 @@ PLAN = "#0072B2"
 ROUTE = "#000000"
 
 
+def save_figure(fig: Any, path: str | Path, dpi: int = 150) -> None:
+    """Save a figure (format from the extension: PNG, SVG, PDF), creating its folder."""
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=dpi)
+
+
 def coverage_image(result: CoverageResult) -> np.ma.MaskedArray:
     """Grid image of codes: 0 covered in time, 1 expired (seen late), 2 never seen; masked outside."""
     ras = result.raster
@@ -74,7 +80,7 @@ def plot_coverage(result: CoverageResult, ax: Any = None, path: str | Path | Non
     ax.set_title(title or (f"{s['planner']} at {s['uav_speed_mps']:.3g} m/s: "
                            f"{100 * s['coverage_fraction']:.2f} % covered in time"), fontsize=10)
     if path is not None:
-        fig.savefig(path, dpi=150)
+        save_figure(fig, path, dpi=150)
     return fig
 
 
@@ -92,5 +98,5 @@ def plot_speed_curve(evaluations: list[tuple[float, float]], lower_mps: float, u
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     if path is not None:
-        fig.savefig(path, dpi=150)
+        save_figure(fig, path, dpi=150)
     return fig
