@@ -263,3 +263,36 @@ def test_bad_scenarios_name_the_key(tmp_path, capsys, body, needle):
     p.write_text(body)
     code, out, err = run(capsys, "run", str(p))
     assert code == 2 and out == "" and needle in err and err.count("\n") == 1
+
+
+def test_wgs84_gpx_route_with_a_camera_preset_to_a_qgc_plan(tmp_path, capsys):
+    """A GPX track near a real place, the footprint from altitude + sensor, a .plan out."""
+    from aheadcover.io.camera import resolve_camera, resolve_footprint
+    from aheadcover.io.geodetic import LocalFrame
+    from aheadcover.io.gpx import write_gpx
+    from aheadcover.routes.generators import thesis_route
+
+    frame = LocalFrame(47.397, 8.545)
+    route = thesis_route("r600")
+    lonlat = frame.xy_to_lonlat(route.sample(2.0))
+    gpx = tmp_path / "road.gpx"
+    write_gpx(lonlat, gpx)
+    _, f = resolve_footprint(resolve_camera(sensor="sony-a6000-16mm"), 120.0, None)
+    mission = tmp_path / "m.plan"
+    code, out, err = run(capsys, "cover", "--route", str(gpx), "--width", "400", "--gv-speed",
+                         "5", "--uav-speed", "40", "--altitude", "120", "--sensor",
+                         "sony-a6000-16mm", "--cell", "8", "--mission-out", str(mission),
+                         "--json")
+    assert code == 0, err
+    d = json.loads(out)
+    assert d["footprint_m"] == pytest.approx(f)
+    assert d["gv_distance_m"] == pytest.approx(route.length_m, rel=2e-3)
+    plan = json.loads(mission.read_text())
+    home = plan["mission"]["plannedHomePosition"]
+    assert home[0] == pytest.approx(47.397, abs=0.01) and home[1] == pytest.approx(8.545, abs=0.01)
+
+
+def test_footprint_or_camera_is_needed(route_file, capsys):
+    code, _, err = run(capsys, "cover", "--route", str(route_file), "--width", "400",
+                       "--gv-speed", "5", "--uav-speed", "30")
+    assert code == 2 and "footprint" in err and err.count("\n") == 1

@@ -135,8 +135,9 @@ def _add_corridor_args(p: argparse.ArgumentParser, uav_speed: bool) -> None:
                    help="route file: GeoJSON LineString or CSV with header x_m,y_m (local metres)")
     p.add_argument("--width", type=_positive("width"), required=True, metavar="W",
                    help="corridor width w [m]")
-    p.add_argument("--footprint", type=_positive("footprint"), required=True, metavar="F",
-                   help="UAV camera footprint side f [m] (square)")
+    p.add_argument("--footprint", type=_positive("footprint"), default=None, metavar="F",
+                   help="UAV camera footprint side f [m] (square); or give --altitude with "
+                        "--hfov/--vfov or --sensor")
     p.add_argument("--gv-speed", type=_positive("gv-speed"), required=True, metavar="V",
                    help="ground-vehicle speed v_gv [m/s]")
     if uav_speed:
@@ -157,19 +158,37 @@ def _add_corridor_args(p: argparse.ArgumentParser, uav_speed: bool) -> None:
                    help="footprint aligned with the UAV heading (default) or north-up")
     p.add_argument("--start-side", choices=("left", "right"), default="left",
                    help="side of the corridor the first traversal starts from (default left)")
+    p.add_argument("--geo", action="store_true",
+                   help="the route file is in WGS84 (GeoJSON lon/lat, CSV lat,lon; implied for "
+                        ".gpx and .kml); it is planned in a local frame at --origin (default: "
+                        "its first point)")
+    _add_geo_args(p, required=False)
+    from aheadcover.io.camera import SENSOR_PRESETS
+
+    p.add_argument("--hfov", type=_positive("hfov"), default=None, metavar="DEG",
+                   help="camera horizontal field of view [deg] (with --altitude: sets f)")
+    p.add_argument("--vfov", type=_positive("vfov"), default=None, metavar="DEG",
+                   help="camera vertical field of view [deg]")
+    p.add_argument("--sensor", choices=tuple(SENSOR_PRESETS), default=None,
+                   help="camera preset (with --altitude: sets f)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
 
 
-def _add_mission_args(p: argparse.ArgumentParser, required: bool) -> None:
-    if not required:
-        p.add_argument("--mission-out", metavar="FILE",
-                       help="also write the plan as a mission (.plan, .waypoints, .geojson, .kml); "
-                            "needs --origin and --altitude")
+def _add_geo_args(p: argparse.ArgumentParser, required: bool) -> None:
     p.add_argument("--origin", metavar="LAT,LON[,ALT]", required=required,
                    help="WGS84 position of the local origin (x east, y north) [deg, deg, m AMSL]")
     p.add_argument("--altitude", type=_positive("altitude"), default=None, metavar="A",
-                   required=required, help="flight altitude above home [m]")
+                   required=required, help="flight altitude above ground/home [m]")
+
+
+def _add_mission_args(p: argparse.ArgumentParser, required: bool) -> None:
+    if required:
+        _add_geo_args(p, required=True)
+    else:
+        p.add_argument("--mission-out", metavar="FILE",
+                       help="also write the plan as a mission (.plan, .waypoints, .geojson, .kml); "
+                            "needs --altitude and --origin (or a WGS84 route)")
     p.add_argument("--vehicle", choices=("multirotor", "fixed-wing"), default="multirotor",
                    help="waits as hold time (multirotor) or loiter time (fixed wing)")
     p.add_argument("--max-chord-error", type=_positive("max-chord-error"), default=None,
@@ -180,9 +199,12 @@ def _export(plan: Any, args: argparse.Namespace, path: str, fmt: str | None = No
     from aheadcover.io.geodetic import LocalFrame
     from aheadcover.io.missions import export_mission
 
-    if args.origin is None or args.altitude is None:
-        raise ParameterError("writing a mission needs --origin LAT,LON and --altitude")
-    frame = LocalFrame.parse(args.origin)
+    frame = getattr(args, "frame", None)
+    if frame is None and args.origin is not None:
+        frame = LocalFrame.parse(args.origin)
+    if frame is None or args.altitude is None:
+        raise ParameterError("writing a mission needs --altitude and --origin LAT,LON (or a "
+                             "WGS84 route with --geo)")
     opts: dict[str, Any] = {"vehicle": args.vehicle}
     if args.max_chord_error is not None:
         opts["max_chord_error_m"] = args.max_chord_error
@@ -192,9 +214,18 @@ def _export(plan: Any, args: argparse.Namespace, path: str, fmt: str | None = No
 
 def _load_corridor(args: argparse.Namespace) -> Any:
     from aheadcover.geometry.corridor import Corridor
+    from aheadcover.io.camera import resolve_camera, resolve_footprint
     from aheadcover.io.routes import read_route
 
-    route = read_route(args.route)
+    camera = resolve_camera(args.hfov, args.vfov, args.sensor)
+    args.altitude, args.footprint = resolve_footprint(camera, args.altitude, args.footprint)
+    if args.geo or Path(args.route).suffix.lower() in (".gpx", ".kml"):
+        from aheadcover.io.geodetic import LocalFrame, read_geo_route
+
+        origin = LocalFrame.parse(args.origin) if args.origin else None
+        route, args.frame = read_geo_route(args.route, origin)
+    else:
+        route = read_route(args.route)
     route.check_curvature(args.width)
     return Corridor(route, args.width, args.gv_speed, args.footprint, d_map_m=args.d_map,
                     startup_delay_s=args.startup_delay)

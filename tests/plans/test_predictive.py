@@ -190,17 +190,20 @@ def test_naive_traversals_cross_the_expected_corridor_once_per_footprint_of_adva
     route = _fork(-1.0, lead_m=900.0)
     c = _corridor(route)
     plan = NaiveLawnmowerPlanner().plan(c, 300.0)
-    trav = np.flatnonzero(np.array(plan.labels) == "traversal")
-    t = plan.start_time_s[trav]
+    labels = np.array(plan.labels)
+    trav = np.flatnonzero(labels == "traversal")
+    assert np.all(labels[trav[1:] - 1] == "transit")
+    # decision time: start of the transit before the traversal (nothing is queued at 300 m/s)
+    t = plan.start_time_s[np.concatenate([[0], trav[1:] - 1])]
     # each traversal was decided when the GV had advanced a further f (within one 0.1 s step)
     s_gv = c.gv_s(t)
-    assert np.allclose(np.diff(s_gv[:20]), F, atol=V * 0.1 + 1e-6)
-    for k in trav[:10]:
+    assert np.allclose(np.diff(s_gv), F, atol=V * 0.1 + 1e-6)
+    for k, tk in zip(trav, t, strict=True):
         a = np.array([plan.path.x0[k], plan.path.y0[k]])
         h = plan.path.heading0[k]
         assert plan.path.length[k] == pytest.approx(W - F)
         mid = a + 0.5 * (W - F) * np.array([math.cos(h), math.sin(h)])
-        gv, tan, _ = route.frame(float(c.gv_s(plan.start_time_s[k])))
+        gv, tan, _ = route.frame(float(c.gv_s(tk)))
         # normal to the GV's heading, centred d_map + f ahead along it
         assert abs(np.dot([math.cos(h), math.sin(h)], tan)) < 1e-9
         assert np.allclose(mid, gv + (D + F) * tan, atol=V * 0.1 + 1e-6)

@@ -366,7 +366,7 @@ def unmapped_possible_deadlines(plan: Plan, corridor: Corridor, times_s: Sequenc
     t0 = gv_start_time_s(corridor)
     poses = []
     for t in times_s:
-        s = float(max(0.0, corridor.gv_s(t)))
+        s = max(0.0, float(corridor.gv_s(t)))
         p, tan, _ = corridor.route.frame(s)
         poses.append((float(t), p, float(math.atan2(tan[1], tan[0]))))
     pts = np.array([p for _, p, _ in poses])

@@ -359,7 +359,7 @@ class ArcPolicyPlanner:
     >>> from aheadcover.geometry.route import Route
     >>> c = Corridor(Route.straight(900.0), 300.0, 5.66, 100.0, 500.0, startup_delay_s=0.0)
     >>> plan = ArcPolicyPlanner().plan(c, 400.0)
-    >>> round(plan.start_time_s[0] - gv_start_time_s(c), 6)
+    >>> round(float(plan.start_time_s[0]) - gv_start_time_s(c), 6)
     0.0
     """
 
