@@ -36,7 +36,7 @@ from aheadcover.errors import ParameterError, check_choice
 from aheadcover.experiments.store import canonical_json, json_safe, param_hash
 
 TrialFn = Callable[[Mapping[str, Any], int], Mapping[str, Any]]
-ReduceFn = Callable[[Sequence[Mapping[str, Any]], "Path | None"], dict[str, Any]]
+ReduceFn = Callable[[Sequence[Mapping[str, Any]], Path | None], dict[str, Any]]
 
 
 @dataclass(frozen=True)

@@ -237,26 +237,37 @@ def sweep_kernel(cover: NDArray[np.float64], lookup: NDArray[np.int32], cx: NDAr
                         tested += 1
                         rho2 = vx * vx + vy * vy
                         if rho2 >= rmin2 and rho2 <= rmax2 and rho2 > 0.0:
+                            # angles as unit vectors: no asin/acos, one atan2 at most
                             rho = math.sqrt(rho2)
-                            xs = hh / rho
-                            yc_ = (r - hh) / rho
+                            xs = min(1.0, hh / rho)  # sin of the sin-bound angle
+                            yc_ = (r - hh) / rho  # cos of the cos-bound angle
                             if yc_ <= 0.0 or xs * xs + yc_ * yc_ <= 1.0:
-                                d_max = math.asin(min(1.0, xs))
+                                smax, cmax = xs, math.sqrt(1.0 - xs * xs)
                             else:
-                                d_max = math.acos(min(1.0, yc_))
+                                cmax = min(1.0, yc_)
+                                smax = math.sqrt(1.0 - cmax * cmax)
                             ro = (r + hh) / rho
-                            d_min = 0.0 if ro >= 1.0 else math.acos(ro)
-                            if d_min <= d_max:
-                                dl = math.atan2(sk * (u0x * vy - u0y * vx), u0x * vx + u0y * vy)
-                                adl = abs(dl)
-                                if d_min <= adl <= d_max:
+                            if ro >= 1.0:
+                                cmin, smin = 1.0, 0.0
+                            else:
+                                cmin, smin = ro, math.sqrt(1.0 - ro * ro)
+                            # d_min <= d_max  <=>  cos d_min >= cos d_max
+                            if cmin >= cmax:
+                                dot = u0x * vx + u0y * vy
+                                crs = sk * (u0x * vy - u0y * vx)
+                                cabs = dot / rho  # cos |Δ|
+                                if cmax <= cabs <= cmin:
                                     tau = 0.0
-                                elif dl > d_max:
-                                    tau = (dl - d_max) / omega
-                                elif adl < d_min:
-                                    tau = (dl + d_min) / omega
-                                else:
-                                    tau = (dl + TWO_PI - d_max) / omega
+                                elif crs > 0.0 and cabs < cmax:  # Δ > d_max: enter at d_max
+                                    tau = math.atan2(crs * cmax - dot * smax,
+                                                     dot * cmax + crs * smax) / omega
+                                elif cabs > cmin:  # |Δ| < d_min: enter the lower one at -d_min
+                                    tau = math.atan2(crs * cmin + dot * smin,
+                                                     dot * cmin - crs * smin) / omega
+                                else:  # Δ < -d_max: once round, to d_max
+                                    ang = math.atan2(crs * cmax - dot * smax,
+                                                     dot * cmax + crs * smax)
+                                    tau = (ang + TWO_PI if ang < 0.0 else ang) / omega
                                 if tau <= T * (1.0 + 1e-12):
                                     t = ts + tau
                                     if t < cover[idx]:

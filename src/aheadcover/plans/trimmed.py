@@ -1,0 +1,499 @@
+"""A Conformal plan that trims overlap: traversals of chosen extent, chosen greedily (issue 3).
+
+Algorithm 1 (:mod:`aheadcover.plans.conformal`) flies every traversal across the
+whole corridor and spaces traversals by the corridor edge that diverges fastest.
+On a curve the traversals converge towards the inner edge, so their swaths
+overlap there (up to half of every swath on an arc of radius ``w/2``, where the
+inner edge is a single point). This planner keeps the Conformal geometry — every
+traversal is a segment of the route normal, transits follow the parallel curve —
+and the same window, but it may fly only *part* of a normal when the rest of
+that normal's swath would only cover ground that the neighbouring traversals
+cover anyway (thesis 6.3.2, "eliminating unnecessary coverage overlap").
+
+Coverage bookkeeping is exact and analytic. The corridor's cross-section
+``[−w/2, w/2]`` is split into lateral *bands*, each remembering the last
+traversal (a route normal at arc length ``s_j``) whose swath spans it. A
+candidate traversal at ``s`` whose swath spans the lateral interval ``C`` is
+valid when, for every band ``[u, v]``:
+
+* inside ``C``: the band's corners on the two normals (laterals ``u`` and ``v``)
+  are at most ``f`` apart — the quadrilateral between two normals is then
+  covered by the two swaths (the argument of Theorem 3.3.1, applied per band);
+* outside ``C``: the corners are at most ``f/2`` apart — the old swath alone
+  then reaches every point of the band swept before ``s``;
+
+and, where a band touches the corridor edge, points sampled along the edge
+curve between the two normals lie within ``f/2`` of one of them (this closes
+the edge gaps Algorithm 1 leaves where the curvature changes; see
+``docs/thesis-notes.md`` ch. 3.3). Each traversal's position is the largest
+valid ``s`` within the window, found like Algorithm 1's step 2 (sampling, then
+Brent's method); among the candidate extents and directions the planner takes
+the one with the least flight per metre of route advanced.
+
+Other differences from Algorithm 1: the first traversal is placed where its own
+swath reaches back to ``P(0)`` (Algorithm 1 puts it *at* ``P(0)``, so half of
+its swath lies behind the start), and the last where its swath reaches the
+route end.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.optimize import brentq
+
+from aheadcover.errors import RouteError, check_choice, check_positive
+from aheadcover.geometry.corridor import Corridor
+from aheadcover.geometry.path import ArcPath
+from aheadcover.plans.base import Commitment, RouteWindow, info_time_s, run_online
+from aheadcover.plans.conformal import SIDES, ConformalPlanner
+from aheadcover.plans.plan import Plan
+
+FloatArray = NDArray[np.float64]
+
+#: Relative tolerance on lateral comparisons [m per m of width].
+_LAT_TOL = 1e-9
+
+
+@dataclass(frozen=True)
+class _Band:
+    """Lateral interval ``[lo_m, hi_m]`` last spanned by the normal at ``s_m``.
+
+    ``virtual`` marks the start line ``D(0)``, which no swath covers.
+    """
+
+    lo_m: float
+    hi_m: float
+    s_m: float
+    virtual: bool = False
+
+
+@dataclass(frozen=True)
+class _Extent:
+    """A traversal's flown lateral extent ``[lo_m, hi_m]`` on its normal and its direction."""
+
+    lo_m: float
+    hi_m: float
+    forward: bool  # True: flown lo -> hi
+
+    @property
+    def start_m(self) -> float:
+        return self.lo_m if self.forward else self.hi_m
+
+    @property
+    def end_m(self) -> float:
+        return self.hi_m if self.forward else self.lo_m
+
+
+@dataclass(frozen=True)
+class _Choice:
+    extent: _Extent
+    s_m: float
+    cost_m: float
+    advance_m: float
+
+
+class TrimmedPlanner:
+    """Conformal traversals with trimmed extents, chosen greedily within the window.
+
+    Parameters
+    ----------
+    start_side : {'left', 'right'}
+        Side the first traversal starts from (as :class:`ConformalPlanner`).
+    trim_step_m : float, optional
+        Spacing of the lateral positions a trimmed traversal may end at [m];
+        default ``f/4``. ``inf`` (or any value ``>= w``) disables trimming.
+    lookahead_m : float, optional
+        Route known beyond the deadline [m]; default ``2·f``, as Conformal.
+    search_step_m : float, optional
+        Sampling step of the position search [m]; default ``min(f, w)/50``.
+    edge_samples : int
+        Points sampled on each corridor edge between two traversals for the
+        edge-gap test.
+    """
+
+    name = "trimmed"
+
+    def __init__(self, start_side: str = "left", trim_step_m: float | None = None,
+                 lookahead_m: float | None = None, search_step_m: float | None = None,
+                 edge_samples: int = 12) -> None:
+        self.start_side = check_choice("start side", start_side, SIDES)
+        self.trim_step_m = None if trim_step_m is None else check_positive("trim step",
+                                                                           trim_step_m)
+        self.lookahead_m = None if lookahead_m is None else float(lookahead_m)
+        self.search_step_m = (None if search_step_m is None
+                              else check_positive("search step", search_step_m))
+        self.edge_samples = int(edge_samples)
+        if self.edge_samples < 2:
+            raise ValueError("edge_samples must be >= 2")
+        self._memo: tuple[Corridor, float, list[Commitment]] | None = None
+        self._reset_state()
+
+    # ---------------------------------------------------------------- Planner API
+    def default_lookahead_m(self, corridor: Corridor) -> float:
+        """The window beyond the deadline [m]: ``2·f`` unless given."""
+        return 2.0 * corridor.footprint_m if self.lookahead_m is None else self.lookahead_m
+
+    def plan(self, corridor: Corridor, uav_speed_mps: float,
+             progress: Callable[[float], None] | None = None) -> Plan:
+        """Plan online over ``corridor``; fly it at ``uav_speed_mps`` [m/s].
+
+        The geometry does not depend on the speed, so the commitments of the last
+        corridor planned are reused and only re-timed (as :func:`run_online` times
+        them: no segment starts before its information existed).
+        """
+        lookahead = self.default_lookahead_m(corridor)
+        if corridor.footprint_m >= corridor.width_m:
+            return ConformalPlanner(start_side=self.start_side, lookahead_m=lookahead
+                                    ).plan(corridor, uav_speed_mps)
+        memo = self._memo
+        if memo is None or memo[0] is not corridor or memo[1] != lookahead:
+            recorder = _Recorder(self)
+            run_online(recorder, corridor, uav_speed_mps, lookahead, progress)
+            self._memo = (corridor, lookahead, recorder.commitments)
+        commits = self._memo[2]  # type: ignore[index]
+        info = np.maximum.accumulate(np.array([c.info_s for c in commits]))
+        earliest = info_time_s(corridor, info, lookahead).tolist()
+        return Plan.from_segments([c.segment for c in commits], [c.label for c in commits],
+                                  uav_speed_mps, earliest, planner=self.name)
+
+    # ---------------------------------------------------------------- online API
+    def _reset_state(self) -> None:
+        self._w = self._f = 0.0
+        self._bands: list[_Band] = []
+        self._s_last: float | None = None
+        self._lat_uav = 0.0
+        self._pos_uav: FloatArray | None = None
+        self._done = False
+        self._extents: list[_Extent] = []
+
+    def reset(self, corridor: Corridor) -> None:
+        """Start a new plan (parameters only; no route access)."""
+        self._reset_state()
+        self._w = corridor.width_m
+        self._f = corridor.footprint_m
+        hf = 0.5 * (self._w - self._f)
+        side = 1.0 if self.start_side == "left" else -1.0
+        self._lat_uav = side * hf
+        self._bands = [_Band(-0.5 * self._w, 0.5 * self._w, 0.0, virtual=True)]
+        self._extents = self._make_extents()
+
+    def step_m(self, corridor: Corridor) -> float:
+        """Window advance between updates [m] (the position-search step)."""
+        return self._step()
+
+    def _step(self) -> float:
+        return self.search_step_m if self.search_step_m is not None else min(self._f,
+                                                                             self._w) / 50.0
+
+    def _make_extents(self) -> list[_Extent]:
+        hf = 0.5 * (self._w - self._f)
+        step = self.trim_step_m if self.trim_step_m is not None else self._f / 4.0
+        pairs = [(-hf, hf)]
+        if step < self._w:
+            n = int(np.floor(2 * hf / step + 1e-9))
+            trims = [-hf + k * step for k in range(1, n + 1) if -hf + k * step < hf - 1e-9]
+            pairs += [(-hf, t) for t in trims] + [(t, hf) for t in trims]
+        return [_Extent(lo, hi, fw) for lo, hi in pairs for fw in (True, False)]
+
+    def update(self, window: RouteWindow) -> list[Commitment]:
+        """Commit every traversal the window already determines (Algorithm 1, steps 2–5)."""
+        if self._done:
+            return []
+        out: list[Commitment] = []
+        while not self._done:
+            step = self._next(window)
+            if step is None:
+                break
+            out.extend(step)
+        return out
+
+    # ---------------------------------------------------------------- geometry
+    def _coverage(self, e: _Extent) -> tuple[float, float]:
+        """Lateral interval spanned by the swath of a traversal of extent ``e`` [m]."""
+        h = 0.5 * self._w
+        return max(-h, e.lo_m - 0.5 * self._f), min(h, e.hi_m + 0.5 * self._f)
+
+    def _split(self, c_lo: float, c_hi: float) -> list[tuple[_Band, bool]]:
+        """Bands cut at ``c_lo``/``c_hi``, each flagged inside ``[c_lo, c_hi]`` or not."""
+        tol = _LAT_TOL * self._w
+        out: list[tuple[_Band, bool]] = []
+        for b in self._bands:
+            cuts = sorted({b.lo_m, b.hi_m, *(x for x in (c_lo, c_hi) if b.lo_m + tol < x
+                                            < b.hi_m - tol)})
+            for lo, hi in zip(cuts[:-1], cuts[1:], strict=True):
+                mid = 0.5 * (lo + hi)
+                out.append((_Band(lo, hi, b.s_m, b.virtual), c_lo - tol <= mid <= c_hi + tol))
+        return out
+
+    def _excess(self, window: RouteWindow, s: FloatArray, e: _Extent,
+                edge_transit_lat: float | None) -> FloatArray:
+        """Largest violation of the band rules for a traversal of extent ``e`` at each ``s`` [m].
+
+        ``<= 0`` means valid. ``edge_transit_lat`` is the lateral of an edge-following
+        transit flown on the way (its side's edge needs no gap test).
+        """
+        f = self._f
+        h = 0.5 * self._w
+        c_lo, c_hi = self._coverage(e)
+        p, t, n = window.frame(s)
+        g = np.full(s.shape, -np.inf)
+        k = self.edge_samples
+        for band, inside in self._split(c_lo, c_hi):
+            if band.virtual and not inside:
+                return np.full(s.shape, np.inf)
+            limit = f if inside and not band.virtual else 0.5 * f
+            pj, tj, nj = window.frame(np.array([band.s_m]))
+            for lat in (band.lo_m, band.hi_m):
+                a = pj[0] + lat * nj[0]
+                b = p + lat * n
+                g = np.maximum(g, np.linalg.norm(b - a, axis=-1) - limit)
+            for edge in (-h, h):
+                if abs(edge - (band.lo_m if edge < 0 else band.hi_m)) > _LAT_TOL * self._w:
+                    continue  # band does not touch this edge
+                if (inside and edge_transit_lat is not None
+                        and np.sign(edge_transit_lat) == np.sign(edge)):
+                    continue  # the transit runs along this edge
+                frac = (np.arange(1, k) / k)[None, :]
+                sig = band.s_m + frac * (s[:, None] - band.s_m)
+                pe, _te, ne = window.frame(sig)
+                q = pe + edge * ne
+                d_old = np.abs(np.einsum("ijk,k->ij", q - pj[0], tj[0]))
+                if inside and not band.virtual:
+                    d_new = np.abs(np.einsum("ijk,ik->ij", q - p[:, None, :], t))
+                    d = np.minimum(d_old, d_new)
+                elif band.virtual:
+                    d = np.abs(np.einsum("ijk,ik->ij", q - p[:, None, :], t))
+                else:
+                    d = d_old
+                g = np.maximum(g, d.max(axis=1) - 0.5 * f)
+        return g
+
+    def _max_valid_s(self, window: RouteWindow, e: _Extent, s_from: float, s_to: float,
+                     edge_lat: float | None) -> tuple[float | None, bool]:
+        """Largest ``s`` in ``(s_from, s_to]`` before the first violation; and whether one was found.
+
+        Returns ``(None, True)`` when even the first sample beyond ``s_from`` is invalid.
+        """
+        step = self._step()
+        grid = np.arange(s_from + step, s_to, step)
+        grid = np.append(grid, s_to)
+        grid = grid[grid > s_from + 1e-9]
+        if grid.size == 0:
+            return None, False
+        g = self._excess(window, grid, e, edge_lat)
+        bad = np.flatnonzero(g > 0.0)
+        if bad.size == 0:
+            return float(grid[-1]), False
+        k = int(bad[0])
+        hi = float(grid[k])
+        lo = float(grid[k - 1]) if k > 0 else s_from
+        if k == 0:
+            g_lo = float(self._excess(window, np.array([lo + 1e-9]), e, edge_lat)[0])
+            if g_lo > 0.0:
+                return None, True
+            lo = lo + 1e-9
+
+        def fn(x: float) -> float:
+            return float(self._excess(window, np.array([x]), e, edge_lat)[0])
+
+        try:
+            s_star = brentq(fn, lo, hi, xtol=1e-9, rtol=1e-12)
+        except ValueError:
+            s_star = lo
+        # step back onto the valid side of the root
+        while fn(s_star) > 0.0 and s_star > lo:
+            s_star = max(lo, s_star - 1e-7)
+        return float(s_star), True
+
+    # ---------------------------------------------------------------- one step
+    def _edge_lat(self, e: _Extent) -> float | None:
+        """Lateral of the edge-following transit to ``e``'s start, if one is flown."""
+        hf = 0.5 * (self._w - self._f)
+        if self._s_last is None:
+            return None
+        if abs(e.start_m - self._lat_uav) <= _LAT_TOL * self._w and abs(abs(e.start_m) - hf) \
+                <= _LAT_TOL * self._w:
+            return e.start_m
+        return None
+
+    def _connection(self, window: RouteWindow, e: _Extent, s: float) -> ArcPath | None:
+        """The flight from the UAV's position to the start of ``e`` at ``s`` (None: none needed)."""
+        assert self._s_last is not None and self._pos_uav is not None
+        p, _t, n = window.frame(np.array([s]))
+        start = p[0] + e.start_m * n[0]
+        if abs(e.start_m - self._lat_uav) <= _LAT_TOL * self._w and s > self._s_last + 1e-9:
+            try:
+                return window.subpath(self._s_last, s).offset(e.start_m)
+            except RouteError:  # outside ℙ: the parallel curve has a cusp; go straight
+                pass
+        if np.hypot(*(start - self._pos_uav)) <= 1e-9:
+            return None
+        return ArcPath.line(self._pos_uav, start)
+
+    def _traversal(self, window: RouteWindow, e: _Extent, s: float) -> ArcPath:
+        p, _t, n = window.frame(np.array([s]))
+        return ArcPath.line(p[0] + e.start_m * n[0], p[0] + e.end_m * n[0])
+
+    def _commit(self, window: RouteWindow, e: _Extent, s: float) -> list[Commitment]:
+        out: list[Commitment] = []
+        if self._s_last is not None:
+            conn = self._connection(window, e, s)
+            if conn is not None:
+                out.append(Commitment(conn, "transit", s))
+        trav = self._traversal(window, e, s)
+        out.append(Commitment(trav, "traversal", s))
+        c_lo, c_hi = self._coverage(e)
+        kept = [b for b, inside in self._split(c_lo, c_hi) if not inside]
+        self._bands = sorted(kept + [_Band(c_lo, c_hi, s)], key=lambda b: b.lo_m)
+        self._s_last = s
+        self._lat_uav = e.end_m
+        x, y, _h = trav.end_pose()
+        self._pos_uav = np.array([x, y])
+        return out
+
+    def _finished(self, window: RouteWindow, end_m: float) -> bool:
+        """True when every band's last swath reaches the route end (a virtual line at ``end_m``)."""
+        if any(b.virtual for b in self._bands):
+            return False
+        return self._excess_outside(window, end_m) <= 0.0
+
+    def _excess_outside(self, window: RouteWindow, s_end: float) -> float:
+        """Violation of the f/2 rule of every band against the normal at ``s_end`` [m]."""
+        f = self._f
+        h = 0.5 * self._w
+        p, t, n = window.frame(np.array([s_end]))
+        g = -np.inf
+        k = self.edge_samples
+        for band in self._bands:
+            pj, tj, nj = window.frame(np.array([band.s_m]))
+            for lat in (band.lo_m, band.hi_m):
+                g = max(g, float(np.linalg.norm(p[0] + lat * n[0] - pj[0] - lat * nj[0])) - f / 2)
+            for edge in (-h, h):
+                if abs(edge - (band.lo_m if edge < 0 else band.hi_m)) > _LAT_TOL * self._w:
+                    continue
+                sig = band.s_m + (np.arange(1, k + 1) / k) * (s_end - band.s_m)
+                pe, _te, ne = window.frame(sig)
+                q = pe + edge * ne
+                g = max(g, float(np.abs((q - pj[0]) @ tj[0]).max()) - f / 2)
+        return g
+
+    def _frontier(self, window: RouteWindow, bands: list[_Band]) -> float:
+        """Predicted route position up to which every band is covered [m].
+
+        A band last spanned by the normal at ``s_j`` stays covered by that swath alone
+        until its corners have moved ``f/2``; the corner at lateral ``l`` moves
+        ``|1 − κ(s_j)·l|`` per metre of route (the curvature at ``s_j`` continued: a
+        prediction for scoring only, no route beyond the window is read).
+        """
+        out = np.inf
+        for b in bands:
+            if b.virtual:
+                out = min(out, b.s_m)
+                continue
+            k = float(window.curvature(np.array([b.s_m]))[0])
+            rate = max(abs(1.0 - k * b.lo_m), abs(1.0 - k * b.hi_m), 1e-9)
+            out = min(out, b.s_m + 0.5 * self._f / rate)
+        return float(out)
+
+    def _frontier_after(self, window: RouteWindow, e: _Extent, s: float) -> float:
+        c_lo, c_hi = self._coverage(e)
+        kept = [b for b, inside in self._split(c_lo, c_hi) if not inside]
+        return self._frontier(window, kept + [_Band(c_lo, c_hi, s)])
+
+    def _next(self, window: RouteWindow) -> list[Commitment] | None:
+        """The next traversal (with its transit), or None if the window does not fix it yet."""
+        known = window.known_m
+        complete = window.is_complete
+        s_from = 0.0 if self._s_last is None else self._s_last
+        if complete and self._s_last is not None and self._finished(window, known):
+            self._done = True
+            return None
+        if known <= s_from + 1e-9:
+            if complete:  # zero-length remainder
+                self._done = True
+            return None
+        full = [e for e in self._extents if e.lo_m < 0 < e.hi_m
+                and abs(e.hi_m - e.lo_m - (self._w - self._f)) <= _LAT_TOL * self._w]
+        # the full traversal reaches farthest; wait until the window fixes its position
+        if self._s_last is None:
+            start_lat = self._lat_uav
+            full = [e for e in full if abs(e.start_m - start_lat) <= _LAT_TOL * self._w]
+            candidates = full
+        else:
+            candidates = self._extents
+        s_full = []
+        for e in full:
+            s_e, found = self._max_valid_s(window, e, s_from, known, self._edge_lat(e))
+            if not found and not complete:
+                return None
+            s_full.append(s_e)
+        choices: list[_Choice] = []
+        for e in candidates:
+            s_e, _found = self._max_valid_s(window, e, s_from, known, self._edge_lat(e))
+            if s_e is None:
+                continue
+            if complete and self._s_last is not None:
+                s_fin = self._final_position(window, e, s_from, s_e, known)
+                if s_fin is not None:
+                    return self._commit(window, e, s_fin)
+            conn = (self._connection(window, e, s_e) if self._s_last is not None else None)
+            cost = (0.0 if conn is None else conn.total_length) + (e.hi_m - e.lo_m)
+            choices.append(_Choice(e, s_e, cost, self._frontier_after(window, e, s_e)
+                                   - self._frontier(window, self._bands)))
+        if not choices:
+            # cannot advance with any extent: fall back to Algorithm 1's rule for a full
+            # traversal at the smallest useful step (never happens for routes in ℙ)
+            e = full[0] if full else self._extents[0]
+            s_e = min(known, s_from + self._step())
+            return self._commit(window, e, s_e)
+        useful = [c for c in choices if c.advance_m > 1e-9] or choices
+        best = min(useful, key=lambda c: (c.cost_m / max(c.advance_m, 1e-12), -c.advance_m))
+        return self._commit(window, best.extent, best.s_m)
+
+    def _final_position(self, window: RouteWindow, e: _Extent, s_from: float, s_max: float,
+                        end_m: float) -> float | None:
+        """Position of a full traversal that finishes the plan, if one in ``(s_from, s_max]`` does.
+
+        The smallest valid position whose swath reaches the route end on both edges.
+        """
+        if e.hi_m - e.lo_m < self._w - self._f - _LAT_TOL * self._w:
+            return None
+        half_f = 0.5 * self._f
+        h = 0.5 * self._w
+
+        def reach(x: float) -> float:
+            p, _t, n = window.frame(np.array([x, end_m]))
+            return max(float(np.linalg.norm(p[1] + lat * n[1] - p[0] - lat * n[0]))
+                       for lat in (-h, h)) - half_f
+
+        if reach(s_max) > 0.0:
+            return None
+        lo = s_from + 1e-9
+        if reach(lo) <= 0.0:
+            return lo
+        return min(s_max, float(brentq(reach, lo, s_max, xtol=1e-10)) + 1e-9)
+
+
+class _Recorder:
+    """Wraps a :class:`TrimmedPlanner` for :func:`run_online` and keeps its commitments."""
+
+    def __init__(self, planner: TrimmedPlanner) -> None:
+        self._p = planner
+        self.name = planner.name
+        self.commitments: list[Commitment] = []
+
+    def reset(self, corridor: Corridor) -> None:
+        self._p.reset(corridor)
+        self.commitments = []
+
+    def step_m(self, corridor: Corridor) -> float:
+        return self._p.step_m(corridor)
+
+    def update(self, window: RouteWindow) -> list[Commitment]:
+        out = self._p.update(window)
+        self.commitments.extend(out)
+        return out
