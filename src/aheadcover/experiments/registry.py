@@ -56,6 +56,18 @@ def _fig_4(which: str) -> Callable[..., dict[str, Any]]:
     return run
 
 
+def _fig_4_4(out: Path | None, cell_m: float | None, progress: Any) -> dict[str, Any]:
+    from aheadcover.experiments import chapter4
+
+    return {"rows": chapter4.fig_4_4(out, cell_m=cell_m or 10.0, progress=progress)}
+
+
+def _ch4_speeds(out: Path | None, cell_m: float | None, progress: Any) -> dict[str, Any]:
+    from aheadcover.experiments import chapter4
+
+    return {"rows": chapter4.arc_speed_table(out, cell_m=cell_m or 10.0, progress=progress)}
+
+
 def _ch4_example(out: Path | None, cell_m: float | None, progress: Any) -> dict[str, Any]:
     from aheadcover.theory.predictive import worked_example_ratio, worked_example_rho
 
@@ -78,6 +90,10 @@ REGISTRY: dict[str, Entry] = {e.name: e for e in (
           None),
     Entry("fig-4.2", "deadlines of 5000 random vehicle paths with the bound arcs",
           _fig_4("fig-4.2"), None),
+    Entry("fig-4.4", "unknown route: naive lawn mower vs the arc policy at two speeds", _fig_4_4,
+          10.0),
+    Entry("ch4-speeds", "smallest complete arc-policy speed per test route vs the bounds",
+          _ch4_speeds, 10.0),
     Entry("ch4-example", "the worked example of ch. 4.3 (≈ 60·v_gv) under both readings",
           _ch4_example, None),
 )}

@@ -486,12 +486,13 @@ class _DaskBackend(_Backend):
                     fut = self.client.submit(execute_trial, spec, key=key, pure=False)
                     inflight[key] = (fut, spec, time.monotonic())
                     fut.add_done_callback(done_q.put)
+                batch: list[Any] = []
                 try:
-                    batch = [done_q.get(timeout=0.1 if limited else 1.0)]
+                    batch.append(done_q.get(timeout=0.1 if limited else 1.0))
                     while True:
                         batch.append(done_q.get_nowait())
                 except queue.Empty:
-                    batch = batch if "batch" in locals() and batch else []
+                    pass
                 for fut in batch:
                     entry = inflight.pop(fut.key, None)
                     if entry is None:  # abandoned (hard limit) or duplicate callback
@@ -512,7 +513,6 @@ class _DaskBackend(_Backend):
                             yield _synthetic(spec, "crashed", f"lost by Dask {lost_tries[tid]} times")
                         else:
                             todo.appendleft({**spec, "attempt": int(spec.get("attempt", 1)) + 1})
-                    del batch
                 if limited:
                     yield from self._hard_limits(inflight)
         finally:
