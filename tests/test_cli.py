@@ -296,3 +296,15 @@ def test_footprint_or_camera_is_needed(route_file, capsys):
     code, _, err = run(capsys, "cover", "--route", str(route_file), "--width", "400",
                        "--gv-speed", "5", "--uav-speed", "30")
     assert code == 2 and "footprint" in err and err.count("\n") == 1
+
+
+def test_mp4_needs_ffmpeg_or_says_so(route_file, tmp_path, capsys):
+    import shutil
+
+    out = tmp_path / "run.mp4"
+    code, _, err = run(capsys, "animate", "--route", str(route_file), *COMMON, "--uav-speed",
+                       "30", "--cell", "10", "--frames", "4", "--out", str(out))
+    if shutil.which("ffmpeg") is None:
+        assert code == 2 and "ffmpeg" in err and not out.exists()
+    else:
+        assert code == 0 and out.stat().st_size > 1000

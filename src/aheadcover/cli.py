@@ -32,33 +32,43 @@ class _Parser(argparse.ArgumentParser):
 
 
 class Progress:
-    """A one-line progress indicator on stderr (only on a terminal, and not with --quiet)."""
+    """A progress bar on stderr (tqdm), shown only on a terminal and not with --quiet.
+
+    Library code reports through a plain callback: a fraction done (``progress(0.4)``) or,
+    for pipelines, a stage name (``progress.stage("visibility")``).
+    """
 
     def __init__(self, label: str, enabled: bool) -> None:
         self.label = label
         self.enabled = enabled and sys.stderr.isatty()
-        self._last = -1
+        self._bar: Any = None
+        self._last = 0
+
+    def _ensure(self) -> Any:
+        if self._bar is None:
+            from tqdm import tqdm
+
+            self._bar = tqdm(total=100, desc=self.label, file=sys.stderr, leave=False,
+                             bar_format="{desc}: {percentage:3.0f}%|{bar}| {elapsed}<{remaining}")
+        return self._bar
 
     def __call__(self, fraction: float) -> None:
         if not self.enabled:
             return
         pct = int(100 * min(1.0, max(0.0, fraction)))
-        if pct != self._last:
+        if pct > self._last:
+            self._ensure().update(pct - self._last)
             self._last = pct
-            sys.stderr.write(f"\r{self.label}: {pct:3d} %")
-            sys.stderr.flush()
 
     def stage(self, name: str) -> None:
         """Show the name of the current stage (for pipelines that report stages, not fractions)."""
         if self.enabled:
-            sys.stderr.write(f"\r{self.label}: {name:<30}")
-            sys.stderr.flush()
-            self._last = 0
+            self._ensure().set_description_str(f"{self.label}: {name}")
 
     def done(self) -> None:
-        if self.enabled and self._last >= 0:
-            sys.stderr.write("\r" + " " * (len(self.label) + 8) + "\r")
-            sys.stderr.flush()
+        if self._bar is not None:
+            self._bar.close()
+            self._bar = None
 
 
 def _positive(name: str) -> Callable[[str], float]:

@@ -6,6 +6,8 @@ written with Pillow.
 from __future__ import annotations
 
 import io
+import shutil
+import subprocess
 from pathlib import Path
 
 import matplotlib
@@ -17,7 +19,7 @@ from matplotlib.colors import ListedColormap
 from matplotlib.patches import Patch, Polygon
 from PIL import Image
 
-from aheadcover.errors import check_positive
+from aheadcover.errors import ParameterError, check_positive
 from aheadcover.io.atomic import write_bytes_atomic
 from aheadcover.plotting.coverage import COVERED, EXPIRED, PLAN, ROUTE
 from aheadcover.simulation.simulate import CoverageResult
@@ -35,11 +37,33 @@ def frame_states(result: CoverageResult, t: float) -> np.ndarray:
     return np.where(seen, 0, np.where(expired, 1, 2)).astype(np.int8)
 
 
+def _write_mp4(images: list[Image.Image], path: Path, fps: float) -> None:
+    """Pipe RGB frames to ffmpeg (H.264, yuv420p); write to a temporary file, then rename."""
+    w, h = images[0].size
+    tmp = path.with_name(f".{path.name}.tmp.mp4")
+    cmd = ["ffmpeg", "-y", "-loglevel", "error", "-f", "rawvideo", "-pix_fmt", "rgb24",
+           "-s", f"{w}x{h}", "-r", f"{fps:g}", "-i", "-", "-vf",
+           "pad=ceil(iw/2)*2:ceil(ih/2)*2", "-pix_fmt", "yuv420p", str(tmp)]
+    proc = subprocess.run(cmd, input=b"".join(im.tobytes() for im in images),
+                          capture_output=True, check=False)
+    if proc.returncode != 0:
+        tmp.unlink(missing_ok=True)
+        msg = proc.stderr.decode(errors="replace").strip().splitlines()
+        raise ParameterError(f"ffmpeg failed: {msg[-1] if msg else proc.returncode}")
+    tmp.replace(path)
+
+
 def animate_coverage(result: CoverageResult, path: str | Path, frames: int = 80,
                      fps: float = 12.0, dpi: int = 80, width_in: float = 7.0) -> int:
-    """Write a GIF of the run to ``path``; return the number of frames."""
+    """Write a GIF (or an MP4 when ``path`` ends in .mp4 and ffmpeg is installed) of the run.
+
+    Returns the number of frames.
+    """
     n = int(check_positive("frames", frames))
     check_positive("fps", fps)
+    mp4 = str(path).lower().endswith(".mp4")
+    if mp4 and shutil.which("ffmpeg") is None:
+        raise ParameterError("writing MP4 needs ffmpeg on the PATH; write a .gif instead")
     ras = result.raster
     g = ras.grid
     corridor = ras.corridor
@@ -98,8 +122,15 @@ def animate_coverage(result: CoverageResult, path: str | Path, frames: int = 80,
         title.set_text(f"t = {t:6.1f} s   seen in time so far: {100 * done:5.1f} % of the corridor")
         fig.canvas.draw()
         buf = np.asarray(fig.canvas.buffer_rgba())[:, :, :3]  # type: ignore[attr-defined]
-        images.append(Image.fromarray(buf).convert("P", palette=Image.Palette.ADAPTIVE, colors=64))
+        if mp4:
+            images.append(Image.fromarray(buf.copy()))
+        else:
+            images.append(Image.fromarray(buf).convert("P", palette=Image.Palette.ADAPTIVE,
+                                                       colors=64))
     plt.close(fig)
+    if mp4:
+        _write_mp4(images, Path(path), fps)
+        return len(images)
     out = io.BytesIO()
     images[0].save(out, format="GIF", save_all=True, append_images=images[1:],
                    duration=int(1000 / fps), loop=0, optimize=False)

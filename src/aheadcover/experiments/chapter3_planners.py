@@ -1,0 +1,130 @@
+"""Chapter 3 beyond the thesis: Conformal against the trimmed planner (issue 3).
+
+* :func:`table_3_1` — Table 3.1's layout: UAV distance and coverage per speed, 20–30 m/s, on
+  the w = 400 m, curvature 1/200 route (``r200``), Conformal beside the trimmed planner
+  (the thesis's hand-crafted plan is not reproducible: its figure is the only definition).
+* :func:`planner_comparison` — minimum speed per Table 3.2 route for both planners, with
+  the lower bound ``w/f·v_gv`` and each speed as a ratio to it.
+
+Rows are plain dicts in SI units; given a folder, each function writes a CSV there.
+Settings of ch. 3.5: v_gv = 5 m/s, w = 400 m, f = 100 m.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+from aheadcover.experiments.chapter3 import FOOTPRINT_M, GV_SPEED_MPS, WIDTH_M, _corridor, _write_csv
+from aheadcover.plans.conformal import ConformalPlanner
+from aheadcover.plans.trimmed import TrimmedPlanner
+from aheadcover.routes.generators import THESIS_ROUTES
+from aheadcover.simulation.raster import rasterize
+from aheadcover.simulation.simulate import simulate
+from aheadcover.simulation.speed import min_uav_speed
+
+Progress = Callable[[float], None] | None
+
+#: Table 3.1 of the thesis: speed [m/s] -> (Conformal distance [m], %, hand-crafted distance [m], %).
+TABLE_3_1 = {20: (8000, 22, 8000, 65), 21: (8400, 23, 8400, 89), 22: (8800, 28, 8800, 100),
+             23: (9200, 35, 9027, 100), 24: (9600, 43, 9038, 100), 25: (10000, 53, 9040, 100),
+             26: (10400, 70, 9036, 100), 27: (10800, 89, 9042, 100), 28: (11200, 99, 9044, 100),
+             29: (11588, 100, 9038, 100), 30: (11781, 100, 9039, 100)}
+
+
+def _flown_by_deadline_end_m(distance_m: float, speed_mps: float, end_time_s: float,
+                             plan_end_time_s: float) -> float:
+    """Distance flown until the plan ends or the deadline reaches the route end [m].
+
+    The thesis's Table 3.1 distances are ``speed × 400 s`` while the UAV is still flying
+    when the vehicle stops; the plan's own length otherwise.
+    """
+    if plan_end_time_s <= end_time_s:
+        return distance_m
+    return min(distance_m, speed_mps * end_time_s)
+
+
+def table_3_1(out: Path | None = None, cell_m: float = 2.0, progress: Progress = None,
+              speeds_mps: Sequence[float] = tuple(float(v) for v in range(20, 31)),
+              route: str = "r200") -> list[dict[str, Any]]:
+    """UAV distance and coverage per speed, Conformal and trimmed (Table 3.1's layout).
+
+    Parameters
+    ----------
+    out : Path, optional
+        Folder for ``table-3.1.csv``.
+    cell_m : float
+        Raster cell side [m].
+    progress : callable, optional
+        Called with the fraction done.
+    speeds_mps : sequence of float
+        UAV speeds [m/s]; default 20–30 as in the thesis.
+    route : str
+        Thesis route name; default ``'r200'`` (w = 400 m, radius 200 m).
+
+    Returns
+    -------
+    list of dict
+        One row per speed: ``uav_distance_m`` (the plan's length), ``flown_m`` (flown until
+        the vehicle stops, the thesis's "distance"), ``coverage_fraction`` per planner, and
+        the thesis's numbers where it has them.
+    """
+    c = _corridor(route)
+    ras = rasterize(c, cell_m)
+    planners = {"conformal": ConformalPlanner(), "trimmed": TrimmedPlanner()}
+    rows = []
+    for k, v in enumerate(speeds_mps):
+        row: dict[str, Any] = {"route": route, "uav_speed_mps": float(v), "cell_m": cell_m}
+        for name, pl in planners.items():
+            plan = pl.plan(c, float(v))
+            res = simulate(plan, ras)
+            row[f"{name}_uav_distance_m"] = plan.distance_m
+            row[f"{name}_flown_m"] = _flown_by_deadline_end_m(plan.distance_m, float(v),
+                                                               c.end_time_s, plan.end_time_s)
+            row[f"{name}_coverage_fraction"] = res.coverage_fraction
+        thesis = TABLE_3_1.get(int(round(v))) if float(v).is_integer() else None
+        row["thesis_conformal_distance_m"] = None if thesis is None else thesis[0]
+        row["thesis_conformal_coverage_fraction"] = None if thesis is None else thesis[1] / 100
+        row["thesis_hand_crafted_distance_m"] = None if thesis is None else thesis[2]
+        row["thesis_hand_crafted_coverage_fraction"] = None if thesis is None else thesis[3] / 100
+        rows.append(row)
+        if progress:
+            progress((k + 1) / len(speeds_mps))
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+        _write_csv(out / "table-3.1.csv", rows)
+    return rows
+
+
+def planner_comparison(out: Path | None = None, cell_m: float = 2.0,
+                       required_fraction: float = 0.995, tolerance_mps: float = 0.05,
+                       routes: Sequence[str] = THESIS_ROUTES, progress: Progress = None
+                       ) -> list[dict[str, Any]]:
+    """Minimum UAV speed [m/s] per route type, Conformal and trimmed, beside ``w/f·v_gv``.
+
+    Both planners see the same window (``2·f`` beyond the deadline) and are measured by the
+    same simulator on the same raster. Writes ``planner-comparison.csv`` into ``out``.
+    """
+    lower = WIDTH_M / FOOTPRINT_M * GV_SPEED_MPS
+    rows = []
+    for k, name in enumerate(routes):
+        c = _corridor(name)
+        ras = rasterize(c, cell_m)
+        row: dict[str, Any] = {"route": name, "lower_bound_mps": lower, "cell_m": cell_m,
+                               "required_fraction": required_fraction}
+        for pname, pl in (("conformal", ConformalPlanner()), ("trimmed", TrimmedPlanner())):
+            res = min_uav_speed(pl, c, ras, required_fraction=required_fraction,
+                                tolerance_mps=tolerance_mps)
+            v = res.min_uav_speed_mps
+            row[f"{pname}_min_uav_speed_mps"] = v
+            row[f"{pname}_ratio_to_lower_bound"] = None if v is None else v / lower
+            row[f"{pname}_coverage_fraction"] = res.coverage_fraction
+            row[f"{pname}_distance_m"] = pl.plan(c, 40.0).distance_m
+        rows.append(row)
+        if progress:
+            progress((k + 1) / len(routes))
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+        _write_csv(out / "planner-comparison.csv", rows)
+    return rows

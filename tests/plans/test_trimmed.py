@@ -1,0 +1,130 @@
+"""The trimmed planner (issue 3): window discipline, coverage, and no worse than Conformal."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from aheadcover.errors import ParameterError
+from aheadcover.geometry.corridor import Corridor
+from aheadcover.geometry.route import Route
+from aheadcover.plans.base import RouteWindow, info_time_s
+from aheadcover.plans.conformal import ConformalPlanner
+from aheadcover.plans.trimmed import TrimmedPlanner
+from aheadcover.routes.generators import s_curve
+from aheadcover.simulation.raster import rasterize
+from aheadcover.simulation.simulate import simulate
+from aheadcover.simulation.speed import min_uav_speed
+from conftest import small_random_route
+
+W, F, V = 400.0, 100.0, 5.0
+
+
+def _run_windowed(route: Route, planner: TrimmedPlanner, lookahead_m: float = 2 * F):
+    c = Corridor(route, W, V, F)
+    planner.reset(c)
+    win = RouteWindow(route, lookahead_m)
+    out = []
+    while True:
+        out.extend(planner.update(win))
+        assert win.max_queried_m <= win.known_m + 1e-9
+        if win.is_complete:
+            break
+        win.advance_to(win.known_m + planner.step_m(c))
+    return out
+
+
+def test_plan_never_uses_route_beyond_window():
+    """Two routes equal up to s*: every segment committed with info_s <= s* is identical."""
+    common = [("straight", 200.0), ("arc", 210.0, 0.9)]
+    a = Route.from_primitives([*common, ("arc", 250.0, -1.2), ("straight", 300.0)])
+    b = Route.from_primitives([*common, ("straight", 50.0), ("arc", 220.0, 1.0)])
+    s_star = 200.0 + 210.0 * 0.9
+    plans = [_run_windowed(r, TrimmedPlanner()) for r in (a, b)]
+    early = [[c for c in p if c.info_s <= s_star] for p in plans]
+    assert len(early[0]) == len(early[1]) > 5
+    for ca, cb in zip(*early, strict=True):
+        assert ca.label == cb.label and ca.info_s == cb.info_s
+        assert np.allclose(ca.segment.piece_ends(), cb.segment.piece_ends())
+    # and the plans do differ once the routes do
+    late = [[c for c in p if c.info_s > s_star] for p in plans]
+    assert late[0] and late[1]
+
+
+def test_segments_start_only_after_their_information_exists(curvy_route):
+    c = Corridor(curvy_route, W, V, F)
+    pl = TrimmedPlanner(lookahead_m=F)
+    plan = pl.plan(c, 200.0)  # fast UAV must wait for the window
+    assert plan.wait_s > 0
+    com = _run_windowed(curvy_route, TrimmedPlanner(), lookahead_m=F)
+    starts, k = [], 0
+    for cm in com:
+        starts.append(plan.start_time_s[k])
+        k += cm.segment.n_pieces
+    need = info_time_s(c, np.maximum.accumulate([cm.info_s for cm in com]), F)
+    assert np.all(np.array(starts) >= need - 1e-9)
+
+
+def test_traversals_lie_on_route_normals_and_trim_on_tight_curves():
+    route = s_curve(200.0, length_m=900.0, lead_in_m=100.0)
+    com = _run_windowed(route, TrimmedPlanner())
+    trav = [c for c in com if c.label == "traversal"]
+    p, t, _n = route.frame(np.array([c.info_s for c in trav]))
+    lengths = []
+    for c, pk, tk in zip(trav, p, t, strict=True):
+        a, b = c.segment.position(0.0), c.segment.position(c.segment.total_length)
+        assert abs(np.dot(b - a, tk)) < 1e-6          # normal to the route
+        assert abs(np.dot(a - pk, tk)) < 1e-6          # through the route point
+        lengths.append(c.segment.total_length)
+    lengths = np.array(lengths)
+    assert np.all(lengths <= W - F + 1e-6)
+    assert np.count_nonzero(lengths < W - F - 1.0) >= 3  # trimmed ones on the radius-w/2 arcs
+    s = np.array([c.info_s for c in trav])
+    assert np.all(np.diff(s) > 0)
+
+
+def test_trim_step_is_checked():
+    with pytest.raises(ParameterError):
+        TrimmedPlanner(trim_step_m=0.0)
+
+
+def test_without_trimming_straight_route_is_a_shifted_lawn_mower():
+    """Straight: traversals every f, the first at f/2 (its swath reaches P(0)), none beyond."""
+    route = Route.straight(1000.0)
+    com = _run_windowed(route, TrimmedPlanner())
+    s = np.array([c.info_s for c in com if c.label == "traversal"])
+    assert s[0] == pytest.approx(F / 2, abs=1e-6)
+    assert np.allclose(np.diff(s), F, atol=1e-6)
+    assert s[-1] == pytest.approx(1000.0 - F / 2, abs=1e-6)
+
+
+@pytest.mark.parametrize("route", [
+    Route.straight(800.0),
+    s_curve(200.0, length_m=900.0, lead_in_m=100.0),
+    s_curve(400.0, length_m=900.0, lead_in_m=100.0),
+    small_random_route(7),
+], ids=["straight", "r200", "r400", "random7"])
+def test_needs_no_more_speed_than_conformal(route):
+    c = Corridor(route, W, V, F)
+    ras = rasterize(c, 4.0)
+    conf = min_uav_speed(ConformalPlanner(), c, ras, tolerance_mps=0.1)
+    trim = min_uav_speed(TrimmedPlanner(), c, ras, tolerance_mps=0.1)
+    assert trim.min_uav_speed_mps <= conf.min_uav_speed_mps + 0.1
+    assert TrimmedPlanner().plan(c, 30.0).distance_m <= ConformalPlanner().plan(c, 30.0).distance_m
+
+
+@settings(max_examples=4)
+@given(st.integers(0, 100_000))
+def test_random_routes_covered_at_own_minimum_speed(seed):
+    """At its reported minimum speed the plan covers the required fraction; at 2w/f·v_gv nothing is late."""
+    route = small_random_route(seed, length_m=700.0)
+    c = Corridor(route, W, V, F)
+    ras = rasterize(c, 4.0)
+    pl = TrimmedPlanner()
+    res = min_uav_speed(pl, c, ras, tolerance_mps=0.2)
+    assert res.min_uav_speed_mps is not None
+    at_min = simulate(pl.plan(c, res.min_uav_speed_mps), ras)
+    assert at_min.coverage_fraction >= 0.995
+    fast = simulate(pl.plan(c, 2 * W / F * V), ras)
+    assert fast.summary()["cells_expired"] == 0
+    assert fast.coverage_fraction >= 0.995
