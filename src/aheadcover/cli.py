@@ -19,7 +19,7 @@ from typing import Any, NoReturn
 from aheadcover import __version__
 from aheadcover.errors import AheadcoverError, ParameterError
 
-PLANNERS = ("conformal", "lawnmower")
+PLANNERS = ("conformal", "trimmed", "lawnmower")
 
 
 # ---------------------------------------------------------------------- plumbing
@@ -154,8 +154,9 @@ def _add_corridor_args(p: argparse.ArgumentParser, uav_speed: bool) -> None:
         p.add_argument("--uav-speed", type=_positive("uav-speed"), required=True, metavar="U",
                        help="UAV speed [m/s]")
     p.add_argument("--planner", choices=PLANNERS, default="conformal",
-                   help="conformal: Algorithm 1 online (default); lawnmower: static boustrophedon "
-                        "over the corridor's bounding strip")
+                   help="conformal: Algorithm 1 online (default); trimmed: Algorithm 1 with "
+                        "partial traversals where the corridor is already covered (same window); "
+                        "lawnmower: static boustrophedon over the corridor's bounding strip")
     p.add_argument("--d-map", type=_nonneg("d-map"), default=500.0, metavar="D",
                    help="map distance from vehicle to deadline [m] (default 500)")
     p.add_argument("--cell", type=_positive("cell"), default=1.0, metavar="C",
@@ -247,6 +248,10 @@ def _make_planner(args: argparse.Namespace) -> Any:
 
     if args.planner == "conformal":
         return ConformalPlanner(start_side=args.start_side, lookahead_m=args.lookahead)
+    if args.planner == "trimmed":
+        from aheadcover.plans.trimmed import TrimmedPlanner
+
+        return TrimmedPlanner(start_side=args.start_side, lookahead_m=args.lookahead)
     return LawnmowerPlanner(start_side=args.start_side)
 
 

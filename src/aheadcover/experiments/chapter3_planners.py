@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from aheadcover.experiments.chapter3 import FOOTPRINT_M, GV_SPEED_MPS, WIDTH_M, _corridor, _write_csv
+from aheadcover.plans.base import Planner
 from aheadcover.plans.conformal import ConformalPlanner
 from aheadcover.plans.trimmed import TrimmedPlanner
 from aheadcover.routes.generators import THESIS_ROUTES
@@ -46,7 +47,7 @@ def _flown_by_deadline_end_m(distance_m: float, speed_mps: float, end_time_s: fl
 
 
 def table_3_1(out: Path | None = None, cell_m: float = 2.0, progress: Progress = None,
-              speeds_mps: Sequence[float] = tuple(float(v) for v in range(20, 31)),
+              speeds_mps: Sequence[float] = tuple(map(float, range(20, 31))),
               route: str = "r200") -> list[dict[str, Any]]:
     """UAV distance and coverage per speed, Conformal and trimmed (Table 3.1's layout).
 
@@ -72,7 +73,7 @@ def table_3_1(out: Path | None = None, cell_m: float = 2.0, progress: Progress =
     """
     c = _corridor(route)
     ras = rasterize(c, cell_m)
-    planners = {"conformal": ConformalPlanner(), "trimmed": TrimmedPlanner()}
+    planners: dict[str, Planner] = {"conformal": ConformalPlanner(), "trimmed": TrimmedPlanner()}
     rows = []
     for k, v in enumerate(speeds_mps):
         row: dict[str, Any] = {"route": route, "uav_speed_mps": float(v), "cell_m": cell_m}
@@ -83,7 +84,7 @@ def table_3_1(out: Path | None = None, cell_m: float = 2.0, progress: Progress =
             row[f"{name}_flown_m"] = _flown_by_deadline_end_m(plan.distance_m, float(v),
                                                                c.end_time_s, plan.end_time_s)
             row[f"{name}_coverage_fraction"] = res.coverage_fraction
-        thesis = TABLE_3_1.get(int(round(v))) if float(v).is_integer() else None
+        thesis = TABLE_3_1.get(round(v)) if float(v).is_integer() else None
         row["thesis_conformal_distance_m"] = None if thesis is None else thesis[0]
         row["thesis_conformal_coverage_fraction"] = None if thesis is None else thesis[1] / 100
         row["thesis_hand_crafted_distance_m"] = None if thesis is None else thesis[2]

@@ -39,6 +39,16 @@ def _fig(fn_name: str) -> Callable[..., dict[str, Any]]:
     return run
 
 
+def _planners(fn_name: str) -> Callable[..., dict[str, Any]]:
+    def run(out: Path | None, cell_m: float | None, progress: Any) -> dict[str, Any]:
+        from aheadcover.experiments import chapter3_planners
+
+        fn = getattr(chapter3_planners, fn_name)
+        return {"rows": fn(out, cell_m=cell_m or 2.0, progress=progress)}
+
+    return run
+
+
 def _fig_4(which: str) -> Callable[..., dict[str, Any]]:
     def run(out: Path | None, cell_m: float | None, progress: Any) -> dict[str, Any]:
         from aheadcover.plotting import predictive
@@ -86,6 +96,10 @@ REGISTRY: dict[str, Entry] = {e.name: e for e in (
     Entry("fig-3.6", "coverage against UAV speed, 15–40 m/s, per route type", _fig("fig_3_6"), 2.0),
     Entry("fig-3.7", "coverage maps at increasing speed", _fig("fig_3_7"), 2.0),
     Entry("fig-3.8", "coverage maps at 25 m/s as the radius grows", _fig("fig_3_8"), 2.0),
+    Entry("table-3.1", "Conformal vs the trimmed planner on r200, 20-30 m/s: distance and coverage",
+          _planners("table_3_1"), 2.0),
+    Entry("planners-3.2", "minimum speed per route type: Conformal vs trimmed vs w/f·v_gv",
+          _planners("planner_comparison"), 2.0),
     Entry("fig-4.1", "possible deadlines shifted by t_mov = 0.01, 0.1, 1, 10 s", _fig_4("fig-4.1"),
           None),
     Entry("fig-4.2", "deadlines of 5000 random vehicle paths with the bound arcs",

@@ -38,6 +38,7 @@ route end.
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -45,7 +46,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import brentq
 
-from aheadcover.errors import RouteError, check_choice, check_positive
+from aheadcover.errors import ParameterError, RouteError, check_choice, check_positive
 from aheadcover.geometry.corridor import Corridor
 from aheadcover.geometry.path import ArcPath
 from aheadcover.plans.base import Commitment, RouteWindow, info_time_s, run_online
@@ -128,7 +129,7 @@ class TrimmedPlanner:
                               else check_positive("search step", search_step_m))
         self.edge_samples = int(edge_samples)
         if self.edge_samples < 2:
-            raise ValueError("edge_samples must be >= 2")
+            raise ParameterError(f"edge_samples must be >= 2, got {edge_samples!r}")
         self._memo: tuple[Corridor, float, list[Commitment]] | None = None
         self._reset_state()
 
@@ -224,7 +225,7 @@ class TrimmedPlanner:
         for b in self._bands:
             cuts = sorted({b.lo_m, b.hi_m, *(x for x in (c_lo, c_hi) if b.lo_m + tol < x
                                             < b.hi_m - tol)})
-            for lo, hi in zip(cuts[:-1], cuts[1:], strict=True):
+            for lo, hi in itertools.pairwise(cuts):
                 mid = 0.5 * (lo + hi)
                 out.append((_Band(lo, hi, b.s_m, b.virtual), c_lo - tol <= mid <= c_hi + tol))
         return out
@@ -348,7 +349,7 @@ class TrimmedPlanner:
         out.append(Commitment(trav, "traversal", s))
         c_lo, c_hi = self._coverage(e)
         kept = [b for b, inside in self._split(c_lo, c_hi) if not inside]
-        self._bands = sorted(kept + [_Band(c_lo, c_hi, s)], key=lambda b: b.lo_m)
+        self._bands = sorted([*kept, _Band(c_lo, c_hi, s)], key=lambda b: b.lo_m)
         self._s_last = s
         self._lat_uav = e.end_m
         x, y, _h = trav.end_pose()
@@ -365,7 +366,7 @@ class TrimmedPlanner:
         """Violation of the f/2 rule of every band against the normal at ``s_end`` [m]."""
         f = self._f
         h = 0.5 * self._w
-        p, t, n = window.frame(np.array([s_end]))
+        p, _t, n = window.frame(np.array([s_end]))
         g = -np.inf
         k = self.edge_samples
         for band in self._bands:
@@ -402,7 +403,7 @@ class TrimmedPlanner:
     def _frontier_after(self, window: RouteWindow, e: _Extent, s: float) -> float:
         c_lo, c_hi = self._coverage(e)
         kept = [b for b, inside in self._split(c_lo, c_hi) if not inside]
-        return self._frontier(window, kept + [_Band(c_lo, c_hi, s)])
+        return self._frontier(window, [*kept, _Band(c_lo, c_hi, s)])
 
     def _next(self, window: RouteWindow) -> list[Commitment] | None:
         """The next traversal (with its transit), or None if the window does not fix it yet."""
