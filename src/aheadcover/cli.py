@@ -169,6 +169,9 @@ def _add_corridor_args(p: argparse.ArgumentParser, uav_speed: bool) -> None:
                    help="footprint aligned with the UAV heading (default) or north-up")
     p.add_argument("--start-side", choices=("left", "right"), default="left",
                    help="side of the corridor the first traversal starts from (default left)")
+    p.add_argument("--tracking-error", type=_nonneg("tracking-error"), default=0.0, metavar="D",
+                   help="largest distance the UAV may stray from its plan [m]: plan and judge "
+                        "with the effective footprint f - D (thesis 6.1.1)")
     p.add_argument("--geo", action="store_true",
                    help="the route file is in WGS84 (GeoJSON lon/lat, CSV lat,lon; implied for "
                         ".gpx and .kml); it is planned in a local frame at --origin (default: "
@@ -238,8 +241,13 @@ def _load_corridor(args: argparse.Namespace) -> Any:
     else:
         route = read_route(args.route)
     route.check_curvature(args.width)
-    return Corridor(route, args.width, args.gv_speed, args.footprint, d_map_m=args.d_map,
-                    startup_delay_s=args.startup_delay)
+    f = args.footprint
+    if args.tracking_error:
+        from aheadcover.theory.known import effective_footprint
+
+        f = effective_footprint(args.footprint, args.tracking_error)
+    delay = args.startup_delay if args.startup_delay is not None else args.footprint / args.gv_speed
+    return Corridor(route, args.width, args.gv_speed, f, d_map_m=args.d_map, startup_delay_s=delay)
 
 
 def _make_planner(args: argparse.Namespace) -> Any:

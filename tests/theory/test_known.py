@@ -57,3 +57,20 @@ def test_3_9_near_worst_single_curve():
 def test_radius_outside_P_is_refused():
     with pytest.raises(ParameterError, match="radius_m"):
         b.worst_case_gv_distance(W, F, 150.0)
+
+
+def test_6_1_1_effective_footprint_and_its_cost_in_speed():
+    from aheadcover.simulation.speed import min_uav_speed
+
+    assert b.effective_footprint(100.0, 10.0) == pytest.approx(90.0)
+    with pytest.raises(ParameterError, match="tracking error"):
+        b.effective_footprint(100.0, 100.0)
+    route = Route.straight(2000.0)
+    speeds = {}
+    for d_err in (0.0, 20.0):
+        f = b.effective_footprint(F, d_err)
+        c = Corridor(route, W, 5.0, f, startup_delay_s=F / 5.0)
+        speeds[d_err] = min_uav_speed(ConformalPlanner(), c, cell_m=4.0,
+                                      tolerance_mps=0.05).min_uav_speed_mps
+    # the speed needed grows like 1/f_eff (bounds (3.3)/(3.8) with f_eff): 100/80 = 1.25
+    assert speeds[20.0] / speeds[0.0] == pytest.approx(F / (F - 20.0), rel=0.03)

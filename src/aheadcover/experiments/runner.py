@@ -295,7 +295,9 @@ class _LocalBackend(_Backend):
         self.pool_rebuilds = 0
 
     def _new_pool(self) -> tuple[cf.ProcessPoolExecutor, Any]:
-        q = self._ctx.Queue()
+        # a SimpleQueue writes in the calling thread: a Queue's feeder thread would not get
+        # the GIL before a trial that is stuck in C, and its start would go unnoticed
+        q = self._ctx.SimpleQueue()
         pool = cf.ProcessPoolExecutor(max_workers=self.slots, mp_context=self._ctx,
                                       initializer=_pool_init, initargs=(q,))
         self._pool = pool
@@ -323,8 +325,10 @@ class _LocalBackend(_Backend):
         def drain() -> None:
             while True:
                 try:
-                    tid, pid, t = startq.get_nowait()
-                except (queue.Empty, OSError, EOFError, ValueError):
+                    if startq.empty():
+                        return
+                    tid, pid, t = startq.get()
+                except (OSError, EOFError, ValueError):
                     return
                 started[tid] = (pid, t)
                 self._pids.add(pid)

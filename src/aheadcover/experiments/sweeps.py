@@ -214,12 +214,17 @@ def _noop_trial(p: Mapping[str, Any], seed: int) -> dict[str, Any]:
     """Return the seed and a hash of (params, seed); optional work and injected faults.
 
     ``work_s`` sleeps in short steps (as an anytime solver would work), capped by
-    ``solver_time_limit_s``; ``fail_seeds`` raise; ``c_loop_seeds`` run a loop of
-    ``c_loop_n`` iterations in C that no signal interrupts (to test hard wall-clock
-    limits).
+    ``solver_time_limit_s``. Fault injection for tests: ``fail_seeds`` raise;
+    ``exit_seeds`` kill their own worker process (SIGKILL) every time; ``c_loop_seeds``
+    run a loop of ``c_loop_n`` iterations in C that no signal interrupts (hard limits).
     """
     if seed in p["fail_seeds"]:
         raise RuntimeError(f"injected failure at seed {seed}")
+    if seed in p["exit_seeds"]:
+        import os
+        import signal
+
+        os.kill(os.getpid(), signal.SIGKILL)
     if seed in p["c_loop_seeds"]:
         sum(range(int(p["c_loop_n"])))
     work = float(p["work_s"])
@@ -241,8 +246,8 @@ def _noop_reduce(rows: Sequence[Mapping[str, Any]], out: Path | None) -> dict[st
 register(Sweep(
     "noop", "no-op trials (returns the seed and a hash): executor overhead and tests",
     _noop_trial,
-    defaults={"work_s": 0.0, "solver_time_limit_s": None, "fail_seeds": [], "c_loop_seeds": [],
-              "c_loop_n": 300_000_000},
+    defaults={"work_s": 0.0, "solver_time_limit_s": None, "fail_seeds": [], "exit_seeds": [],
+              "c_loop_seeds": [], "c_loop_n": 300_000_000},
     default_trials=100, reduce=_noop_reduce, solver_time_limit_key="solver_time_limit_s"))
 
 

@@ -4,6 +4,7 @@ Known route (ch. 3): :mod:`aheadcover.theory.known`.
 """
 
 from aheadcover.theory.known import (
+    effective_footprint,
     known_route_speeds,
     lawnmower_period_ratio,
     single_curve_ratio,
@@ -15,6 +16,7 @@ from aheadcover.theory.known import (
 )
 
 __all__ = [
+    "effective_footprint",
     "known_route_speeds",
     "lawnmower_period_ratio",
     "single_curve_ratio",

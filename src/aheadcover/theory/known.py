@@ -89,3 +89,15 @@ def known_route_speeds(width_m: float, footprint_m: float, gv_speed_mps: float) 
         "lower_ratio": straight_ratio(width_m, footprint_m),
         "upper_ratio": sufficient_ratio(width_m, footprint_m),
     }
+
+
+def effective_footprint(footprint_m: float, tracking_error_m: float) -> float:
+    """(6.1.1) Footprint left for planning when the UAV may be ``d_err`` off its path.
+
+    ``f_eff = f·(1 − d_err/f) = f − d_err``; every speed bound scales with ``1/f_eff``.
+    """
+    f = check_positive("footprint_m", footprint_m)
+    d = float(tracking_error_m)
+    if not (0.0 <= d < f):
+        raise ParameterError(f"tracking error must be in [0, footprint) = [0, {f:g}), got {d!r}")
+    return f * (1.0 - d / f)

@@ -350,6 +350,9 @@ class DssrEngine:
         while heap:
             count += 1
             if count % 256 == 0 and time.monotonic() > deadline:
+                if maximize:  # every better route extends a label still in the heap
+                    best_val = max(best_val, self._open_bound(heap, L_v, L_tau, L_rho,
+                                                              L_alive))
                 return _Run(False, best_route, sign * best_val, best_el, sign * best_el_val,
                             len(L_v))
             tau, gid = heapq.heappop(heap)
@@ -427,6 +430,22 @@ class DssrEngine:
                 heapq.heappush(heap, (tw_, nid))
         return _Run(True, best_route, sign * best_val, best_el, sign * best_el_val, len(L_v))
 
+    def _open_bound(self, heap: list[tuple[float, int]], L_v: list[int], L_tau: list[float],
+                    L_rho: list[float], L_alive: list[bool]) -> float:
+        """Upper bound on (5.11) over the routes extending the unprocessed labels."""
+        ids = [gid for _, gid in heap if L_alive[gid]]
+        if not ids:
+            return -math.inf
+        v = np.array([L_v[g] for g in ids], dtype=np.int64)
+        tau = np.array([L_tau[g] for g in ids])
+        rho = np.array([L_rho[g] for g in ids])
+        k = np.clip(np.searchsorted(self._knap_grid, tau, side="right") - 1, 0,
+                    len(self._knap) - 1)
+        rest = self._knap[k]
+        cust = v != 0  # the completion bound G is not computed for the start
+        rest[cust] = np.minimum(rest[cust], self._bound(v[cust], tau[cust]))
+        return float(np.max(rho + rest))
+
     def _obj_tol(self) -> float:
         """Tolerance below which two values of (5.11) are equal."""
         return 0.5 if self.ro.integral else 1e-9 * max(1.0, float(self.weight.sum()))
@@ -487,6 +506,8 @@ class DssrEngine:
             if run.best_elementary is not None:
                 self.incumbent = run.best_elementary
             if not run.completed:
+                if maximize and self.incumbent is not None:
+                    bound = min(bound, max(run.best_value, run.best_elementary_value))
                 return EngineResult("time-limit", self._val_or_nan(phase), bound, self.incumbent)
             if self.incumbent is None:
                 return EngineResult("infeasible", math.nan, -math.inf, None)
