@@ -169,6 +169,9 @@ def _add_corridor_args(p: argparse.ArgumentParser, uav_speed: bool) -> None:
                    help="footprint aligned with the UAV heading (default) or north-up")
     p.add_argument("--start-side", choices=("left", "right"), default="left",
                    help="side of the corridor the first traversal starts from (default left)")
+    p.add_argument("--uavs", type=int, default=1, metavar="K",
+                   help="number of UAVs at the same speed, each flying Conformal on one of K "
+                        "equal lanes (thesis 6.2.1; conformal planner only)")
     p.add_argument("--tracking-error", type=_nonneg("tracking-error"), default=0.0, metavar="D",
                    help="largest distance the UAV may stray from its plan [m]: plan and judge "
                         "with the effective footprint f - D (thesis 6.1.1)")
@@ -254,6 +257,12 @@ def _make_planner(args: argparse.Namespace) -> Any:
     from aheadcover.plans.conformal import ConformalPlanner
     from aheadcover.plans.lawnmower import LawnmowerPlanner
 
+    if getattr(args, "uavs", 1) != 1:
+        if args.planner != "conformal" or args.uavs < 1:
+            raise ParameterError("--uavs K needs K >= 1 and --planner conformal")
+        from aheadcover.plans.conformal import TeamPlanner
+
+        return TeamPlanner(args.uavs, start_side=args.start_side, lookahead_m=args.lookahead)
     if args.planner == "conformal":
         return ConformalPlanner(start_side=args.start_side, lookahead_m=args.lookahead)
     if args.planner == "trimmed":
@@ -304,18 +313,22 @@ def cmd_cover(args: argparse.Namespace) -> int:
     data = result.summary()
     data["route_length_m"] = corridor.length_m
     data["curvature_violations"] = len(corridor.route.curvature_violations(args.width))
+    plans = getattr(plan, "plans", (plan,))
     if args.plan_out:
         from aheadcover.io.plans import write_plan_csv
 
-        data["plan_rows"] = write_plan_csv(plan, args.plan_out)
-        data["plan_out"] = str(args.plan_out)
+        outs = _per_uav(args.plan_out, len(plans))
+        data["plan_rows"] = sum(write_plan_csv(p, o) for p, o in zip(plans, outs, strict=True))
+        data["plan_out"] = outs[0] if len(outs) == 1 else outs
     if args.plot:
         from aheadcover.plotting.coverage import plot_coverage
 
         plot_coverage(result, path=args.plot)
         data["plot"] = str(args.plot)
     if args.mission_out:
-        data["mission"] = _export(plan, args, args.mission_out)
+        outs = _per_uav(args.mission_out, len(plans))
+        missions = [_export(p, args, o) for p, o in zip(plans, outs, strict=True)]
+        data["mission"] = missions[0] if len(missions) == 1 else missions
     text = (f"{data['planner']} at {data['uav_speed_mps']:g} m/s: "
             f"{100 * data['coverage_fraction']:.3f} % of {data['cells_total']:,} cells seen in time "
             f"({data['cells_expired']:,} expired, {data['cells_unseen']:,} never seen); "
@@ -323,6 +336,14 @@ def cmd_cover(args: argparse.Namespace) -> int:
             f"vehicle {data['gv_distance_m']:.0f} m")
     _emit(args, _clean(data), text)
     return 0
+
+
+def _per_uav(path: str, n: int) -> list[str]:
+    """``path`` for one UAV; ``stem_uav1.ext`` … for a team."""
+    if n == 1:
+        return [str(path)]
+    p = Path(path)
+    return [str(p.with_name(f"{p.stem}_uav{k + 1}{p.suffix}")) for k in range(n)]
 
 
 def cmd_export(args: argparse.Namespace) -> int:
@@ -340,6 +361,8 @@ def cmd_animate(args: argparse.Namespace) -> int:
     from aheadcover.simulation.simulate import simulate
 
     corridor = _load_corridor(args)
+    if args.uavs != 1:
+        raise ParameterError("animate shows one UAV; use --uavs 1")
     plan = _make_planner(args).plan(corridor, args.uav_speed)
     result = simulate(plan, rasterize(corridor, args.cell), orientation=args.orientation)
     frames = animate_coverage(result, args.out, frames=args.frames, fps=args.fps)

@@ -144,3 +144,34 @@ def test_literal_spacing_reading_leaves_outer_gaps():
     edge = simulate(ConformalPlanner(spacing_at="edge").plan(c, 200.0), ras)
     literal = simulate(ConformalPlanner(spacing_at="traversal-end").plan(c, 200.0), ras)
     assert literal.summary()["cells_unseen"] > 20 * max(1, edge.summary()["cells_unseen"])
+
+
+def test_lanes_cover_the_corridor_and_a_team_needs_less_speed():
+    """6.2.1: k UAVs on k equal lanes; each lane is Algorithm 1 on a narrower corridor."""
+    from aheadcover.plans.conformal import TeamPlanner, lane_planners
+    from aheadcover.simulation.raster import rasterize
+    from aheadcover.simulation.simulate import simulate
+    from aheadcover.simulation.speed import min_uav_speed
+
+    planners = lane_planners(W, 2)
+    assert [p.band for p in planners] == [(-200.0, 0.0), (0.0, 200.0)]
+    route = Route.straight(2000.0)
+    c = Corridor(route, W, V, F)
+    ras = rasterize(c, 4.0)
+    team = TeamPlanner(2).plan(c, 40.0)
+    res = simulate(team, ras)
+    assert res.summary()["uavs"] == 2 and res.coverage_fraction == 1.0
+    # each lane's traversals stay in its lane
+    for plan, (a, b) in zip(team.plans, [(-200, 0), (0, 200)], strict=True):
+        y = plan.sample(5.0)[:, 2]
+        assert y.min() >= a + F / 2 - 1e-6 and y.max() <= b - F / 2 + 1e-6
+    one = min_uav_speed(ConformalPlanner(), c, ras).min_uav_speed_mps
+    two = min_uav_speed(TeamPlanner(2), c, ras).min_uav_speed_mps
+    assert two == pytest.approx(one / 2, rel=0.1)  # a lane of w/2 needs (w/2)/f·v_gv
+
+
+def test_band_must_fit_the_corridor(curvy_route):
+    with pytest.raises(ParameterError, match="band"):
+        ConformalPlanner(band=(50.0, -50.0))
+    with pytest.raises(ParameterError, match="leaves the corridor"):
+        ConformalPlanner(band=(0.0, 300.0)).plan(Corridor(curvy_route, W, V, F), 30.0)

@@ -18,14 +18,16 @@ If ``f ≥ w`` the thesis's answer applies: fly along the route itself.
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 from scipy.optimize import brentq
 
-from aheadcover.errors import RouteError, check_choice, check_positive
+from aheadcover.errors import ParameterError, RouteError, check_choice, check_positive
 from aheadcover.geometry.corridor import Corridor
 from aheadcover.geometry.path import ArcPath
 from aheadcover.plans.base import Commitment, RouteWindow, run_online
-from aheadcover.plans.plan import Plan
+from aheadcover.plans.plan import Plan, TeamPlan
 
 SIDES = ("left", "right")
 SPACING_AT = ("edge", "traversal-end")
@@ -49,16 +51,25 @@ class ConformalPlanner:
     search_step_m : float, optional
         Sampling step for the first spacing crossing (refined by Brent's method);
         default ``min(f, w)/50``.
+    band : (float, float), optional
+        Lateral band ``(a, b)`` of the corridor to cover, ``-w/2 <= a < b <= w/2`` [m]
+        (left positive); default the whole width. Algorithm 1 runs on the band as if it
+        were the corridor: this is how a team of UAVs splits the corridor into lanes
+        (:func:`lane_planners`).
     """
 
     name = "conformal"
 
     def __init__(self, start_side: str = "left", spacing_at: str = "edge",
-                 lookahead_m: float | None = None, search_step_m: float | None = None) -> None:
+                 lookahead_m: float | None = None, search_step_m: float | None = None,
+                 band: tuple[float, float] | None = None) -> None:
         self.start_side = check_choice("start side", start_side, SIDES)
         self.spacing_at = check_choice("spacing reference", spacing_at, SPACING_AT)
         self.lookahead_m = None if lookahead_m is None else float(lookahead_m)
         self.search_step_m = search_step_m
+        if band is not None and not (float(band[0]) < float(band[1])):
+            raise ParameterError(f"band must be (a, b) with a < b, got {band!r}")
+        self.band = None if band is None else (float(band[0]), float(band[1]))
         self._reset_state()
 
     # ---------------------------------------------------------------- Planner API
@@ -71,7 +82,7 @@ class ConformalPlanner:
 
     # ---------------------------------------------------------------- online API
     def _reset_state(self) -> None:
-        self._w = self._f = 0.0
+        self._w = self._f = self._c = 0.0
         self._last_s: float | None = None
         self._side = 1.0  # lateral sign of the UAV's current end (+1 left)
         self._search_from = 0.0
@@ -80,9 +91,15 @@ class ConformalPlanner:
 
     def reset(self, corridor: Corridor) -> None:
         self._reset_state()
-        self._w = corridor.width_m
+        a, b = self.band if self.band is not None else (-corridor.width_m / 2,
+                                                         corridor.width_m / 2)
+        h = corridor.width_m / 2
+        if a < -h - 1e-9 or b > h + 1e-9:
+            raise ParameterError(f"band ({a:g}, {b:g}) leaves the corridor [-{h:g}, {h:g}]")
+        self._w = b - a  # the band's width: Algorithm 1 covers [c - w/2, c + w/2]
+        self._c = 0.5 * (a + b)
         self._f = corridor.footprint_m
-        self._follow = self._f >= self._w
+        self._follow = self._f >= self._w - 1e-9
         self._side = 1.0 if self.start_side == "left" else -1.0
 
     def step_m(self, corridor: Corridor) -> float:
@@ -130,8 +147,8 @@ class ConformalPlanner:
         """max over both sides of (endpoint distance to the previous traversal) − f."""
         p, _, n = window.frame(s)
         h = self._half_spacing
-        d_left = np.linalg.norm(p + h * n - ends_prev[0], axis=-1)
-        d_right = np.linalg.norm(p - h * n - ends_prev[1], axis=-1)
+        d_left = np.linalg.norm(p + (self._c + h) * n - ends_prev[0], axis=-1)
+        d_right = np.linalg.norm(p + (self._c - h) * n - ends_prev[1], axis=-1)
         return np.maximum(d_left, d_right) - self._f
 
     def _next_traversal_s(self, window: RouteWindow) -> float | None:
@@ -142,7 +159,7 @@ class ConformalPlanner:
             return None
         p, _, n = window.frame(self._last_s)
         h = self._half_spacing
-        ends_prev = np.stack([p + h * n, p - h * n])
+        ends_prev = np.stack([p + (self._c + h) * n, p + (self._c - h) * n])
         step = self._step()
         a = self._search_from
         grid = np.arange(a, known, step)
@@ -170,15 +187,15 @@ class ConformalPlanner:
     def _traversal(self, window: RouteWindow, s: float) -> Commitment:
         """Traversal at s from the current side to the other side."""
         p, _, n = window.frame(s)
-        a = p + self._side * self._half_fly * n
-        b = p - self._side * self._half_fly * n
+        a = p + (self._c + self._side * self._half_fly) * n
+        b = p + (self._c - self._side * self._half_fly) * n
         self._side = -self._side
         return Commitment(ArcPath.line(a, b), "traversal", s)
 
     def _transit_and_traversal(self, window: RouteWindow, s_next: float) -> list[Commitment]:
         """Step 3: transit along the corridor edge on the current side, then traverse."""
         assert self._last_s is not None
-        lat = self._side * self._half_fly
+        lat = self._c + self._side * self._half_fly
         sub = window.subpath(self._last_s, s_next)
         try:
             transit = sub.offset(lat)
@@ -200,4 +217,38 @@ class ConformalPlanner:
         if known - start <= 1e-9:
             return []
         self._last_s = known
-        return [Commitment(window.subpath(start, known), "route", known)]
+        seg = window.subpath(start, known)
+        if self._c != 0.0:
+            seg = seg.offset(self._c)
+        return [Commitment(seg, "route", known)]
+
+
+def lane_planners(width_m: float, n_uavs: int, **options: object) -> list[ConformalPlanner]:
+    """``n_uavs`` Conformal planners, one per equal-width lane of the corridor (thesis 6.2.1).
+
+    The lanes are the lateral bands ``[-w/2 + k·w/n, -w/2 + (k+1)·w/n]``; each UAV runs
+    Algorithm 1 on its lane with the same window, so a lane's UAV needs the speed of a
+    corridor ``n`` times narrower (down to following the route once ``w/n <= f``).
+    """
+    w = check_positive("width_m", width_m)
+    n = int(n_uavs)
+    if n < 1:
+        raise ParameterError(f"the number of UAVs must be >= 1, got {n_uavs!r}")
+    edges = np.linspace(-w / 2, w / 2, n + 1)
+    return [ConformalPlanner(band=(float(a), float(b)), **options)  # type: ignore[arg-type]
+            for a, b in itertools.pairwise(edges)]
+
+
+class TeamPlanner:
+    """``n_uavs`` UAVs at the same speed, one Conformal lane each (:func:`lane_planners`)."""
+
+    def __init__(self, n_uavs: int, **options: object) -> None:
+        if int(n_uavs) < 1:
+            raise ParameterError(f"the number of UAVs must be >= 1, got {n_uavs!r}")
+        self.n_uavs = int(n_uavs)
+        self.options = options
+        self.name = f"conformal-x{self.n_uavs}"
+
+    def plan(self, corridor: Corridor, uav_speed_mps: float) -> TeamPlan:
+        planners = lane_planners(corridor.width_m, self.n_uavs, **self.options)
+        return TeamPlan(tuple(p.plan(corridor, uav_speed_mps) for p in planners), self.name)

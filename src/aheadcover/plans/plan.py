@@ -154,3 +154,37 @@ class Plan:
                 f"speed_mps={self.speed_mps:g}, end_time_s={self.end_time_s:.1f}, "
                 f"wait_s={self.wait_s:.1f})")
 
+
+
+@dataclass(frozen=True, eq=False)
+class TeamPlan:
+    """Plans of several UAVs flown together (thesis 6.2.1); a cell counts as seen as soon
+    as any of them sees it. Exposes the summary figures of :class:`Plan`."""
+
+    plans: tuple[Plan, ...]
+    planner: str = ""
+
+    def __post_init__(self) -> None:
+        if not self.plans:
+            raise ParameterError("a team needs at least one plan")
+
+    @property
+    def speed_mps(self) -> float:
+        return max(p.speed_mps for p in self.plans)
+
+    @property
+    def distance_m(self) -> float:
+        """Distance flown by the UAV that flies farthest [m]."""
+        return max(p.distance_m for p in self.plans)
+
+    @property
+    def total_distance_m(self) -> float:
+        return sum(p.distance_m for p in self.plans)
+
+    @property
+    def wait_s(self) -> float:
+        return max(p.wait_s for p in self.plans)
+
+    @property
+    def end_time_s(self) -> float:
+        return max(p.end_time_s for p in self.plans)

@@ -65,8 +65,11 @@ def plot_coverage(result: CoverageResult, ax: Any = None, path: str | Path | Non
     pts = route.sample(max(1.0, route.length_m / 2000))
     ax.plot(pts[:, 0], pts[:, 1], color=ROUTE, lw=0.8, ls="-", label="route")
     if show_plan:
-        rows = result.plan.sample(max(1.0, result.plan.distance_m / 20000))
-        ax.plot(rows[:, 1], rows[:, 2], color=PLAN, lw=0.7, ls="--", label="UAV plan")
+        plans = getattr(result.plan, "plans", (result.plan,))  # a team draws every UAV
+        for k, plan in enumerate(plans):
+            rows = plan.sample(max(1.0, plan.distance_m / 20000))
+            ax.plot(rows[:, 1], rows[:, 2], color=PLAN, lw=0.7, ls="--",
+                    label="UAV plan" if len(plans) == 1 else ("UAV plans" if k == 0 else None))
     ax.plot(*route.position(0.0), marker="o", color=ROUTE, ms=5, ls="none")
     s = result.summary()
     handles = [Patch(color=COVERED, label=f"seen in time ({s['cells_covered']:,} cells)"),

@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 from aheadcover.errors import ParameterError, check_choice, check_positive
 from aheadcover.geometry.path import ArcPath, advance
 from aheadcover.geometry.sweep import RASTER_MAX_TURN_RAD, sweep_polygons
-from aheadcover.plans.plan import Plan
+from aheadcover.plans.plan import Plan, TeamPlan
 from aheadcover.simulation import kernels
 from aheadcover.simulation.footprint import ORIENTATIONS, first_contact
 from aheadcover.simulation.raster import CorridorRaster
@@ -48,7 +48,7 @@ class CoverageResult:
     """
 
     raster: CorridorRaster
-    plan: Plan
+    plan: Plan | TeamPlan
     footprint_m: float
     orientation: str
     cover_time_s: FloatArray
@@ -98,6 +98,8 @@ class CoverageResult:
             "footprint_orientation": self.orientation,
             "deadline_end_time_s": self.raster.corridor.end_time_s,
             "plan_end_time_s": self.plan.end_time_s,
+            **({"uavs": len(self.plan.plans), "uav_total_distance_m": self.plan.total_distance_m}
+               if isinstance(self.plan, TeamPlan) else {}),
         }
 
 
@@ -175,7 +177,7 @@ def _tight_arc_hull(path: ArcPath, i: int, half: float, orientation: str) -> Flo
 
 
 def simulate(
-    plan: Plan,
+    plan: Plan | TeamPlan,
     raster: CorridorRaster,
     footprint_m: float | None = None,
     orientation: str = "heading",
@@ -196,6 +198,12 @@ def simulate(
         ``'numba'``: the compiled row-scanning kernel (:mod:`.kernels`); ``'numpy'``: the
         vectorised reference path; ``'auto'``: numba when it is installed.
     """
+    if isinstance(plan, TeamPlan):  # several UAVs: a cell is seen when the first one sees it
+        parts = [simulate(p, raster, footprint_m, orientation, None, engine) for p in plan.plans]
+        cover = np.minimum.reduce([r.cover_time_s for r in parts])
+        if progress is not None:
+            progress(1.0)
+        return CoverageResult(raster, plan, parts[0].footprint_m, orientation, cover)
     f = check_positive("footprint", footprint_m if footprint_m is not None
                        else raster.corridor.footprint_m)
     check_choice("footprint orientation", orientation, ORIENTATIONS)

@@ -89,7 +89,10 @@ def min_uav_speed(
     if not 0.0 < required_fraction <= 1.0:
         raise ParameterError(f"required fraction must be in (0, 1], got {required_fraction!r}")
     tol = check_positive("tolerance", tolerance_mps)
-    bounds = known_route_speeds(corridor.width_m, corridor.footprint_m, corridor.gv_speed_mps)
+    # a team of n UAVs on n lanes: the bounds of one lane, w/n wide
+    n_uavs = int(getattr(planner, "n_uavs", 1))
+    bounds = known_route_speeds(corridor.width_m / n_uavs, corridor.footprint_m,
+                                corridor.gv_speed_mps)
     vmax = max_speed_mps if max_speed_mps is not None else 4.0 * bounds["upper_bound_mps"]
     vmax = check_positive("max speed", vmax)
     ras = raster if raster is not None else rasterize(corridor, cell_m)
