@@ -308,3 +308,19 @@ def test_mp4_needs_ffmpeg_or_says_so(route_file, tmp_path, capsys):
         assert code == 2 and "ffmpeg" in err and not out.exists()
     else:
         assert code == 0 and out.stat().st_size > 1000
+
+
+def test_optw_solve_benchmark_instance(capsys):
+    """pr01 (Cordeau et al., m = 1): best-known score 308, proven optimal by the labelling DP."""
+    from pathlib import Path
+
+    pr01 = Path(__file__).parent / "optw" / "data" / "pr01.txt"
+    code, out, err = run(capsys, "optw", "solve", str(pr01), "--backend", "dp", "--time-limit",
+                         "60", "--json", "--quiet")
+    assert code == 0, err
+    d = json.loads(out)
+    assert d["score"] == 308 and d["status"] == "optimal" and d["gap"] == 0
+    assert d["route"][0] == 0 and d["route"][-1] == 0
+    assert len(d["arrival_times"]) == len(d["route"])
+    code, _, err = run(capsys, "optw", "solve", str(pr01) + ".missing")
+    assert code == 2 and err.count("\n") == 1

@@ -169,6 +169,9 @@ def _add_corridor_args(p: argparse.ArgumentParser, uav_speed: bool) -> None:
                    help="footprint aligned with the UAV heading (default) or north-up")
     p.add_argument("--start-side", choices=("left", "right"), default="left",
                    help="side of the corridor the first traversal starts from (default left)")
+    p.add_argument("--turn-radius", type=_positive("turn-radius"), default=None, metavar="R",
+                   help="fly the plan's transits as Dubins paths of this minimum turning radius "
+                        "[m] (thesis 6.4.1); default: turn on the spot")
     p.add_argument("--uavs", type=int, default=1, metavar="K",
                    help="number of UAVs at the same speed, each flying Conformal on one of K "
                         "equal lanes (thesis 6.2.1; conformal planner only)")
@@ -254,6 +257,17 @@ def _load_corridor(args: argparse.Namespace) -> Any:
 
 
 def _make_planner(args: argparse.Namespace) -> Any:
+    planner = _base_planner(args)
+    if getattr(args, "turn_radius", None) is not None:
+        if getattr(args, "uavs", 1) != 1:
+            raise ParameterError("--turn-radius works with one UAV (--uavs 1)")
+        from aheadcover.plans.turns import TurnAwarePlanner
+
+        return TurnAwarePlanner(planner, args.turn_radius)
+    return planner
+
+
+def _base_planner(args: argparse.Namespace) -> Any:
     from aheadcover.plans.conformal import ConformalPlanner
     from aheadcover.plans.lawnmower import LawnmowerPlanner
 
@@ -470,6 +484,49 @@ def cmd_init(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_optw(args: argparse.Namespace) -> int:
+    import json as _json
+
+    from aheadcover.errors import FileFormatError
+    from aheadcover.optw.io import benchmark_record, read_optw
+    from aheadcover.optw.solve import solve
+
+    path = Path(args.file)
+    fmt = args.format
+    if fmt == "auto":
+        fmt = "righini-salani" if path.suffix.lower() != ".json" else "json"
+    if fmt == "righini-salani":
+        inst = read_optw(path)
+    else:
+        try:
+            keys = set(_json.loads(path.read_text(encoding="utf-8")))
+        except FileNotFoundError:
+            raise FileFormatError(f"OPTW file not found: {path}") from None
+        except (OSError, ValueError) as exc:
+            raise FileFormatError(f"{path}: not readable JSON ({exc})") from None
+        if "entry_m" in keys:  # a selective graph (aheadcover selective graph --out)
+            from aheadcover.selective.graph import SelectiveGraph
+
+            inst = SelectiveGraph.load_json(path).to_optw_instance()
+        else:
+            from aheadcover.optw.instance import OPTWInstance
+
+            inst = OPTWInstance.load_json(path)
+    prog = Progress("solving", not args.quiet)
+    sol = solve(inst, backend=args.backend, formulation=args.method, time_limit_s=args.time_limit,
+                seed=args.seed, threads=args.threads)
+    prog.done()
+    data = benchmark_record(inst, sol) if fmt == "righini-salani" else {
+        "instance": str(path), "score": sol.reward, "status": sol.status,
+        **{k: v for k, v in sol.to_dict().items() if k != "status"}}
+    text = (f"{path.name}: score {data['score']:g} ({data['status']}; bound "
+            f"{data['bound'] if data['bound'] is not None else '-'}, gap "
+            f"{100 * data['gap']:.2f} %)" if data.get("gap") is not None else
+            f"{path.name}: score {data['score']:g} ({data['status']})")
+    _emit(args, _clean(data), text + f", {sol.runtime_s:.1f} s with {sol.backend}")
+    return 0
+
+
 def cmd_reproduce(args: argparse.Namespace) -> int:
     from aheadcover.experiments.registry import get
 
@@ -641,6 +698,27 @@ def build_parser() -> argparse.ArgumentParser:
     sl.add_argument("--json", action="store_true")
     sl.add_argument("--quiet", action="store_true")
     sl.set_defaults(func=cmd_selective)
+
+    ow = sub.add_parser("optw", help="solve an orienteering problem with time windows",
+                        description="Solve an OPTW instance: the Righini–Salani / Cordeau text "
+                                    "format of the benchmark sets, an OPTWInstance JSON, or a "
+                                    "graph written by 'selective graph --out'.")
+    ow.add_argument("action", choices=("solve",))
+    ow.add_argument("file", metavar="FILE")
+    ow.add_argument("--format", choices=("auto", "righini-salani", "json"), default="auto",
+                    help="default: JSON for .json, else the benchmark text format")
+    ow.add_argument("--backend", choices=("highs", "cpsat", "gurobi", "heuristic", "dp"),
+                    default="highs", help="solver (default HiGHS; dp: labelling DP)")
+    ow.add_argument("--method", default=None,
+                    help="formulation: strong (default) or thesis for MILPs, circuit for CP-SAT, "
+                         "ils for the heuristic")
+    ow.add_argument("--time-limit", type=_positive("time-limit"), default=60.0, metavar="S",
+                    help="wall-clock limit [s] (default 60)")
+    ow.add_argument("--threads", type=int, default=2, help="solver threads (default 2)")
+    ow.add_argument("--seed", type=int, default=0)
+    ow.add_argument("--json", action="store_true")
+    ow.add_argument("--quiet", action="store_true")
+    ow.set_defaults(func=cmd_optw)
 
     from aheadcover.experiments.registry import REGISTRY
 

@@ -347,16 +347,17 @@ class _LocalBackend(_Backend):
             drain()
             for fut in done:
                 spec = inflight.pop(fut)
-                started.pop(spec["task_id"], None)
                 try:
                     rec = fut.result()
                 except BrokenProcessPool:
                     broken = True
                     inflight[fut] = spec  # handled with the others below
+                    continue
                 except Exception as exc:  # e.g. the spec could not be sent
                     yield _synthetic(spec, "error", f"could not run the trial: {_error_text(exc)}")
                 else:
                     yield TrialRecord.from_dict(rec)
+                started.pop(spec["task_id"], None)
             # hard wall-clock limits: kill the worker process of a trial stuck past its limit
             killed: set[int] = set()
             now = time.monotonic()
@@ -393,11 +394,17 @@ class _LocalBackend(_Backend):
                         yield _synthetic(spec, "crashed", f"its worker process died "
                                          f"{failures[tid]} times while running it")
                         continue
+                if int(spec.get("attempt", 1)) > 2 * self.max_failures + 4:  # safety net
+                    yield _synthetic(spec, "crashed", f"lost {spec['attempt']} times when "
+                                     "worker processes died")
+                    continue
                 requeue.append({**spec, "attempt": int(spec.get("attempt", 1)) + 1})
             todo.extendleft(reversed(requeue))
             self.pool_rebuilds += 1
+            startq.close()
             pool, startq = self._new_pool()
         pool.shutdown(wait=True)
+        startq.close()
         self._pool = None
 
     def close(self, abort: bool = False) -> None:

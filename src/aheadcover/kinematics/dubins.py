@@ -18,7 +18,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from aheadcover.errors import ParameterError, check_positive
 
-__all__ = ["dubins_length_matrix", "dubins_lengths", "dubins_path"]
+__all__ = ["dubins_arcpath", "dubins_length_matrix", "dubins_lengths", "dubins_path"]
 
 FloatArray = NDArray[np.float64]
 
@@ -123,3 +123,94 @@ def dubins_path(start: ArrayLike, end: ArrayLike, radius_m: float,
         out[k] = (so.getX(), so.getY(), so.getYaw())
     del sa, sb, so, sp
     return out
+
+
+def dubins_arcpath(start: ArrayLike, end: ArrayLike, radius_m: float) -> Any:
+    """The shortest Dubins path from ``start`` to ``end`` as exact lines and arcs.
+
+    OMPL does not expose a path's word and segment lengths, so they are recovered from its
+    own interpolation: the sign of the heading rate gives the word (LSL, RSR, LSR, RSL, RLR or
+    LRL), the samples give first lengths, and a least-squares solve makes the three segments
+    end exactly on ``end``. The result is checked against OMPL's length and the end pose.
+
+    Returns
+    -------
+    ArcPath or None
+        ``None`` if the poses coincide.
+    """
+    from scipy.optimize import least_squares
+
+    from aheadcover.geometry.path import ArcPath, advance
+
+    a = _poses("start", start)[0]
+    b = _poses("end", end)[0]
+    rho = check_positive("turn radius", radius_m)
+    sp = _space(rho)
+    sa, sb, so = sp.allocState(), sp.allocState(), sp.allocState()
+    for s, p in ((sa, a), (sb, b)):
+        s.setX(p[0])
+        s.setY(p[1])
+        s.setYaw(p[2])
+    length = float(sp.distance(sa, sb))
+    if length < 1e-9 * max(1.0, rho):
+        del sa, sb, so, sp
+        return None
+    n = max(65, int(np.ceil(length / (0.01 * rho))) + 1)
+    head = np.empty(n)
+    for k, t in enumerate(np.linspace(0.0, 1.0, n)):
+        sp.interpolate(sa, sb, float(t), so)
+        head[k] = so.getYaw()
+    del sa, sb, so, sp
+    step = length / (n - 1)
+    rate = np.diff(np.unwrap(head)) / step * rho  # +1 left, -1 right, 0 straight
+    kind = np.where(rate > 0.5, 1, np.where(rate < -0.5, -1, 0))
+    # runs of equal kind -> the word (at most 3 segments)
+    change = np.flatnonzero(np.diff(kind) != 0)
+    starts = np.concatenate([[0], change + 1])
+    counts = np.diff(np.concatenate([starts, [kind.size]]))
+    word = kind[starts]
+    keep = counts > 1  # a single straddling step is a boundary, not a segment
+    word, counts = word[keep], counts[keep]
+    # merge neighbours of the same kind left after dropping boundary steps
+    w2: list[int] = []
+    c2: list[float] = []
+    for wk, ck in zip(word, counts, strict=True):
+        if w2 and w2[-1] == wk:
+            c2[-1] += ck
+        else:
+            w2.append(int(wk))
+            c2.append(float(ck))
+    if not 1 <= len(w2) <= 3:
+        raise ParameterError(f"could not read a Dubins word from OMPL's path ({w2})")
+    def end_error(lengths: FloatArray, curv: FloatArray) -> FloatArray:
+        x, y, h = a
+        for ln, k in zip(lengths, curv, strict=True):
+            x, y, h = (float(v) for v in advance(x, y, h, k, ln))
+        dh = np.angle(np.exp(1j * (h - b[2])))
+        return np.array([x - b[0], y - b[1], rho * dh])
+
+    def fit(word: list[int], guess: FloatArray) -> tuple[FloatArray, FloatArray, float]:
+        curv = np.array(word, dtype=float) / rho
+        sol = least_squares(end_error, guess, args=(curv,), bounds=(0.0, np.inf), xtol=1e-14,
+                            ftol=1e-14, gtol=1e-14)
+        miss = float(np.max(np.abs(end_error(sol.x, curv))))
+        return sol.x, curv, miss + abs(float(sol.x.sum()) - length)
+
+    tol = 1e-6 * max(1.0, length)
+    lengths, curv, miss = fit(w2, np.array(c2) / sum(c2) * length)
+    if miss > tol:  # a segment too short to show in the samples: try every Dubins word
+        shares = ([1 / 3] * 3, [0.9, 0.05, 0.05], [0.05, 0.9, 0.05], [0.05, 0.05, 0.9],
+                  [0.45, 0.1, 0.45])
+        for word in ([1, 0, 1], [-1, 0, -1], [1, 0, -1], [-1, 0, 1], [-1, 1, -1], [1, -1, 1]):
+            for share in shares:
+                cand = fit(word, np.array(share) * length)
+                if cand[2] < miss:
+                    lengths, curv, miss = cand
+                if miss <= tol:
+                    break
+            if miss <= tol:
+                break
+    if miss > tol:
+        raise ParameterError("reconstructed Dubins path does not match OMPL's")
+    use = lengths > 1e-12
+    return ArcPath.from_lengths_curvatures(lengths[use], curv[use], (a[0], a[1], a[2]))
