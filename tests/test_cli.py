@@ -324,3 +324,23 @@ def test_optw_solve_benchmark_instance(capsys):
     assert len(d["arrival_times"]) == len(d["route"])
     code, _, err = run(capsys, "optw", "solve", str(pr01) + ".missing")
     assert code == 2 and err.count("\n") == 1
+
+
+def test_selective_graph_of_a_wgs84_world_equals_the_local_one(tmp_path, capsys):
+    from aheadcover.io.geodetic import LocalFrame, geojson_to_wgs84
+
+    local = tmp_path / "w.geojson"
+    assert main(["selective", "world", "--obstacles", "25", "--seed", "4", "--out",
+                 str(local)]) == 0
+    geo = tmp_path / "w_wgs84.geojson"
+    doc = geojson_to_wgs84(json.loads(local.read_text()), LocalFrame(47.397, 8.545))
+    geo.write_text(json.dumps(doc[0] if isinstance(doc, tuple) else doc))
+    capsys.readouterr()
+    _, out_a, _ = run(capsys, "selective", "graph", "--world", str(local), "--cell", "10",
+                      "--json", "--quiet")
+    code, out_b, err = run(capsys, "selective", "graph", "--world", str(geo), "--geo",
+                           "--origin", "47.397,8.545", "--cell", "10", "--json", "--quiet")
+    assert code == 0, err
+    a, b = json.loads(out_a), json.loads(out_b)
+    for k in ("hidden_cells", "polygons", "sweep_lines", "vertices", "edges"):
+        assert a[k] == b[k]

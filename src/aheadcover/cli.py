@@ -451,10 +451,30 @@ def cmd_selective(args: argparse.Namespace) -> int:
     else:
         if args.world is None:
             raise ParameterError("selective graph needs --world FILE")
+        world = args.world
+        if args.geo:  # a world drawn in WGS84: project it to local metres first
+            import json as _json
+            import tempfile
+
+            from aheadcover.errors import FileFormatError
+            from aheadcover.io.geodetic import LocalFrame, geojson_to_local
+
+            try:
+                doc = _json.loads(Path(args.world).read_text(encoding="utf-8"))
+            except FileNotFoundError:
+                raise FileFormatError(f"world file not found: {args.world}") from None
+            except (OSError, ValueError) as exc:
+                raise FileFormatError(f"{args.world}: not readable GeoJSON ({exc})") from None
+            origin = LocalFrame.parse(args.origin) if args.origin else None
+            local, _ = geojson_to_local(doc, origin, source=str(args.world))
+            tmp = tempfile.NamedTemporaryFile("w", suffix=".geojson", delete=False)
+            with tmp:
+                _json.dump(local, tmp)
+            world = tmp.name
         prog = Progress("building graph", not args.quiet)
         extra = {"cutoff": args.cutoff, "hull": args.hull, "windows": args.windows,
                  "travel": args.travel, "turn_radius_m": args.turn_radius}
-        data = pipeline.graph_command(args.world, args.out, cell=args.cell, width=args.width,
+        data = pipeline.graph_command(world, args.out, cell=args.cell, width=args.width,
                                       d=args.d, footprint=args.footprint, gv_speed=args.gv_speed,
                                       uav_speed=args.uav_speed, step=args.step, seed=args.seed,
                                       plot=args.plot, progress=prog.stage, **extra)
@@ -513,8 +533,12 @@ def cmd_optw(args: argparse.Namespace) -> int:
 
             inst = OPTWInstance.load_json(path)
     prog = Progress("solving", not args.quiet)
+    import time as _time
+
+    t0 = _time.perf_counter()
     sol = solve(inst, backend=args.backend, formulation=args.method, time_limit_s=args.time_limit,
-                seed=args.seed, threads=args.threads)
+                seed=args.seed, threads=args.threads,
+                progress=lambda _event: prog((_time.perf_counter() - t0) / args.time_limit))
     prog.done()
     data = benchmark_record(inst, sol) if fmt == "righini-salani" else {
         "instance": str(path), "score": sol.reward, "status": sol.status,
@@ -695,6 +719,10 @@ def build_parser() -> argparse.ArgumentParser:
     sl.add_argument("--turn-radius", type=_positive("turn-radius"), default=1.0,
                     help="Dubins turn radius [m] (default 1, as the thesis)")
     sl.add_argument("--plot", metavar="PNG", help="graph: write the Fig. 5.5-style figure")
+    sl.add_argument("--geo", action="store_true",
+                    help="graph: the world file is WGS84 GeoJSON (lon, lat); projected to a local "
+                         "frame at --origin (default: the file's recorded origin or first point)")
+    sl.add_argument("--origin", metavar="LAT,LON", help="local origin for --geo")
     sl.add_argument("--json", action="store_true")
     sl.add_argument("--quiet", action="store_true")
     sl.set_defaults(func=cmd_selective)

@@ -60,11 +60,11 @@ def table_3_2(out: Path | None = None, cell_m: float = 1.0, required_fraction: f
                      "thesis_coverage_fraction": None if thesis_cov is None else thesis_cov / 100,
                      "lower_bound_mps": res.lower_bound_mps, "upper_bound_mps": res.upper_bound_mps,
                      "required_fraction": required_fraction, "cell_m": cell_m})
+        if out is not None:  # finished rows are saved as they come (Ctrl-C keeps them)
+            out.mkdir(parents=True, exist_ok=True)
+            _write_csv(out / "table-3.2.csv", rows)
         if progress:
             progress((k + 1) / len(routes))
-    if out is not None:
-        out.mkdir(parents=True, exist_ok=True)
-        _write_csv(out / "table-3.2.csv", rows)
     return rows
 
 
@@ -85,6 +85,9 @@ def fig_3_6(out: Path | None = None, cell_m: float = 2.0,
                          "coverage_fraction": s["coverage_fraction"],
                          "cells_expired": s["cells_expired"], "cells_unseen": s["cells_unseen"],
                          "uav_distance_m": s["uav_distance_m"], "cell_m": cell_m})
+            if out is not None and len(rows) % len(speeds_mps) == 0:  # a route done: save
+                out.mkdir(parents=True, exist_ok=True)
+                _write_csv(out / "fig-3.6.csv", rows)
             done += 1
             if progress:
                 progress(done / total)
