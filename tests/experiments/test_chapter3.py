@@ -52,3 +52,17 @@ def test_fig_3_8_coverage_grows_with_radius(tmp_path):
     assert cov[0] < cov[1] < cov[2]  # r200 < r400 < r600 at 25 m/s
     assert min(cov[2:]) > 0.999  # r600 … r1000: all but a few edge cells
     assert (tmp_path / "fig-3.8.png").exists()
+
+
+def test_bounds_3_4_closed_forms_against_conformal():
+    rows = {r["case"][:5]: r for r in chapter3.bounds_3_4(None, cell_m=8.0)}
+    straight, alt, single = rows["(3.3)"], rows["(3.7)"], rows["(3.9)"]
+    # (3.9): one curve of radius w/2 — Conformal's plan is the thesis's near-worst case
+    assert single["plan_ratio"] == pytest.approx(single["closed_form_ratio"], rel=0.01)
+    # (3.3): w/f plus the ends (the first traversal at P(0) sweeps half a swath behind it)
+    assert straight["plan_ratio"] == pytest.approx(straight["closed_form_ratio"], rel=0.04)
+    # (3.7): between the straight ratio and the alternating-arc worst case, under (3.8)
+    assert straight["plan_ratio"] < alt["plan_ratio"] <= alt["closed_form_ratio"]
+    for r in rows.values():
+        assert r["plan_ratio"] <= r["sufficient_bound_3_8"]
+        assert r["min_speed_ratio"] <= r["sufficient_bound_3_8"]

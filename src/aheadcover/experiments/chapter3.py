@@ -144,3 +144,48 @@ def monotone_trend(rows: Sequence[dict[str, Any]]) -> bool:
     """True if tighter curves need at least as much speed: r200 >= r1000 >= straight."""
     v = {r["route"]: r["min_uav_speed_mps"] for r in rows}
     return bool(np.all(np.diff([v["straight"], v["r1000"], v["r200"]]) >= 0))
+
+
+def bounds_3_4(out: Path | None = None, cell_m: float = 4.0, progress: Progress = None
+               ) -> list[dict[str, Any]]:
+    """The closed forms of ch. 3.4 beside Conformal on the routes they describe.
+
+    For each: the closed-form ratio ``d_uav/d_gv``, the Conformal plan's own ratio (plan
+    length over route length) and its simulated minimum speed over ``v_gv`` (99.5 % of cells):
+    (3.3) on a straight route; (3.7) on alternating arcs of radius 1.05·w/2, each spanning one
+    traversal spacing (Fig. 3.4; at exactly w/2 the inner edge collapses and the placement is
+    degenerate); (3.9) on one curve of radius w/2 turning 270°. (3.8) bounds them all.
+    """
+    from aheadcover.geometry.path import ArcPath
+    from aheadcover.geometry.route import Route
+    from aheadcover.theory import known
+
+    w, f, v = WIDTH_M, FOOTPRINT_M, GV_SPEED_MPS
+    r_alt = 1.05 * w / 2
+    theta = 2 * np.arcsin(f / (2 * (r_alt + w / 2)))
+    n = int(2000.0 / (r_alt * theta))
+    alternating = Route(ArcPath.from_lengths_curvatures(
+        np.full(n, r_alt * theta), np.resize([1.0, -1.0], n) / r_alt))
+    cases = [
+        ("(3.3) straight", Route.straight(2000.0), known.straight_ratio(w, f)),
+        ("(3.7) alternating arcs, Fig. 3.4", alternating, known.worst_case_ratio(w, f, r_alt)),
+        ("(3.9) single curve r = w/2", Route.from_primitives([("straight", 100.0),
+                                                             ("arc", w / 2, 1.5 * np.pi)]),
+         known.single_curve_ratio(w, f)),
+    ]
+    rows = []
+    for k, (name, route, ratio) in enumerate(cases):
+        c = Corridor(route, w, v, f)
+        plan = ConformalPlanner().plan(c, 2 * w / f * v)
+        ms = min_uav_speed(ConformalPlanner(), c, rasterize(c, cell_m), tolerance_mps=0.05)
+        rows.append({"case": name, "closed_form_ratio": ratio,
+                     "plan_ratio": plan.distance_m / route.length_m,
+                     "min_speed_ratio": (ms.min_uav_speed_mps or float("nan")) / v,
+                     "sufficient_bound_3_8": known.sufficient_ratio(w, f),
+                     "route_length_m": route.length_m, "cell_m": cell_m})
+        if progress:
+            progress((k + 1) / len(cases))
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+        _write_csv(out / "bounds-3.4.csv", rows)
+    return rows

@@ -96,6 +96,8 @@ REGISTRY: dict[str, Entry] = {e.name: e for e in (
     Entry("fig-3.6", "coverage against UAV speed, 15–40 m/s, per route type", _fig("fig_3_6"), 2.0),
     Entry("fig-3.7", "coverage maps at increasing speed", _fig("fig_3_7"), 2.0),
     Entry("fig-3.8", "coverage maps at 25 m/s as the radius grows", _fig("fig_3_8"), 2.0),
+    Entry("bounds-3.4", "closed forms (3.3), (3.7), (3.9) beside Conformal on their routes",
+          _fig("bounds_3_4"), 4.0),
     Entry("table-3.1", "Conformal vs the trimmed planner on r200, 20-30 m/s: distance and coverage",
           _planners("table_3_1"), 2.0),
     Entry("planners-3.2", "minimum speed per route type: Conformal vs trimmed vs w/f·v_gv",

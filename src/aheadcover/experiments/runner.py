@@ -120,7 +120,7 @@ def _resolve(ref: str) -> Callable[[Mapping[str, Any], int], Mapping[str, Any]]:
         obj = getattr(obj, part)
     if not callable(obj):
         raise InputError(f"trial function {ref} is not callable")
-    return obj  # type: ignore[no-any-return]
+    return obj
 
 
 def _set_async_exc(thread_id: int, exc: type[BaseException] | None) -> None:
@@ -237,10 +237,32 @@ def _synthetic(spec: Mapping[str, Any], status: str, error: str, wall_s: float =
 _START_QUEUE: Any = None
 
 
-def _pool_init(start_queue: Any) -> None:
+def _pool_init(start_queue: Any, coordinator_pid: int) -> None:
     global _START_QUEUE
     _START_QUEUE = start_queue
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the coordinator's to handle
+    # one process per core: keep BLAS/OpenMP single-threaded (as Dask's nanny does), set
+    # before any trial imports numpy
+    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(var, "1")
+    threading.Thread(target=_exit_with_coordinator, args=(coordinator_pid, os.getppid()),
+                     daemon=True, name="aheadcover-orphan-watch").start()
+
+
+def _exit_with_coordinator(coordinator_pid: int, parent_pid: int, every_s: float = 0.25) -> None:
+    """End this pool worker once the runner is gone (``kill -9`` leaves workers blocked on a
+    queue whose other end they hold themselves, so they would never see end-of-file)."""
+    while True:
+        time.sleep(every_s)
+        try:
+            os.kill(coordinator_pid, 0)
+            alive = os.getppid() == parent_pid
+        except ProcessLookupError:
+            alive = False
+        except PermissionError:  # pragma: no cover - pid reused by another user's process
+            alive = False
+        if not alive:
+            os._exit(3)
 
 
 def _pool_entry(spec: Mapping[str, Any]) -> dict[str, Any]:
@@ -299,7 +321,7 @@ class _LocalBackend(_Backend):
         # the GIL before a trial that is stuck in C, and its start would go unnoticed
         q = self._ctx.SimpleQueue()
         pool = cf.ProcessPoolExecutor(max_workers=self.slots, mp_context=self._ctx,
-                                      initializer=_pool_init, initargs=(q,))
+                                      initializer=_pool_init, initargs=(q, os.getpid()))
         self._pool = pool
         return pool, q
 

@@ -74,8 +74,8 @@ class Sweep:
         points; an override of an axis replaces its values.
     seeded : bool or callable
         Whether a parameter point's trials vary with the seed (``trials`` seeds
-        ``0 … trials-1``); if false (or ``seeded(params)`` is false) the point has one
-        trial with seed 0.
+        ``first_seed … first_seed + trials - 1``); if false (or ``seeded(params)`` is
+        false) the point has one trial, with seed ``first_seed`` (0 by default).
     default_trials : int
         Seeds per seeded point when ``--trials`` is not given.
     reduce : callable, optional
@@ -156,8 +156,10 @@ class Sweep:
 
 def _coerce(sweep: str, key: str, value: Any, proto: Any) -> Any:
     """Coerce an override to the type of its default ``proto``."""
-    if proto is None or value is None:
+    if value is None:
         return value
+    if proto is None:  # optional numbers: an int means the float, so the hash is stable
+        return float(value) if isinstance(value, int) and not isinstance(value, bool) else value
     try:
         if isinstance(proto, bool):
             if isinstance(value, str):
@@ -376,15 +378,16 @@ def _coverage_speed_reduce(rows: Sequence[Mapping[str, Any]], out: Path | None
     for r in rows:
         groups.setdefault((str(r["route"]), float(r["uav_speed_mps"])), []).append(
             float(r["coverage_fraction"]))
-    table = [{"route": k[0], "uav_speed_mps": k[1], "coverage_fraction": sum(v) / len(v),
-              "coverage_min": min(v), "coverage_max": max(v), "seeds": len(v)}
-             for k, v in groups.items()]
+    table: list[dict[str, Any]] = [
+        {"route": k[0], "uav_speed_mps": k[1], "coverage_fraction": sum(v) / len(v),
+         "coverage_min": min(v), "coverage_max": max(v), "seeds": len(v)}
+        for k, v in groups.items()]
     required = 0.995
     first_full: dict[str, float | None] = {}
-    for t in sorted(table, key=lambda t: (t["route"], t["uav_speed_mps"])):
-        first_full.setdefault(t["route"], None)
-        if first_full[t["route"]] is None and t["coverage_fraction"] >= required:
-            first_full[t["route"]] = t["uav_speed_mps"]
+    for (route, speed), v in sorted(groups.items()):
+        first_full.setdefault(route, None)
+        if first_full[route] is None and sum(v) / len(v) >= required:
+            first_full[route] = speed
     data: dict[str, Any] = {"rows": table, "first_speed_reaching_0.995_mps": first_full}
     if out is not None and table:
         from aheadcover.plotting.chapter3 import plot_fig_3_6
