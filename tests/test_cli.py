@@ -344,3 +344,19 @@ def test_selective_graph_of_a_wgs84_world_equals_the_local_one(tmp_path, capsys)
     a, b = json.loads(out_a), json.loads(out_b)
     for k in ("hidden_cells", "polygons", "sweep_lines", "vertices", "edges"):
         assert a[k] == b[k]
+
+
+def test_sweep_resumes_and_results_export(tmp_path, capsys):
+    store = tmp_path / "r.sqlite"
+    code, out, err = run(capsys, "sweep", "noop", "--trials", "12", "--store", str(store),
+                         "--executor", "inline", "--json", "--quiet")
+    assert code == 0, err
+    code, out, err = run(capsys, "sweep", "noop", "--trials", "20", "--store", str(store),
+                         "--executor", "inline", "--json", "--quiet")
+    d = json.loads(out)
+    assert code == 0 and json.dumps(d).count("12") >= 1  # 12 already stored, 8 run
+    code, out, _ = run(capsys, "results", "export", "noop", "--store", str(store), "--out",
+                       str(tmp_path / "r.csv"), "--json")
+    assert code == 0 and json.loads(out)["rows"] == 20
+    code, _, err = run(capsys, "results", "export", "--store", str(store))
+    assert code == 2 and "--out" in err

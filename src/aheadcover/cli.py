@@ -551,6 +551,38 @@ def cmd_optw(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from aheadcover.experiments import runner
+
+    prog = Progress(args.experiment, not args.quiet)
+    data = runner.sweep_command(
+        args.experiment, trials=args.trials, store=args.store, executor=args.executor,
+        workers=args.workers, scheduler=args.scheduler, retry_failed=args.retry_failed,
+        time_limit_s=args.time_limit, no_time_limit=args.no_time_limit,
+        solver_time_limit_s=args.solver_time_limit, set_params=args.set,
+        first_seed=args.first_seed, out=args.out, tls_ca_file=args.tls_ca_file,
+        tls_cert=args.tls_cert, tls_key=args.tls_key, progress=prog)
+    prog.done()
+    _emit(args, _clean(data), runner.format_sweep(data))
+    return 0
+
+
+def cmd_results(args: argparse.Namespace) -> int:
+    from aheadcover.experiments import runner
+
+    if args.which == "show":
+        data = runner.results_show(args.store, args.experiment)
+        text = runner.format_results(data)
+    else:
+        if args.out is None:
+            raise ParameterError("results export needs --out FILE")
+        data = runner.results_export(args.store, args.out, args.experiment, fmt=args.format,
+                                     status=args.status)
+        text = f"wrote {data['rows']} rows to {data['out']}"
+    _emit(args, _clean(data), text)
+    return 0
+
+
 def cmd_reproduce(args: argparse.Namespace) -> int:
     from aheadcover.experiments.registry import get
 
@@ -747,6 +779,48 @@ def build_parser() -> argparse.ArgumentParser:
     ow.add_argument("--json", action="store_true")
     ow.add_argument("--quiet", action="store_true")
     ow.set_defaults(func=cmd_optw)
+
+    from aheadcover.experiments.runner import EXECUTORS
+    from aheadcover.experiments.sweeps import SWEEPS
+
+    sw = sub.add_parser("sweep", help="many trials: local processes or a Dask cluster, resumable",
+                        description="Run an experiment's trials and store one row per finished "
+                                    "trial in SQLite; re-running skips finished trials "
+                                    "(docs/distributed.md).")
+    sw.add_argument("experiment", choices=tuple(SWEEPS))
+    sw.add_argument("--trials", type=int, default=None, help="number of trials (seeds)")
+    sw.add_argument("--store", default="results.sqlite", help="SQLite store (default "
+                                                              "results.sqlite)")
+    sw.add_argument("--executor", choices=tuple(EXECUTORS), default="local")
+    sw.add_argument("--workers", type=int, default=None, help="local worker processes")
+    sw.add_argument("--scheduler", default=None, metavar="ADDR",
+                    help="Dask scheduler address, e.g. tcp://host:8786 (with --executor dask)")
+    sw.add_argument("--retry-failed", action="store_true", help="re-run trials that failed")
+    sw.add_argument("--time-limit", type=_positive("time-limit"), default=None, metavar="S",
+                    help="wall-clock limit per trial [s]")
+    sw.add_argument("--no-time-limit", action="store_true", help="no per-trial limit")
+    sw.add_argument("--solver-time-limit", type=_positive("solver-time-limit"), default=None,
+                    metavar="S", help="solver time limit inside each trial [s]")
+    sw.add_argument("--set", action="append", default=None, metavar="KEY=VALUE",
+                    help="override an experiment parameter (repeatable)")
+    sw.add_argument("--first-seed", type=int, default=0)
+    sw.add_argument("--out", default=None, help="also write the reduced table here")
+    sw.add_argument("--tls-ca-file", default=None)
+    sw.add_argument("--tls-cert", default=None)
+    sw.add_argument("--tls-key", default=None)
+    sw.add_argument("--json", action="store_true")
+    sw.add_argument("--quiet", action="store_true")
+    sw.set_defaults(func=cmd_sweep)
+
+    rs = sub.add_parser("results", help="show or export a sweep's stored rows")
+    rs.add_argument("which", choices=("show", "export"))
+    rs.add_argument("experiment", nargs="?", default=None)
+    rs.add_argument("--store", default="results.sqlite")
+    rs.add_argument("--out", default=None, help="export: output file")
+    rs.add_argument("--format", choices=("csv", "parquet"), default="csv")
+    rs.add_argument("--status", default=None, help="export only rows with this status")
+    rs.add_argument("--json", action="store_true")
+    rs.set_defaults(func=cmd_results)
 
     from aheadcover.experiments.registry import REGISTRY
 

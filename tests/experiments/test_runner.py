@@ -25,8 +25,8 @@ from aheadcover.experiments.store import ResultStore
 
 distributed = pytest.importorskip("distributed")
 
-#: min-speed-random at toy size: ~0.06 s a trial, still a real bisection of a real plan
-TINY_MIN_SPEED = {"length_m": 300.0, "cell_m": 50.0, "tolerance_mps": 2.0, "lead_in_m": 50.0}
+#: min-speed-random at toy size: ~0.03 s a trial, still a real bisection of a real plan
+TINY_MIN_SPEED = {"length_m": 200.0, "cell_m": 50.0, "tolerance_mps": 4.0, "lead_in_m": 50.0}
 
 
 def _rows(path: Path, experiment: str) -> dict[tuple[str, int], tuple[str, str]]:
@@ -137,18 +137,19 @@ def _run_script(script: Path, store: Path, n: int, kill_at: int | None) -> int |
     finally:
         if proc.poll() is None:
             proc.kill()
-        # the orphaned pool workers notice the dead parent and exit; then clean up the group
-        t = time.monotonic() + 10
-        while time.monotonic() < t:
+        if proc.stderr:
+            proc.stderr.close()
+        # the orphaned pool workers notice that the runner is gone and exit
+        t = time.monotonic() + 8
+        while True:
             try:
                 os.killpg(proc.pid, 0)
             except ProcessLookupError:
                 break
+            if time.monotonic() > t:
+                os.killpg(proc.pid, signal.SIGKILL)
+                raise AssertionError("pool workers outlived the killed runner")
             time.sleep(0.05)
-        else:
-            os.killpg(proc.pid, signal.SIGKILL)
-        if proc.stderr:
-            proc.stderr.close()
 
 
 def test_sigkill_at_random_points_then_rerun_gives_every_trial_once(tmp_path):
@@ -272,7 +273,7 @@ def test_dask_worker_killed_mid_sweep_still_completes(tmp_path, cluster):
     r = run_sweep("noop", path, trials=150, overrides={"work_s": 0.02}, executor="dask",
                   scheduler=cl.scheduler_address, on_record=kill_at_30)
     assert state["killed"] and r["complete"] and r["totals"]["ok"] == 150
-    ref = run_sweep("noop", tmp_path / "ref.sqlite", trials=150, overrides={"work_s": 0.02},
+    run_sweep("noop", tmp_path / "ref.sqlite", trials=150, overrides={"work_s": 0.02},
                     executor="inline")
     assert _rows(path, "noop") == _rows(tmp_path / "ref.sqlite", "noop")
     with ResultStore(path, create=False) as st:

@@ -21,6 +21,7 @@ from PIL import Image
 
 from aheadcover.errors import ParameterError, check_positive
 from aheadcover.io.atomic import write_bytes_atomic
+from aheadcover.plans.plan import Plan
 from aheadcover.plotting.coverage import COVERED, EXPIRED, PLAN, ROUTE
 from aheadcover.simulation.simulate import CoverageResult
 
@@ -68,6 +69,8 @@ def animate_coverage(result: CoverageResult, path: str | Path, frames: int = 80,
     g = ras.grid
     corridor = ras.corridor
     plan = result.plan
+    if not isinstance(plan, Plan):
+        raise ParameterError("animations show one UAV; simulate a single plan")
     t_end = max(corridor.end_time_s, min(plan.end_time_s, 2 * corridor.end_time_s))
     times = np.linspace(0.0, t_end, n)
     aspect = (g.ny / max(g.nx, 1))
