@@ -59,7 +59,7 @@ class GurobiEngine:
         ev = evaluate_route(self.model.instance, route)
         x = self.model.encode(route, ev.start) if ev.feasible else None
         if x is not None:
-            self.x.Start = x  # type: ignore[assignment]
+            self.x.Start = x  # type: ignore[assignment, unused-ignore]  # typed only with gurobipy
 
     def run(self, phase: str, time_limit_s: float) -> EngineResult:
         ph = self.model.phase(phase)
