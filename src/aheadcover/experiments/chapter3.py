@@ -7,8 +7,6 @@ route shapes are defined in :mod:`aheadcover.routes.generators`.
 
 from __future__ import annotations
 
-import csv
-import io
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -16,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from aheadcover.geometry.corridor import Corridor
-from aheadcover.io.atomic import write_text_atomic
+from aheadcover.io.tables import write_rows_csv
 from aheadcover.plans.conformal import ConformalPlanner
 from aheadcover.routes.generators import THESIS_ROUTES, thesis_route
 from aheadcover.simulation.raster import rasterize
@@ -34,14 +32,6 @@ Progress = Callable[[float], None] | None
 
 def _corridor(name: str) -> Corridor:
     return Corridor(thesis_route(name, width_m=WIDTH_M), WIDTH_M, GV_SPEED_MPS, FOOTPRINT_M)
-
-
-def _write_csv(path: Path, rows: Sequence[dict[str, Any]]) -> None:
-    buf = io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=list(rows[0]), lineterminator="\n")
-    w.writeheader()
-    w.writerows(rows)
-    write_text_atomic(path, buf.getvalue())
 
 
 def table_3_2(out: Path | None = None, cell_m: float = 1.0, required_fraction: float = 0.995,
@@ -62,7 +52,7 @@ def table_3_2(out: Path | None = None, cell_m: float = 1.0, required_fraction: f
                      "required_fraction": required_fraction, "cell_m": cell_m})
         if out is not None:  # finished rows are saved as they come (Ctrl-C keeps them)
             out.mkdir(parents=True, exist_ok=True)
-            _write_csv(out / "table-3.2.csv", rows)
+            write_rows_csv(out / "table-3.2.csv", rows)
         if progress:
             progress((k + 1) / len(routes))
     return rows
@@ -87,7 +77,7 @@ def fig_3_6(out: Path | None = None, cell_m: float = 2.0,
                          "uav_distance_m": s["uav_distance_m"], "cell_m": cell_m})
             if out is not None and len(rows) % len(speeds_mps) == 0:  # a route done: save
                 out.mkdir(parents=True, exist_ok=True)
-                _write_csv(out / "fig-3.6.csv", rows)
+                write_rows_csv(out / "fig-3.6.csv", rows)
             done += 1
             if progress:
                 progress(done / total)
@@ -95,7 +85,7 @@ def fig_3_6(out: Path | None = None, cell_m: float = 2.0,
         from aheadcover.plotting.chapter3 import plot_fig_3_6
 
         out.mkdir(parents=True, exist_ok=True)
-        _write_csv(out / "fig-3.6.csv", rows)
+        write_rows_csv(out / "fig-3.6.csv", rows)
         plot_fig_3_6(rows, path=out / "fig-3.6.png")
     return rows
 
@@ -120,7 +110,7 @@ def coverage_maps(out: Path | None, routes: Sequence[str], speeds_mps: Sequence[
         from aheadcover.plotting.chapter3 import plot_coverage_grid
 
         out.mkdir(parents=True, exist_ok=True)
-        _write_csv(out / f"{name}.csv", rows)
+        write_rows_csv(out / f"{name}.csv", rows)
         plot_coverage_grid(results, ncols=ncols or len(speeds_mps),
                            labels=[str(r["route"]) for r in rows], path=out / f"{name}.png")
     return rows
@@ -187,5 +177,5 @@ def bounds_3_4(out: Path | None = None, cell_m: float = 4.0, progress: Progress 
             progress((k + 1) / len(cases))
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
-        _write_csv(out / "bounds-3.4.csv", rows)
+        write_rows_csv(out / "bounds-3.4.csv", rows)
     return rows

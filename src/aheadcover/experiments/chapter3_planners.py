@@ -16,7 +16,8 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-from aheadcover.experiments.chapter3 import FOOTPRINT_M, GV_SPEED_MPS, WIDTH_M, _corridor, _write_csv
+from aheadcover.experiments.chapter3 import FOOTPRINT_M, GV_SPEED_MPS, WIDTH_M, _corridor
+from aheadcover.io.tables import write_rows_csv
 from aheadcover.plans.base import Planner
 from aheadcover.plans.conformal import ConformalPlanner
 from aheadcover.plans.trimmed import TrimmedPlanner
@@ -94,7 +95,7 @@ def table_3_1(out: Path | None = None, cell_m: float = 2.0, progress: Progress =
             progress((k + 1) / len(speeds_mps))
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
-        _write_csv(out / "table-3.1.csv", rows)
+        write_rows_csv(out / "table-3.1.csv", rows)
     return rows
 
 
@@ -127,5 +128,5 @@ def planner_comparison(out: Path | None = None, cell_m: float = 2.0,
             progress((k + 1) / len(routes))
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
-        _write_csv(out / "planner-comparison.csv", rows)
+        write_rows_csv(out / "planner-comparison.csv", rows)
     return rows

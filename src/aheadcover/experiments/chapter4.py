@@ -21,8 +21,6 @@ figure and CSV there.
 
 from __future__ import annotations
 
-import csv
-import io
 import math
 import re
 from collections.abc import Callable, Sequence
@@ -36,7 +34,7 @@ from aheadcover.geometry.corridor import Corridor
 from aheadcover.geometry.grid import Grid
 from aheadcover.geometry.path import ArcPath
 from aheadcover.geometry.route import Route
-from aheadcover.io.atomic import write_text_atomic
+from aheadcover.io.tables import write_rows_csv
 from aheadcover.kinematics.reachable import DeadlineBoundary, deadline_boundary
 from aheadcover.plans.base import Planner
 from aheadcover.plans.plan import Plan
@@ -219,14 +217,6 @@ def area_raster(corridor: Corridor, bounds: tuple[float, float, float, float],
 
 
 # ------------------------------------------------------------------------------------------ runs
-def _write_csv(path: Path, rows: Sequence[dict[str, Any]]) -> None:
-    buf = io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=list(rows[0]), lineterminator="\n")
-    w.writeheader()
-    w.writerows(rows)
-    write_text_atomic(path, buf.getvalue())
-
-
 def run_case(planner: Planner, corridor: Corridor, raster: CorridorRaster,
              speed_mps: float) -> CoverageResult:
     """Plan (from the vehicle's past only) and simulate against the actual route's expiry."""
@@ -270,7 +260,7 @@ def fig_4_4(out: Path | None = None, cell_m: float = 10.0, progress: Progress = 
         from aheadcover.plotting.chapter4 import plot_fig_4_4
 
         out.mkdir(parents=True, exist_ok=True)
-        _write_csv(out / "fig-4.4.csv", rows)
+        write_rows_csv(out / "fig-4.4.csv", rows)
         plot_fig_4_4(results, list(routes), premap_radius_m(), path=out / "fig-4.4.png")
     return rows
 
@@ -336,7 +326,7 @@ def arc_speed_table(out: Path | None = None, cell_m: float = 10.0, progress: Pro
             progress((i + 1) / len(routes))
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
-        _write_csv(out / "ch4-speeds.csv", rows)
+        write_rows_csv(out / "ch4-speeds.csv", rows)
     return rows
 
 
