@@ -11,7 +11,6 @@ from os import PathLike
 
 import numpy as np
 from matplotlib.axes import Axes
-from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 
@@ -22,23 +21,11 @@ from aheadcover.kinematics.reachable import (
     sample_random_paths,
     shifted_deadline_sets,
 )
+from aheadcover.plotting.style import BLUE, GREEN, ORANGE, PURPLE, VERMILLION, new_figure
 from aheadcover.theory.predictive import r_lower, r_upper
 
 __all__ = ["plot_sampled_deadlines", "plot_shifted_deadlines"]
 
-# Okabe-Ito colour-blind-safe palette
-ORANGE = "#E69F00"
-SKY = "#56B4E9"
-GREEN = "#009E73"
-BLUE = "#0072B2"
-VERMILLION = "#D55E00"
-PURPLE = "#CC79A7"
-
-
-def _new_figure(width_in: float, height_in: float) -> Figure:
-    fig = Figure(figsize=(width_in, height_in), layout="constrained")
-    FigureCanvasAgg(fig)
-    return fig
 
 
 def _turning_circles(ax: Axes, rho_m: float) -> None:
@@ -104,7 +91,7 @@ def plot_shifted_deadlines(
     n = len(t_mov_s)
     ncols = 2 if n > 1 else 1
     nrows = int(np.ceil(n / ncols))
-    fig = _new_figure(5.2 * ncols + 1.0, 5.4 * nrows)
+    fig = new_figure(5.2 * ncols + 1.0, 5.4 * nrows)
     axes = np.atleast_1d(fig.subplots(nrows, ncols)).ravel()
     lim = 1.12 * b.max_radius_m
     cm = colormaps["cividis"]
@@ -232,7 +219,7 @@ def plot_sampled_deadlines(
         n_path_points=200,
     )
     left, right = deadline_endpoints(rp.end_poses, width_m)
-    fig = _new_figure(7.5, 8.4)
+    fig = new_figure(7.5, 8.4)
     ax = fig.add_subplot()
     ax.plot(left[:, 0], left[:, 1], ".", ms=1.5, color=ORANGE, label="left deadline ends")
     ax.plot(right[:, 0], right[:, 1], ".", ms=1.5, color=BLUE, label="right deadline ends")

@@ -10,30 +10,16 @@ from os import PathLike
 
 import numpy as np
 from matplotlib.axes import Axes
-from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.collections import LineCollection, PatchCollection
 from matplotlib.figure import Figure
 from matplotlib.patches import Polygon as MplPolygon
 from matplotlib.patches import Rectangle
 
+from aheadcover.plotting.style import BLUE, GREEN, ORANGE, PURPLE, VERMILLION, new_figure
 from aheadcover.selective.environment import Environment
 
 __all__ = ["plot_environment", "plot_selective"]
 
-# Okabe-Ito colour-blind-safe palette
-ORANGE = "#E69F00"
-SKY = "#56B4E9"
-GREEN = "#009E73"
-BLUE = "#0072B2"
-VERMILLION = "#D55E00"
-PURPLE = "#CC79A7"
-GREY = "#555555"
-
-
-def _new_figure(width_in: float, height_in: float) -> Figure:
-    fig = Figure(figsize=(width_in, height_in), layout="constrained")
-    FigureCanvasAgg(fig)
-    return fig
 
 
 def _draw_environment(ax: Axes, env: Environment) -> None:
@@ -57,7 +43,7 @@ def _draw_environment(ax: Axes, env: Environment) -> None:
 def plot_environment(env: Environment, path: str | PathLike[str] | None = None, *,
                      dpi: int = 150) -> Figure:
     """The world: obstacles, start, finish and (if present) the route (Fig. 5.4 style)."""
-    fig = _new_figure(7.0, 7.0)
+    fig = new_figure(7.0, 7.0)
     ax = fig.add_subplot()
     _draw_environment(ax, env)
     ax.set_title(f"{env.n_obstacles} obstacles, start–finish {env.start_finish_distance_m:.0f} m")
@@ -92,7 +78,7 @@ def plot_selective(result: object, path: str | PathLike[str] | None = None, *,
     sweeps = result.sweeps  # type: ignore[attr-defined]
     lines = result.lines  # type: ignore[attr-defined]
     graph = result.graph  # type: ignore[attr-defined]
-    fig = _new_figure(9.0, 9.0)
+    fig = new_figure(9.0, 9.0)
     ax = fig.add_subplot()
     _draw_environment(ax, env)
     vis = hidden.visibility
