@@ -403,7 +403,8 @@ def cmd_min_speed(args: argparse.Namespace) -> int:
         from aheadcover.plotting.coverage import plot_speed_curve
 
         plot_speed_curve(list(res.evaluations), res.lower_bound_mps, res.upper_bound_mps,
-                         path=args.plot, label=planner.name)
+                         path=args.plot, label=f"{planner.name}: speeds tried by the search",
+                         connect=False)
         data["plot"] = str(args.plot)
     if res.min_uav_speed_mps is None:
         text = (f"{planner.name}: no speed up to {res.evaluations[-1][0]:g} m/s covers "

@@ -59,8 +59,11 @@ def run_demo(out: Path, cell_m: float = 2.0,
                 progress(done / steps)
     ms = min_uav_speed(ConformalPlanner(), corridor, raster, required_fraction=0.995,
                        tolerance_mps=0.1)
-    plot_speed_curve(list(ms.evaluations), ms.lower_bound_mps, ms.upper_bound_mps,
-                     path=out / "speed_curve_conformal.png", label="Conformal, r200")
+    curve = [(float(v), simulate(ConformalPlanner().plan(corridor, float(v)), raster)
+              .coverage_fraction) for v in range(15, 46)]
+    plot_speed_curve(curve, ms.lower_bound_mps, ms.upper_bound_mps,
+                     path=out / "speed_curve_conformal.png",
+                     label=f"Conformal, r200 (minimum {ms.min_uav_speed_mps:.1f} m/s)")
     files.append("speed_curve_conformal.png")
     if progress:
         progress(1.0)

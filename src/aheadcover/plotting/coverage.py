@@ -88,12 +88,15 @@ def plot_coverage(result: CoverageResult, ax: Any = None, path: str | Path | Non
 
 
 def plot_speed_curve(evaluations: list[tuple[float, float]], lower_mps: float, upper_mps: float,
-                     path: str | Path | None = None, label: str = "") -> Any:
-    """Coverage fraction against UAV speed with the bounds w/f·v and 2w/f·v as lines."""
+                     path: str | Path | None = None, label: str = "", connect: bool = True) -> Any:
+    """Coverage fraction against UAV speed with the bounds w/f·v and 2w/f·v as lines.
+
+    ``connect=False`` draws the points only (e.g. the irregular speeds of a bisection).
+    """
     fig, ax = plt.subplots(figsize=(6.4, 4.0), constrained_layout=True)
     ev = sorted(evaluations)
     ax.plot([v for v, _ in ev], [100 * c for _, c in ev], marker="o", ms=3, color=PLAN,
-            label=label or "simulated")
+            ls="-" if connect else "none", label=label or "simulated")
     ax.axvline(lower_mps, color="#009E73", ls=":", label=f"w/f·v_gv = {lower_mps:.3g} m/s")
     ax.axvline(upper_mps, color="#D55E00", ls=":", label=f"2w/f·v_gv = {upper_mps:.3g} m/s")
     ax.set_xlabel("UAV speed [m/s]")
