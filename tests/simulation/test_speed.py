@@ -51,3 +51,15 @@ def test_lawnmower_search_and_bad_fraction(straight_corridor):
     assert 18.0 < res.min_uav_speed_mps <= 21.0
     with pytest.raises(ParameterError):
         min_uav_speed(LawnmowerPlanner(), straight_corridor, cell_m=4.0, required_fraction=1.5)
+
+
+def test_a_billion_cell_raster_is_refused_before_allocating(straight_corridor):
+    """A 10⁹-cell request is refused before any large allocation, with the estimate."""
+    import tracemalloc
+
+    tracemalloc.start()
+    with pytest.raises(ParameterError, match=r"needs about [\d,]+ MiB .* over the budget"):
+        rasterize(straight_corridor, 0.028)  # 2000 m × 400 m at 2.8 cm: ~1.0e9 cells
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    assert peak < 50 * 1024**2  # nothing near the ~60 GB the raster would need
