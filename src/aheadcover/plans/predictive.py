@@ -43,7 +43,7 @@ from aheadcover.geometry.corridor import Corridor
 from aheadcover.geometry.path import ArcPath
 from aheadcover.plans.base import RouteWindow
 from aheadcover.plans.plan import Plan
-from aheadcover.theory.predictive import arc_policy_radius, r_upper
+from aheadcover.theory.predictive import arc_policy_radius, arc_policy_speed, r_upper
 
 __all__ = [
     "PASS_RATES",
@@ -312,12 +312,8 @@ def gap_free_arc_policy_speed(r_outer_m: float, footprint_m: float, rho_m: float
     float
         [m/s].
     """
-    f = check_positive("footprint_m", footprint_m)
-    rho = check_positive("rho_m", rho_m)
-    v = check_positive("gv_speed_mps", gv_speed_mps)
-    R = arc_policy_radius(r_outer_m, f)
-    c = boustrophedon_revisit_factor()
-    return float(((c * math.pi * R + f) / f + R / rho) * v)
+    return arc_policy_speed(r_outer_m, footprint_m, rho_m, gv_speed_mps,
+                            pass_rate=boustrophedon_revisit_factor())
 
 
 class ArcPolicyPlanner:

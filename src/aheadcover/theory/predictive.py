@@ -402,10 +402,14 @@ def arc_policy_speed(
     *,
     reading: Reading = "corrected",
     include_rotation: bool = True,
+    pass_rate: float = 1.0,
 ) -> float:
     """Sufficient UAV speed of the arc policy, (4.8) plus the rotation term (ch. 4.3)::
 
-        v_uav = ((pi R + f) / f + R / rho) v_gv,     R = r_D_bar + 3f/2   (corrected)
+        v_uav = ((c pi R + f) / f + R / rho) v_gv,     R = r_D_bar + 3f/2   (corrected)
+
+    with passes ``c = pass_rate`` times as frequent as one per advance ``f`` (the thesis:
+    ``c = 1``; the gap-free policy of :mod:`aheadcover.plans.predictive` needs ``c = 1.158``).
 
     One pass flies the half circle ``pi R`` plus the GV's advance ``f`` (the path relative to the
     ground is at most the sum) in the time ``f / v_gv`` the GV needs to advance one footprint; to
@@ -423,6 +427,8 @@ def arc_policy_speed(
     reading : {'corrected', 'printed'}
     include_rotation : bool
         Add the rotation term ``r_uav / rho v_gv``.
+    pass_rate : float
+        Passes per advance ``f`` of the ground vehicle (``c`` above), > 0.
 
     Returns
     -------
@@ -435,7 +441,8 @@ def arc_policy_speed(
     _check_reading(reading)
     radius = arc_policy_radius(r_outer_m, f)
     r_uav = radius if reading == "corrected" else radius * np.pi
-    ratio = (r_uav * np.pi + f) / f + (r_uav / rho if include_rotation else 0.0)
+    c = check_positive("pass_rate", pass_rate)
+    ratio = (c * r_uav * np.pi + f) / f + (r_uav / rho if include_rotation else 0.0)
     return float(ratio * v)
 
 
