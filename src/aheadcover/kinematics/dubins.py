@@ -145,22 +145,12 @@ def dubins_arcpath(start: ArrayLike, end: ArrayLike, radius_m: float) -> Any:
     a = _poses("start", start)[0]
     b = _poses("end", end)[0]
     rho = check_positive("turn radius", radius_m)
-    sp = _space(rho)
-    sa, sb, so = sp.allocState(), sp.allocState(), sp.allocState()
-    for s, p in ((sa, a), (sb, b)):
-        s.setX(p[0])
-        s.setY(p[1])
-        s.setYaw(p[2])
-    length = float(sp.distance(sa, sb))
+    length = float(dubins_lengths(a, b, rho)[0])
     if length < 1e-9 * max(1.0, rho):
-        del sa, sb, so, sp
         return None
-    n = max(65, int(np.ceil(length / (0.01 * rho))) + 1)
-    head = np.empty(n)
-    for k, t in enumerate(np.linspace(0.0, 1.0, n)):
-        sp.interpolate(sa, sb, float(t), so)
-        head[k] = so.getYaw()
-    del sa, sb, so, sp
+    samples = dubins_path(a, b, rho, step_m=min(0.01 * rho, length / 64))
+    head = samples[:, 2]
+    n = head.size
     step = length / (n - 1)
     rate = np.diff(np.unwrap(head)) / step * rho  # +1 left, -1 right, 0 straight
     kind = np.where(rate > 0.5, 1, np.where(rate < -0.5, -1, 0))
