@@ -142,7 +142,8 @@ def _clean(v: Any) -> Any:
 # ---------------------------------------------------------------------- shared options
 def _add_corridor_args(p: argparse.ArgumentParser, uav_speed: bool) -> None:
     p.add_argument("--route", required=True, metavar="FILE",
-                   help="route file: GeoJSON LineString or CSV with header x_m,y_m (local metres)")
+                   help="route file: GeoJSON LineString or CSV with header x_m,y_m (local metres); "
+                        "WGS84 GeoJSON/CSV with --geo; .gpx and .kml are WGS84")
     p.add_argument("--width", type=_positive("width"), required=True, metavar="W",
                    help="corridor width w [m]")
     p.add_argument("--footprint", type=_positive("footprint"), default=None, metavar="F",
