@@ -77,6 +77,10 @@ _KNOT_JUMP = 0.05
 #: Offsets of the extra samples from a curvature jump [m].
 _KNOT_OFFSETS_M = np.array([-4.0, -2.0, -1.0, -0.5, 0.0, 0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 2.5, 3.0,
                             4.0, 5.0, 6.0, 8.0])
+#: Largest route spacing of the edge points of the corner/edge rule [m].
+_EDGE_SPACING_M = 0.5
+#: Most edge points per band and candidate position.
+_EDGE_MAX_SAMPLES = 512
 #: Margin by which every sampled point must lie inside a swath rectangle, across it [m].
 _GAP_MARGIN_M = 0.05
 
@@ -295,7 +299,7 @@ class TrimmedPlanner:
                 return np.full(s.shape, np.inf)
             limit = f if inside and not band.virtual else 0.5 * f
             pj, tj, nj = window.frame(np.array([band.s_m]))
-            for lat in (band.lo_m, band.hi_m):
+            for lat in self._corner_laterals(band, inside, edge_transit_lat):
                 a = pj[0] + lat * nj[0]
                 b = p + lat * n
                 g = np.maximum(g, np.linalg.norm(b - a, axis=-1) - limit)
@@ -305,23 +309,62 @@ class TrimmedPlanner:
                 if (inside and edge_transit_lat is not None
                         and np.sign(edge_transit_lat) == np.sign(edge)):
                     continue  # the transit runs along this edge
-                frac = (np.arange(1, k) / k)[None, :]
+                # at least one edge point per _EDGE_SPACING_M of route: the uncovered stretch
+                # an inner-edge bulge leaves can be only a few metres long
+                span = float(np.max(s)) - band.s_m
+                kk = int(min(_EDGE_MAX_SAMPLES, max(k, np.ceil(span / _EDGE_SPACING_M))))
+                frac = (np.arange(1, kk) / kk)[None, :]
                 sig = band.s_m + frac * (s[:, None] - band.s_m)
                 pe, _te, ne = window.frame(sig)
                 q = pe + edge * ne
-                d_old = np.abs(np.einsum("ijk,k->ij", q - pj[0], tj[0]))
+                # violation of each edge point against the old swath rectangle: along it
+                # (f/2) and across it (its lateral range: an inner edge bulges past the
+                # chord of the two swath ends when the spacing there is wide)
+                rel = q - pj[0]
+                c_old = np.einsum("ijk,k->ij", rel, nj[0])
+                d_old = np.maximum(np.abs(np.einsum("ijk,k->ij", rel, tj[0])) - 0.5 * f,
+                                   np.maximum(band.rect_lo_m - c_old, c_old - band.rect_hi_m))
+                rel_n = q - p[:, None, :]
+                c_new = np.einsum("ijk,ik->ij", rel_n, n)
+                d_new = np.maximum(np.abs(np.einsum("ijk,ik->ij", rel_n, t)) - 0.5 * f,
+                                   np.maximum(e.lo_m - 0.5 * f - c_new,
+                                              c_new - e.hi_m - 0.5 * f))
                 if inside and not band.virtual:
-                    d_new = np.abs(np.einsum("ijk,ik->ij", q - p[:, None, :], t))
                     d = np.minimum(d_old, d_new)
                 elif band.virtual:
-                    d = np.abs(np.einsum("ijk,ik->ij", q - p[:, None, :], t))
+                    d = d_new
                 else:
                     d = d_old
-                g = np.maximum(g, d.max(axis=1) - 0.5 * f)
+                g = np.maximum(g, d.max(axis=1))
         s_a = 0.0 if self._s_last is None else self._s_last
         strip = edge_transit_lat if self._s_last is not None else None
         out: FloatArray = np.maximum(g, self._gap(window, s_a, s, s, e, strip))
         return out
+
+    def _corner_laterals(self, band: _Band, inside: bool,
+                         edge_transit_lat: float | None) -> tuple[float, ...]:
+        """Laterals at which the corner rule compares the band's two normals.
+
+        Normally the band's two ends. When the candidate is reached by an edge-following
+        transit from the traversal that last spanned this band, the transit's strip
+        (laterals within ``f/2`` of it) covers the band's edge part between the two normals,
+        so the rule is applied at the strip's inner boundary instead (and not at all if the
+        strip covers the whole band).
+        """
+        if (not inside or edge_transit_lat is None or self._s_last is None or band.virtual
+                or band.s_m < self._s_last - 1e-9):
+            return (band.lo_m, band.hi_m)
+        h = 0.5 * self._w
+        tol = _LAT_TOL * self._w
+        side = 1.0 if edge_transit_lat > 0 else -1.0
+        edge_end = band.hi_m if side > 0 else band.lo_m
+        if abs(edge_end - side * h) > tol:
+            return (band.lo_m, band.hi_m)
+        inner = edge_transit_lat - side * 0.5 * self._f
+        other = band.lo_m if side > 0 else band.hi_m
+        if side * (inner - other) <= tol:
+            return ()
+        return (other, inner)
 
     # ---------------------------------------------------------------- sampled coverage test
     def _sample_laterals(self) -> FloatArray:
@@ -532,7 +575,8 @@ class TrimmedPlanner:
                 g = max(g, float(np.abs((q - pj[0]) @ tj[0]).max()) - f / 2)
         return g
 
-    def _frontier(self, window: RouteWindow, bands: list[_Band]) -> float:
+    def _frontier(self, window: RouteWindow, bands: list[_Band],
+                  strip_lat: float | None = None) -> float:
         """Predicted route position up to which every band is covered [m].
 
         A band last spanned by the normal at ``s_j`` stays covered by that swath alone
@@ -547,9 +591,34 @@ class TrimmedPlanner:
                 out = min(out, b.s_m)
                 continue
             k = float(window.curvature(np.array([b.s_m]))[0])
-            rate = max(abs(1.0 - k * b.lo_m), abs(1.0 - k * b.hi_m), 1e-9)
-            out = min(out, b.s_m + 0.5 * self._f / rate, b.s_m + self._reach_m(b, k))
+            lats = self._frontier_laterals(b, strip_lat)
+            if not lats:
+                continue
+            rate = max(*(abs(1.0 - k * lat) for lat in lats), 1e-9)
+            out = min(out, b.s_m + 0.5 * self._f / rate)
+            if len(lats) == 2 and lats == (b.lo_m, b.hi_m):
+                out = min(out, b.s_m + self._reach_m(b, k))
         return float(out)
+
+    def _frontier_laterals(self, b: _Band, strip_lat: float | None) -> tuple[float, ...]:
+        """Laterals whose corner motion limits band ``b`` in the frontier prediction.
+
+        With ``strip_lat`` (the UAV ends at an edge, so its next transit can follow that
+        edge), the part of a band touching that edge within ``f/2`` of the strip needs no
+        swath: the laterals are the band's other end and the strip's inner boundary.
+        """
+        if strip_lat is None:
+            return (b.lo_m, b.hi_m)
+        h = 0.5 * self._w
+        tol = _LAT_TOL * self._w
+        side = 1.0 if strip_lat > 0 else -1.0
+        if abs((b.hi_m if side > 0 else b.lo_m) - side * h) > tol:
+            return (b.lo_m, b.hi_m)
+        inner = strip_lat - side * 0.5 * self._f
+        other = b.lo_m if side > 0 else b.hi_m
+        if side * (inner - other) <= tol:
+            return ()
+        return (other, inner)
 
     def _reach_m(self, b: _Band, k: float) -> float:
         """Route length over which an inner corridor edge stays inside the band's rectangle [m].
@@ -574,7 +643,8 @@ class TrimmedPlanner:
     def _frontier_after(self, window: RouteWindow, e: _Extent, s: float) -> float:
         c_lo, c_hi = self._coverage(e)
         kept = [b for b, inside in self._split(c_lo, c_hi) if not inside]
-        return self._frontier(window, [*kept, _Band(c_lo, c_hi, s)])
+        strip = e.end_m if abs(abs(e.end_m) - self._hf) <= _LAT_TOL * self._w else None
+        return self._frontier(window, [*kept, _Band(c_lo, c_hi, s)], strip)
 
     def _next(self, window: RouteWindow) -> list[Commitment] | None:
         """The next traversal (with its transit), or None if the window does not fix it yet."""
@@ -603,6 +673,8 @@ class TrimmedPlanner:
             if not found and not complete:
                 return None
             s_full.append(s_e)
+        strip_now = (self._lat_uav if self._s_last is not None
+                     and abs(abs(self._lat_uav) - self._hf) <= _LAT_TOL * self._w else None)
         choices: list[_Choice] = []
         finals: list[tuple[float, float, _Extent]] = []  # (flight, position, extent)
         for e in candidates:
@@ -619,7 +691,7 @@ class TrimmedPlanner:
             conn = (self._connection(window, e, s_e) if self._s_last is not None else None)
             cost = (0.0 if conn is None else conn.total_length) + (e.hi_m - e.lo_m)
             choices.append(_Choice(e, s_e, cost, self._frontier_after(window, e, s_e)
-                                   - self._frontier(window, self._bands)))
+                                   - self._frontier(window, self._bands, strip_now)))
         if finals:  # the plan can end here: with the cheapest final traversal
             _cost, s_fin, e_fin = min(finals, key=lambda x: x[0])
             return self._commit(window, e_fin, s_fin)
