@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from aheadcover.errors import ParameterError
@@ -155,6 +155,7 @@ def test_needs_no_more_speed_than_conformal(name):
 
 @settings(max_examples=3)
 @given(st.integers(0, 100_000))
+@example(310)  # an inner-edge bulge gap the rim relaxation opened before the edge rule saw it
 def test_random_routes_fully_covered_at_own_minimum_speed(seed):
     """Target (c): every cell of a random route in ℙ is seen in time at the planner's own
     minimum speed for ``required_fraction = 1`` (no late and no never-seen cell), and no cell
@@ -170,3 +171,25 @@ def test_random_routes_fully_covered_at_own_minimum_speed(seed):
     at_min = simulate(pl.plan(c, res.min_uav_speed_mps), ras).summary()
     assert at_min["cells_unseen"] == 0 and at_min["cells_expired"] == 0
     assert at_min["cells_covered"] == ras.n_cells
+
+
+def test_rim_transits_replace_the_outer_corner_rule():
+    """On the radius-w/2 S-curve the planner flies the outer rim as transits between teeth.
+
+    The transit's strip (f/2 either side of it) covers the band's edge part, so the corner
+    rule there is taken at the strip's inner boundary: the traversals may be spaced by the
+    corridor at lateral ``w/2 − f`` instead of the edge. Without that rule the plan was
+    12 714 m on the 2 km r200 and needed 30.55 m/s; with it 10 930 m and 25.4 m/s. Here: the
+    plan flies long edge transits, is at least 10 % shorter than Conformal's, and every cell
+    is still seen in time.
+    """
+    route = s_curve(200.0, length_m=700.0, lead_in_m=50.0)
+    c = Corridor(route, W, V, F)
+    pl = TrimmedPlanner()
+    plan = pl.plan(c, 2 * W / F * V)
+    rim = [cm.segment.total_length for cm in pl._memo[2]
+           if cm.label == "transit" and cm.segment.total_length > 1.1 * F]
+    assert len(rim) >= 3
+    assert plan.distance_m <= 0.9 * ConformalPlanner().plan(c, 2 * W / F * V).distance_m
+    res = simulate(plan, rasterize(c, 2.0)).summary()
+    assert res["cells_unseen"] == 0 and res["cells_expired"] == 0
