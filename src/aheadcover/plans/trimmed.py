@@ -354,17 +354,7 @@ class TrimmedPlanner:
         if (not inside or edge_transit_lat is None or self._s_last is None or band.virtual
                 or band.s_m < self._s_last - 1e-9):
             return (band.lo_m, band.hi_m)
-        h = 0.5 * self._w
-        tol = _LAT_TOL * self._w
-        side = 1.0 if edge_transit_lat > 0 else -1.0
-        edge_end = band.hi_m if side > 0 else band.lo_m
-        if abs(edge_end - side * h) > tol:
-            return (band.lo_m, band.hi_m)
-        inner = edge_transit_lat - side * 0.5 * self._f
-        other = band.lo_m if side > 0 else band.hi_m
-        if side * (inner - other) <= tol:
-            return ()
-        return (other, inner)
+        return self._frontier_laterals(band, edge_transit_lat)
 
     # ---------------------------------------------------------------- sampled coverage test
     def _sample_laterals(self) -> FloatArray:
