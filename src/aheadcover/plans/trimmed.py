@@ -24,7 +24,9 @@ valid when, for every band ``[u, v]``:
   then reaches every point of the band swept before ``s``;
 
 where a band touches the corridor edge, points sampled along the edge curve
-between the two normals lie within ``f/2`` of one of them; and (the *sampled
+between the two normals (at most ``_EDGE_SPACING_M`` apart) lie inside one of the two swath
+rectangles — along and across, since an inner edge bulges past the chord of two swath
+ends; and (the *sampled
 coverage test*, :meth:`TrimmedPlanner._gap`) every sampled corridor point between
 the last traversal and the candidate lies inside the swath *rectangle* of a
 traversal that last spanned a band, or of the candidate. The rectangles are
@@ -36,6 +38,12 @@ across, dense near both edges, 16 per gap along, plus extra normals just around
 every jump of curvature. Edge ends of traversals (and edge transits) lie
 ``overshoot_m`` (default ``f²/(32·w)``) beyond ``±(w − f)/2``, so a swath
 reaches slightly past an inner edge that curves away between two traversals.
+
+*Rim transits:* when the candidate is reached by an edge-following transit from the
+traversal that last spanned a band touching that edge, the transit's strip (``f/2`` either
+side of it) sweeps the band's edge part, so the corner rule there is taken at the strip's
+inner boundary (:meth:`TrimmedPlanner._strip_laterals`). On tight curves this gives a comb:
+teeth in pairs from the outer edge, the edge flown between them.
 
 Each traversal's position is the largest valid ``s`` within the window, found
 like Algorithm 1's step 2 (sampling, then Brent's method); among the candidate
@@ -320,25 +328,32 @@ class TrimmedPlanner:
                 # violation of each edge point against the old swath rectangle: along it
                 # (f/2) and across it (its lateral range: an inner edge bulges past the
                 # chord of the two swath ends when the spacing there is wide)
-                rel = q - pj[0]
-                c_old = np.einsum("ijk,k->ij", rel, nj[0])
-                d_old = np.maximum(np.abs(np.einsum("ijk,k->ij", rel, tj[0])) - 0.5 * f,
-                                   np.maximum(band.rect_lo_m - c_old, c_old - band.rect_hi_m))
-                rel_n = q - p[:, None, :]
-                c_new = np.einsum("ijk,ik->ij", rel_n, n)
-                d_new = np.maximum(np.abs(np.einsum("ijk,ik->ij", rel_n, t)) - 0.5 * f,
-                                   np.maximum(e.lo_m - 0.5 * f - c_new,
-                                              c_new - e.hi_m - 0.5 * f))
-                if inside and not band.virtual:
-                    d = np.minimum(d_old, d_new)
-                elif band.virtual:
-                    d = d_new
+                new = (q, p[:, None, :], t[:, None, :], n[:, None, :], e.lo_m - 0.5 * f,
+                       e.hi_m + 0.5 * f)
+                if band.virtual:
+                    d = self._outside_rect(*new)
                 else:
-                    d = d_old
+                    d = self._outside_rect(q, pj[0], tj[0], nj[0], band.rect_lo_m,
+                                           band.rect_hi_m)
+                    if inside:
+                        d = np.minimum(d, self._outside_rect(*new))
                 g = np.maximum(g, d.max(axis=1))
         s_a = 0.0 if self._s_last is None else self._s_last
         strip = edge_transit_lat if self._s_last is not None else None
         out: FloatArray = np.maximum(g, self._gap(window, s_a, s, s, e, strip))
+        return out
+
+    def _outside_rect(self, q: FloatArray, p: FloatArray, t: FloatArray, n: FloatArray,
+                      lo_m: float, hi_m: float) -> FloatArray:
+        """How far points ``q`` lie outside a normal's swath rectangle [m] (``<= 0``: inside).
+
+        The rectangle is ``± f/2`` along the tangent ``t`` at ``p`` and ``[lo_m, hi_m]``
+        along the normal ``n``; arrays broadcast.
+        """
+        rel = q - p
+        across = np.sum(rel * n, axis=-1)
+        out: FloatArray = np.maximum(np.abs(np.sum(rel * t, axis=-1)) - 0.5 * self._f,
+                                     np.maximum(lo_m - across, across - hi_m))
         return out
 
     def _corner_laterals(self, band: _Band, inside: bool,
@@ -354,7 +369,7 @@ class TrimmedPlanner:
         if (not inside or edge_transit_lat is None or self._s_last is None or band.virtual
                 or band.s_m < self._s_last - 1e-9):
             return (band.lo_m, band.hi_m)
-        return self._frontier_laterals(band, edge_transit_lat)
+        return self._strip_laterals(band, edge_transit_lat)
 
     # ---------------------------------------------------------------- sampled coverage test
     def _sample_laterals(self) -> FloatArray:
@@ -488,13 +503,15 @@ class TrimmedPlanner:
         return float(s_star), True
 
     # ---------------------------------------------------------------- one step
+    def _at_edge(self, lat: float) -> bool:
+        """True if ``lat`` is the lateral of a traversal's edge end (``±_hf``)."""
+        return abs(abs(lat) - self._hf) <= _LAT_TOL * self._w
+
     def _edge_lat(self, e: _Extent) -> float | None:
         """Lateral of the edge-following transit to ``e``'s start, if one is flown."""
-        hf = self._hf
         if self._s_last is None:
             return None
-        if abs(e.start_m - self._lat_uav) <= _LAT_TOL * self._w and abs(abs(e.start_m) - hf) \
-                <= _LAT_TOL * self._w:
+        if abs(e.start_m - self._lat_uav) <= _LAT_TOL * self._w and self._at_edge(e.start_m):
             return e.start_m
         return None
 
@@ -581,21 +598,22 @@ class TrimmedPlanner:
                 out = min(out, b.s_m)
                 continue
             k = float(window.curvature(np.array([b.s_m]))[0])
-            lats = self._frontier_laterals(b, strip_lat)
+            lats = self._strip_laterals(b, strip_lat)
             if not lats:
                 continue
             rate = max(*(abs(1.0 - k * lat) for lat in lats), 1e-9)
             out = min(out, b.s_m + 0.5 * self._f / rate)
-            if len(lats) == 2 and lats == (b.lo_m, b.hi_m):
+            if lats == (b.lo_m, b.hi_m):  # no strip: the inner edge may leave the swath
                 out = min(out, b.s_m + self._reach_m(b, k))
         return float(out)
 
-    def _frontier_laterals(self, b: _Band, strip_lat: float | None) -> tuple[float, ...]:
-        """Laterals whose corner motion limits band ``b`` in the frontier prediction.
+    def _strip_laterals(self, b: _Band, strip_lat: float | None) -> tuple[float, ...]:
+        """Laterals of band ``b`` that a swath must reach, given an edge transit's strip.
 
-        With ``strip_lat`` (the UAV ends at an edge, so its next transit can follow that
-        edge), the part of a band touching that edge within ``f/2`` of the strip needs no
-        swath: the laterals are the band's other end and the strip's inner boundary.
+        Without ``strip_lat``: the band's two ends. With it (an edge-following transit at that
+        lateral), the part of a band touching that edge within ``f/2`` of the strip is swept
+        by the transit: the laterals are the band's other end and the strip's inner boundary,
+        or none if the strip holds the whole band. Used by the corner rule and the frontier.
         """
         if strip_lat is None:
             return (b.lo_m, b.hi_m)
@@ -633,7 +651,7 @@ class TrimmedPlanner:
     def _frontier_after(self, window: RouteWindow, e: _Extent, s: float) -> float:
         c_lo, c_hi = self._coverage(e)
         kept = [b for b, inside in self._split(c_lo, c_hi) if not inside]
-        strip = e.end_m if abs(abs(e.end_m) - self._hf) <= _LAT_TOL * self._w else None
+        strip = e.end_m if self._at_edge(e.end_m) else None
         return self._frontier(window, [*kept, _Band(c_lo, c_hi, s)], strip)
 
     def _next(self, window: RouteWindow) -> list[Commitment] | None:
@@ -663,8 +681,9 @@ class TrimmedPlanner:
             if not found and not complete:
                 return None
             s_full.append(s_e)
-        strip_now = (self._lat_uav if self._s_last is not None
-                     and abs(abs(self._lat_uav) - self._hf) <= _LAT_TOL * self._w else None)
+        strip_now = (self._lat_uav if self._s_last is not None and self._at_edge(self._lat_uav)
+                     else None)
+        frontier_now = self._frontier(window, self._bands, strip_now)
         choices: list[_Choice] = []
         finals: list[tuple[float, float, _Extent]] = []  # (flight, position, extent)
         for e in candidates:
@@ -681,7 +700,7 @@ class TrimmedPlanner:
             conn = (self._connection(window, e, s_e) if self._s_last is not None else None)
             cost = (0.0 if conn is None else conn.total_length) + (e.hi_m - e.lo_m)
             choices.append(_Choice(e, s_e, cost, self._frontier_after(window, e, s_e)
-                                   - self._frontier(window, self._bands, strip_now)))
+                                   - frontier_now))
         if finals:  # the plan can end here: with the cheapest final traversal
             _cost, s_fin, e_fin = min(finals, key=lambda x: x[0])
             return self._commit(window, e_fin, s_fin)
