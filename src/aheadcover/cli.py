@@ -156,7 +156,9 @@ def _add_corridor_args(p: argparse.ArgumentParser, uav_speed: bool) -> None:
                        help="UAV speed [m/s]")
     p.add_argument("--planner", choices=PLANNERS, default="conformal",
                    help="conformal: Algorithm 1 online (default); trimmed: Algorithm 1 with "
-                        "partial traversals where the corridor is already covered (same window); "
+                        "partial traversals where the corridor is already covered and the "
+                        "corridor edge flown between them (same window; needs less speed on "
+                        "every route tried); "
                         "lawnmower: static boustrophedon over the corridor's bounding strip")
     p.add_argument("--d-map", type=_nonneg("d-map"), default=500.0, metavar="D",
                    help="map distance from vehicle to deadline [m] (default 500)")
