@@ -5,7 +5,7 @@ import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
-from aheadcover.errors import ParameterError
+from aheadcover.errors import ParameterError, SolverError
 from aheadcover.geometry.corridor import Corridor
 from aheadcover.geometry.route import Route
 from aheadcover.plans.base import RouteWindow, info_time_s
@@ -193,3 +193,46 @@ def test_rim_transits_replace_the_outer_corner_rule():
     assert plan.distance_m <= 0.9 * ConformalPlanner().plan(c, 2 * W / F * V).distance_m
     res = simulate(plan, rasterize(c, 2.0)).summary()
     assert res["cells_unseen"] == 0 and res["cells_expired"] == 0
+
+
+class _StrictFinish(TrimmedPlanner):
+    """A finish test stricter than the final traversal's own (edge points checked across the
+    swath rectangle too): the variant that once made planning commit the same final
+    traversal forever on ``random7``."""
+
+    def _finished(self, window, end_m):
+        if not super()._finished(window, end_m):
+            return False
+        h = 0.5 * self._w
+        for band in self._bands:
+            pj, tj, nj = window.frame(np.array([band.s_m]))
+            for edge in (-h, h):
+                if abs(edge - (band.lo_m if edge < 0 else band.hi_m)) > 1e-9 * self._w:
+                    continue
+                sig = band.s_m + np.linspace(0.0, 1.0, 13)[1:] * (end_m - band.s_m)
+                pe, _te, ne = window.frame(sig)
+                out = self._outside_rect(pe + edge * ne, pj[0], tj[0], nj[0], band.rect_lo_m,
+                                         band.rect_hi_m)
+                if out.max() > 0.0:
+                    return False
+        return True
+
+
+def test_planning_ends_even_when_the_finish_tests_disagree():
+    c = Corridor(small_random_route(7), W, V, F)
+    strict = _StrictFinish().plan(c, 30.0)
+    plain = TrimmedPlanner().plan(c, 30.0)
+    assert strict.labels == plain.labels  # ended with the same final traversal
+    assert strict.distance_m == pytest.approx(plain.distance_m)
+
+
+def test_a_planner_that_cannot_advance_says_so(monkeypatch):
+    """The no-progress guard: a position search that never gets past the last traversal
+    raises a clear SolverError instead of planning forever."""
+    def stuck(self, window, e, s_from, s_to, edge_lat):
+        return s_from + 1e-9, False
+
+    monkeypatch.setattr(TrimmedPlanner, "_max_valid_s", stuck)
+    c = Corridor(Route.straight(600.0), W, V, F)
+    with pytest.raises(SolverError, match="no progress at route position"):
+        TrimmedPlanner().plan(c, 30.0)

@@ -67,7 +67,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import brentq
 
-from aheadcover.errors import ParameterError, RouteError, check_choice, check_positive
+from aheadcover.errors import ParameterError, RouteError, SolverError, check_choice, check_positive
 from aheadcover.geometry.corridor import Corridor
 from aheadcover.geometry.path import ArcPath
 from aheadcover.plans.base import Commitment, RouteWindow, info_time_s, run_online
@@ -89,6 +89,8 @@ _KNOT_OFFSETS_M = np.array([-4.0, -2.0, -1.0, -0.5, 0.0, 0.25, 0.5, 0.75, 1.0, 1
 _EDGE_SPACING_M = 0.5
 #: Most edge points per band and candidate position.
 _EDGE_MAX_SAMPLES = 512
+#: Consecutive traversals that may advance less than 1 µm before planning is abandoned.
+_MAX_STALLED = 8
 #: Margin by which every sampled point must lie inside a swath rectangle, across it [m].
 _GAP_MARGIN_M = 0.05
 
@@ -263,11 +265,19 @@ class TrimmedPlanner:
         if self._done:
             return []
         out: list[Commitment] = []
+        stalled = 0
         while not self._done:
+            s_before = self._s_last
             step = self._next(window)
             if step is None:
                 break
             out.extend(step)
+            moved = s_before is None or self._s_last is None or self._s_last > s_before + 1e-6
+            stalled = 0 if moved else stalled + 1
+            if stalled > _MAX_STALLED:
+                raise SolverError(f"trimmed planner: no progress at route position "
+                                  f"{self._s_last:.3f} m after {stalled} traversals "
+                                  "(a bug: please report the route)")
         return out
 
     # ---------------------------------------------------------------- geometry
@@ -703,7 +713,13 @@ class TrimmedPlanner:
                                    - frontier_now))
         if finals:  # the plan can end here: with the cheapest final traversal
             _cost, s_fin, e_fin = min(finals, key=lambda x: x[0])
-            return self._commit(window, e_fin, s_fin)
+            out = self._commit(window, e_fin, s_fin)
+            # a final traversal reaches the route end by construction; ending here (rather
+            # than asking _finished again) keeps the plan finite even if the two tests
+            # disagree: a stricter _finished once made the planner commit the same final
+            # traversal forever
+            self._done = True
+            return out
         if not choices:
             # cannot advance with any extent: fall back to Algorithm 1's rule for a full
             # traversal at the smallest useful step (never happens for routes in ℙ)
