@@ -26,8 +26,11 @@ def _run_windowed(route: Route, planner: TrimmedPlanner, lookahead_m: float = 2 
     win = RouteWindow(route, lookahead_m)
     out = []
     while True:
-        out.extend(planner.update(win))
+        new = planner.update(win)
         assert win.max_queried_m <= win.known_m + 1e-9
+        # a commitment claims no less information than its decision read
+        assert all(cm.info_s >= win.max_queried_m - 1e-9 for cm in new)
+        out.extend(new)
         if win.is_complete:
             break
         win.advance_to(win.known_m + planner.step_m(c))
@@ -69,7 +72,7 @@ def test_traversals_lie_on_route_normals_and_trim_on_tight_curves():
     route = s_curve(200.0, length_m=900.0, lead_in_m=100.0)
     com = _run_windowed(route, TrimmedPlanner())
     trav = [c for c in com if c.label == "traversal"]
-    p, t, _n = route.frame(np.array([c.info_s for c in trav]))
+    p, t, _n = route.frame(np.array([c.route_s for c in trav]))
     lengths = []
     for c, pk, tk in zip(trav, p, t, strict=True):
         a, b = c.segment.position(0.0), c.segment.position(c.segment.total_length)
@@ -81,8 +84,9 @@ def test_traversals_lie_on_route_normals_and_trim_on_tight_curves():
     assert np.all(lengths <= W - F + 2 * overshoot + 1e-6)
     assert np.any(np.isclose(lengths, W - F + 2 * overshoot))
     assert np.count_nonzero(lengths < W - F - 1.0) >= 3  # trimmed ones on the radius-w/2 arcs
-    s = np.array([c.info_s for c in trav])
+    s = np.array([c.route_s for c in trav])
     assert np.all(np.diff(s) > 0)
+    assert all(c.info_s >= c.route_s for c in trav)
 
 
 def test_trim_step_and_overshoot_are_checked():
@@ -98,7 +102,7 @@ def test_without_trimming_straight_route_is_a_shifted_lawn_mower():
     """Straight: traversals every f, the first at f/2 (its swath reaches P(0)), none beyond."""
     route = Route.straight(1000.0)
     com = _run_windowed(route, TrimmedPlanner())
-    s = np.array([c.info_s for c in com if c.label == "traversal"])
+    s = np.array([c.route_s for c in com if c.label == "traversal"])
     assert s[0] == pytest.approx(F / 2, abs=1e-6)
     assert np.allclose(np.diff(s), F, atol=1e-6)
     assert s[-1] == pytest.approx(1000.0 - F / 2, abs=1e-6)

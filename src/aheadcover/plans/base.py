@@ -105,12 +105,15 @@ class Commitment:
     """A segment an online planner has committed to.
 
     ``info_s`` is the arc length of route knowledge the decision needed: the
-    segment cannot start before the window reached it.
+    segment cannot start before the window reached it. ``route_s`` is the route
+    position the segment belongs to (a traversal's normal), where there is one; it
+    can be less than ``info_s`` when the choice compared positions farther on.
     """
 
     segment: ArcPath
     label: str
     info_s: float
+    route_s: float | None = None
 
 
 class OnlinePlanner(Protocol):

@@ -191,7 +191,7 @@ class ConformalPlanner:
         a = p + (self._c + self._side * self._half_fly) * n
         b = p + (self._c - self._side * self._half_fly) * n
         self._side = -self._side
-        return Commitment(ArcPath.line(a, b), "traversal", s)
+        return Commitment(ArcPath.line(a, b), "traversal", s, s)
 
     def _transit_and_traversal(self, window: RouteWindow, s_next: float) -> list[Commitment]:
         """Step 3: transit along the corridor edge on the current side, then traverse."""
@@ -204,7 +204,7 @@ class ConformalPlanner:
             p0 = window.position(self._last_s) + lat * window.frame(self._last_s)[2]
             p1 = window.position(s_next) + lat * window.frame(s_next)[2]
             transit = ArcPath.line(p0, p1)
-        out = [Commitment(transit, "transit", s_next), self._traversal(window, s_next)]
+        out = [Commitment(transit, "transit", s_next, s_next), self._traversal(window, s_next)]
         self._last_s = s_next
         self._search_from = s_next
         return out

@@ -545,12 +545,15 @@ class TrimmedPlanner:
 
     def _commit(self, window: RouteWindow, e: _Extent, s: float) -> list[Commitment]:
         out: list[Commitment] = []
+        # the choice compared candidates whose positions were searched up to the window's
+        # end, so it needed the whole window, not just the route up to s
+        info = max(s, window.known_m)
         if self._s_last is not None:
             conn = self._connection(window, e, s)
             if conn is not None:
-                out.append(Commitment(conn, "transit", s))
+                out.append(Commitment(conn, "transit", info, s))
         trav = self._traversal(window, e, s)
-        out.append(Commitment(trav, "traversal", s))
+        out.append(Commitment(trav, "traversal", info, s))
         c_lo, c_hi = self._coverage(e)
         kept = [b for b, inside in self._split(c_lo, c_hi) if not inside]
         half_f = 0.5 * self._f
