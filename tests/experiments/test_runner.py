@@ -256,6 +256,17 @@ def test_trial_that_always_kills_its_worker_is_recorded_as_crashed(tmp_path):
     assert r["failures"][0]["seed"] == 1 and "died 2 times" in r["failures"][0]["error"]
 
 
+def test_a_trial_running_beside_a_crashing_one_is_not_blamed(tmp_path):
+    """Seed 0 works 0.5 s beside seed 1, which kills its own worker: only the trial whose worker
+    died while it ran alone is blamed. The old rule blamed every trial running at a death, which
+    made the test above fail in CI when an innocent trial ran beside seed 1 twice; that timing is
+    not forced here, so this pins the outcome, not the race."""
+    r = run_sweep("noop", tmp_path / "n.sqlite", trials=2, workers=2, max_worker_failures=1,
+                  overrides={"exit_seeds": [1], "work_s": 0.5})
+    assert r["totals"] == {"ok": 1, "error": 0, "timeout": 0, "crashed": 1}
+    assert [f["seed"] for f in r["failures"]] == [1]
+
+
 def test_dask_worker_killed_mid_sweep_still_completes(tmp_path, cluster):
     """Must-show: SIGKILL one Dask worker mid-sweep; the nanny restarts it, Dask re-runs its trial."""
     cl, client = cluster

@@ -357,6 +357,10 @@ class _LocalBackend(_Backend):
         pool, startq = self._new_pool()
         inflight: dict[cf.Future[dict[str, Any]], dict[str, Any]] = {}
         started: dict[int, tuple[int, float]] = {}
+        # trials that were running when a worker died beside others: which one killed it is
+        # unknown, so each runs alone until it ends, and only a death while a trial runs
+        # alone counts against it (an innocent neighbour was once stored as crashed)
+        suspects: set[int] = set()
 
         def drain() -> None:
             while True:
@@ -372,12 +376,18 @@ class _LocalBackend(_Backend):
         while todo or inflight:
             broken = False
             while todo and len(inflight) < window and not broken:
+                alone = todo[0]["task_id"] in suspects
+                if (alone and inflight) or any(x["task_id"] in suspects
+                                               for x in inflight.values()):
+                    break  # a suspect runs alone
                 spec = todo.popleft()
                 try:
                     inflight[pool.submit(_pool_entry, spec)] = spec
                 except BrokenProcessPool:
                     todo.appendleft(spec)
                     broken = True
+                if alone:
+                    break
             timeout = 0.05 if any(s.get("time_limit_s") for s in inflight.values()) else 1.0
             done, _ = cf.wait(inflight, timeout=timeout, return_when=cf.FIRST_COMPLETED)
             drain()
@@ -394,6 +404,7 @@ class _LocalBackend(_Backend):
                 else:
                     yield TrialRecord.from_dict(rec)
                 started.pop(spec["task_id"], None)
+                suspects.discard(spec["task_id"])
             # hard wall-clock limits: kill the worker process of a trial stuck past its limit
             killed: set[int] = set()
             now = time.monotonic()
@@ -414,6 +425,7 @@ class _LocalBackend(_Backend):
             lost = list(inflight.values())
             inflight.clear()
             requeue = []
+            running = [x["task_id"] for x in lost if x["task_id"] in started]
             for spec in lost:
                 tid = spec["task_id"]
                 st = started.pop(tid, None)
@@ -424,7 +436,9 @@ class _LocalBackend(_Backend):
                                      f"after the wall-clock limit of {lim:g} s: worker killed",
                                      wall_s=now - st[1] if st else 0.0)
                     continue
-                if st is not None and not killed:  # it was running when a worker died
+                if st is not None and not killed and len(running) > 1:
+                    suspects.add(tid)  # running beside others: not yet to blame
+                elif st is not None and not killed:  # running alone when its worker died
                     failures[tid] = failures.get(tid, 0) + 1
                     if failures[tid] > self.max_failures:
                         yield _synthetic(spec, "crashed", f"its worker process died "
