@@ -183,7 +183,8 @@ def test_rim_transits_replace_the_outer_corner_rule():
     The transit's strip (f/2 either side of it) covers the band's edge part, so the corner
     rule there is taken at the strip's inner boundary: the traversals may be spaced by the
     corridor at lateral ``w/2 − f`` instead of the edge. Without that rule the plan was
-    12 714 m on the 2 km r200 and needed 30.55 m/s; with it 10 930 m and 25.4 m/s. Here: the
+    12 714 m on the 2 km r200 and needed 30.55 m/s; with it 10 930 m and 25.4 m/s (trim step
+    f/4; 10 346 m and 24.8 m/s with the default f/6). Here: the
     plan flies long edge transits, is at least 10 % shorter than Conformal's, and every cell
     is still seen in time.
     """

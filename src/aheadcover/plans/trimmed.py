@@ -145,7 +145,8 @@ class TrimmedPlanner:
         Side the first traversal starts from (as :class:`ConformalPlanner`).
     trim_step_m : float, optional
         Spacing of the lateral positions a trimmed traversal may end at [m];
-        default ``f/4``. ``inf`` (or any value ``>= w``) disables trimming.
+        default ``f/6`` (finer than f/4 helps on tight curves: docs/planners.md, "Session 4").
+        ``inf`` (or any value ``>= w``) disables trimming.
     lookahead_m : float, optional
         Route known beyond the deadline [m]; default ``2·f``, as Conformal.
     search_step_m : float, optional
@@ -252,7 +253,7 @@ class TrimmedPlanner:
     def _make_extents(self) -> list[_Extent]:
         hf0 = 0.5 * (self._w - self._f)
         hf = self._hf
-        step = self.trim_step_m if self.trim_step_m is not None else self._f / 4.0
+        step = self.trim_step_m if self.trim_step_m is not None else self._f / 6.0
         pairs = [(-hf, hf)]
         if step < self._w:
             n = int(np.floor(2 * hf0 / step + 1e-9))
