@@ -220,6 +220,8 @@ class TrimmedPlanner:
         self._extents: list[_Extent] = []
         #: largest regular sample found valid per (extent, s_from, edge lateral), this step
         self._clear: dict[tuple[_Extent, float, float | None], float] = {}
+        #: frames of committed traversals' normals (:meth:`_frame1`)
+        self._frames: dict[float, tuple[FloatArray, FloatArray, FloatArray]] = {}
 
     def reset(self, corridor: Corridor) -> None:
         """Start a new plan (parameters only; no route access)."""
@@ -282,6 +284,19 @@ class TrimmedPlanner:
         return out
 
     # ---------------------------------------------------------------- geometry
+    def _frame1(self, window: RouteWindow,
+                s_m: float) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """``window.frame([s_m])`` of a committed traversal's normal, computed once per plan.
+
+        The band rules ask for the same few normals thousands of times per step; they lie
+        behind the window's end, so caching them reads nothing the window does not show.
+        """
+        out = self._frames.get(s_m)
+        if out is None:
+            out = window.frame(np.array([s_m]))
+            self._frames[s_m] = out
+        return out
+
     def _coverage(self, e: _Extent) -> tuple[float, float]:
         """Lateral interval spanned by the swath of a traversal of extent ``e`` [m]."""
         h = 0.5 * self._w
@@ -317,7 +332,7 @@ class TrimmedPlanner:
             if band.virtual and not inside:
                 return np.full(s.shape, np.inf)
             limit = f if inside and not band.virtual else 0.5 * f
-            pj, tj, nj = window.frame(np.array([band.s_m]))
+            pj, tj, nj = self._frame1(window, band.s_m)
             for lat in self._corner_laterals(band, inside, edge_transit_lat):
                 a = pj[0] + lat * nj[0]
                 b = p + lat * n
@@ -450,7 +465,7 @@ class TrimmedPlanner:
             if b.virtual or b.s_m in seen:
                 continue
             seen.add(b.s_m)
-            pj, tj, nj = window.frame(np.array([b.s_m]))
+            pj, tj, nj = self._frame1(window, b.s_m)
             rel = q - pj[0]
             a = np.abs(rel @ tj[0]) - half_f
             c = rel @ nj[0]
@@ -584,7 +599,7 @@ class TrimmedPlanner:
         g = -np.inf
         k = self.edge_samples
         for band in self._bands:
-            pj, tj, nj = window.frame(np.array([band.s_m]))
+            pj, tj, nj = self._frame1(window, band.s_m)
             for lat in (band.lo_m, band.hi_m):
                 g = max(g, float(np.linalg.norm(p[0] + lat * n[0] - pj[0] - lat * nj[0])) - f / 2)
             for edge in (-h, h):
