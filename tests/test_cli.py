@@ -364,3 +364,13 @@ def test_sweep_resumes_and_results_export(tmp_path, capsys):
     assert code == 0 and json.loads(out)["rows"] == 20
     code, _, err = run(capsys, "results", "export", "--store", str(store))
     assert code == 2 and "--out" in err
+
+
+@pytest.mark.parametrize("name", ["x\x1cy", "a\nb", "tab\there\u2028"])
+def test_error_messages_stay_one_line_whatever_the_input(capsys, name):
+    """Errors echo file names; a control character in one (``\\x1c`` splits lines for
+    ``str.splitlines``; found by the long CLI fuzz) is escaped, not written raw."""
+    code, _out, err = run(capsys, "run", name)
+    assert code == 2
+    assert len(err.splitlines()) == 1 and err.startswith("aheadcover: error: scenario file")
+    assert repr(name[1])[1:-1] in err or name[1].isprintable()

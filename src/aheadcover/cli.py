@@ -23,11 +23,20 @@ PLANNERS = ("conformal", "trimmed", "lawnmower")
 
 
 # ---------------------------------------------------------------------- plumbing
+def _one_line(text: object) -> str:
+    """``text`` with every control character escaped (``\\x1c``, ``\\n``, ...).
+
+    Messages echo user input (file names, option values); a line break or a separator that
+    ``str.splitlines`` counts as one would split the one-line error message.
+    """
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in str(text))
+
+
 class _Parser(argparse.ArgumentParser):
     """argparse with one-line errors and exit status 2."""
 
     def error(self, message: str) -> NoReturn:
-        sys.stderr.write(f"{self.prog}: error: {message} (see --help)\n")
+        sys.stderr.write(f"{self.prog}: error: {_one_line(message)} (see --help)\n")
         raise SystemExit(2)
 
 
@@ -943,7 +952,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _one_line_warnings(message: Any, category: Any, filename: str, lineno: int,
                        file: Any = None, line: Any = None) -> None:
-    sys.stderr.write(f"aheadcover: warning: {message}\n")
+    sys.stderr.write(f"aheadcover: warning: {_one_line(message)}\n")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -957,13 +966,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(args.func(args))
     except AheadcoverError as exc:
-        sys.stderr.write(f"aheadcover: error: {exc}\n")
+        sys.stderr.write(f"aheadcover: error: {_one_line(exc)}\n")
         return exc.exit_code
     except KeyboardInterrupt:
         sys.stderr.write("aheadcover: interrupted\n")
         return 130
     except Exception as exc:
-        sys.stderr.write(f"aheadcover: internal error: {type(exc).__name__}: {exc} "
+        sys.stderr.write(f"aheadcover: internal error: {type(exc).__name__}: {_one_line(exc)} "
                          "(please report this with the command you ran)\n")
         return 1
 

@@ -75,3 +75,18 @@ def test_inside_of_curve_first_sweep_counts():
     assert s[0] == pytest.approx(s_ref[0], abs=0.02)
     # it is first swept by the normal at s = 100 (start of the arc), lateral 150
     assert s[0] == pytest.approx(100.0, abs=0.02) and lat[0] == pytest.approx(150.0, abs=0.02)
+
+
+def test_a_footprint_too_small_for_the_route_is_refused_with_the_reason():
+    """A millimetre footprint on a 500 m route once made ``cover``/``min-speed`` run for ever
+    (found by the long CLI fuzz); the corridor now says why it cannot be planned."""
+    from aheadcover.errors import ParameterError
+    from aheadcover.geometry.corridor import MAX_SWEEPS
+
+    route = Route.straight(500.0)
+    with pytest.raises(ParameterError, match=r"footprint 0\.001 m is too small for a 500 m route"):
+        Corridor(route, 100.0, 5.0, 0.001)
+    with pytest.raises(ParameterError, match="traversals"):
+        Corridor(route, 100.0, 5.0, 1e-300)
+    ok = Corridor(route, 100.0, 5.0, 500.0 / MAX_SWEEPS)  # the limit itself is accepted
+    assert ok.footprint_m == pytest.approx(0.01)

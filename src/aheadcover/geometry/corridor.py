@@ -28,6 +28,11 @@ from aheadcover.geometry.sweep import RASTER_MAX_TURN_RAD, solve_deadline_sweep,
 
 FloatArray = NDArray[np.float64]
 
+#: Most footprints along the route (``L / f``) a corridor accepts: a plan needs at least that
+#: many traversals, and a footprint of millimetres on a kilometre route would make planning and
+#: simulation run for ever (the thesis's setting is 20).
+MAX_SWEEPS = 50_000.0
+
 
 @dataclass(frozen=True, eq=False)
 class Corridor:
@@ -72,6 +77,11 @@ class Corridor:
                                check_nonnegative("startup_delay_s", self.startup_delay_s))
         if not isinstance(self.route, Route):
             raise ParameterError("route must be a Route")
+        sweeps = self.route.length_m / f
+        if sweeps > MAX_SWEEPS:
+            raise ParameterError(
+                f"footprint {f:g} m is too small for a {self.route.length_m:g} m route: a plan "
+                f"would need about {sweeps:.3g} traversals (at most {MAX_SWEEPS:g})")
 
     # ------------------------------------------------------------------ timing
     @property
