@@ -373,4 +373,4 @@ def test_error_messages_stay_one_line_whatever_the_input(capsys, name):
     code, _out, err = run(capsys, "run", name)
     assert code == 2
     assert len(err.splitlines()) == 1 and err.startswith("aheadcover: error: scenario file")
-    assert repr(name[1])[1:-1] in err or name[1].isprintable()
+    assert all(repr(c)[1:-1] in err for c in name if not c.isprintable())
