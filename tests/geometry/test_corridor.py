@@ -89,4 +89,6 @@ def test_a_footprint_too_small_for_the_route_is_refused_with_the_reason():
     with pytest.raises(ParameterError, match="traversals"):
         Corridor(route, 100.0, 5.0, 1e-300)
     ok = Corridor(route, 100.0, 5.0, 500.0 / MAX_SWEEPS)  # the limit itself is accepted
-    assert ok.footprint_m == pytest.approx(0.01)
+    assert ok.footprint_m == pytest.approx(0.025)
+    with pytest.raises(ParameterError, match="at most 20000"):
+        Corridor(route, 100.0, 5.0, 0.99 * 500.0 / MAX_SWEEPS)

@@ -30,8 +30,9 @@ FloatArray = NDArray[np.float64]
 
 #: Most footprints along the route (``L / f``) a corridor accepts: a plan needs at least that
 #: many traversals, and a footprint of millimetres on a kilometre route would make planning and
-#: simulation run for ever (the thesis's setting is 20).
-MAX_SWEEPS = 50_000.0
+#: simulation run for ever (the thesis's setting is 20; `cover` with Conformal takes about 24 s
+#: for 5 000 and did not finish 50 000 in 2 min, session 5).
+MAX_SWEEPS = 20_000.0
 
 
 @dataclass(frozen=True, eq=False)
