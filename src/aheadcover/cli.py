@@ -19,7 +19,7 @@ from typing import Any, NoReturn
 from aheadcover import __version__
 from aheadcover.errors import AheadcoverError, ParameterError
 
-PLANNERS = ("conformal", "trimmed", "lawnmower")
+PLANNERS = ("conformal", "trimmed", "refined", "lawnmower")
 
 
 # ---------------------------------------------------------------------- plumbing
@@ -167,7 +167,9 @@ def _add_corridor_args(p: argparse.ArgumentParser, uav_speed: bool) -> None:
                    help="conformal: Algorithm 1 online (default); trimmed: Algorithm 1 with "
                         "partial traversals where the corridor is already covered and the "
                         "corridor edge flown between them (same window; needs less speed on "
-                        "every route tried); "
+                        "every route tried); refined: the trimmed plan with tooth tips "
+                        "raised online wherever the swaths already flown or known still see "
+                        "every cell in time (same window; the plan depends on the UAV speed); "
                         "lawnmower: static boustrophedon over the corridor's bounding strip")
     p.add_argument("--d-map", type=_nonneg("d-map"), default=500.0, metavar="D",
                    help="map distance from vehicle to deadline [m] (default 500)")
@@ -295,6 +297,10 @@ def _base_planner(args: argparse.Namespace) -> Any:
         from aheadcover.plans.trimmed import TrimmedPlanner
 
         return TrimmedPlanner(start_side=args.start_side, lookahead_m=args.lookahead)
+    if args.planner == "refined":
+        from aheadcover.plans.refined import RefinedPlanner
+
+        return RefinedPlanner(start_side=args.start_side, lookahead_m=args.lookahead)
     return LawnmowerPlanner(start_side=args.start_side)
 
 

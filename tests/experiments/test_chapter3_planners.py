@@ -2,6 +2,7 @@
 
 import pytest
 
+from aheadcover.errors import ParameterError
 from aheadcover.experiments.chapter3_planners import planner_comparison, table_3_1
 
 
@@ -19,6 +20,7 @@ def test_table_3_1_rows_and_trimmed_is_shorter(tmp_path):
         assert rows[1][f"{name}_coverage_fraction"] >= rows[0][f"{name}_coverage_fraction"]
     for r in rows:
         assert r["trimmed_coverage_fraction"] > r["conformal_coverage_fraction"]
+        assert r["refined_uav_distance_m"] <= r["trimmed_uav_distance_m"] + 1e-9
 
 
 def test_comparison_reports_ratios_to_the_lower_bound(tmp_path):
@@ -29,4 +31,8 @@ def test_comparison_reports_ratios_to_the_lower_bound(tmp_path):
     assert r["trimmed_ratio_to_lower_bound"] == pytest.approx(r["trimmed_min_uav_speed_mps"] / 20.0)
     # a finite route gets the start-up delay for free, so slightly below 1 is possible
     assert 0.9 < r["trimmed_ratio_to_lower_bound"] < 1.1
+    assert r["refined_min_uav_speed_mps"] <= r["trimmed_min_uav_speed_mps"] + 0.2
+    assert r["refined_distance_at_min_m"] > 0
     assert (tmp_path / "planner-comparison.csv").is_file()
+    with pytest.raises(ParameterError):
+        planner_comparison(routes=("straight",), planners=("nope",))

@@ -1,11 +1,12 @@
-"""Chapter 3 beyond the thesis: Conformal against the trimmed planner (issue 3).
+"""Chapter 3 beyond the thesis: Conformal against the trimmed and refined planners (issue 3).
 
 * :func:`table_3_1` — Table 3.1's layout: UAV distance and coverage per speed, 20–30 m/s, on
-  the w = 400 m, curvature 1/200 route (``r200``), Conformal beside the trimmed planner
-  (the thesis's hand-crafted plan is not reproducible: its figure is the only definition).
-* :func:`planner_comparison` — minimum speed per Table 3.2 route for both planners, with
+  the w = 400 m, curvature 1/200 route (``r200``), Conformal beside the trimmed and refined
+  planners (the thesis's hand-crafted plan is not reproducible: its figure is the only
+  definition).
+* :func:`planner_comparison` — minimum speed per Table 3.2 route for the three planners, with
   the lower bound ``w/f·v_gv`` and each speed as a ratio to it; also the speed each needs for
-  *every* cell (``required_fraction = 1``), which only the trimmed planner reaches.
+  *every* cell (``required_fraction = 1``), which Conformal never reaches.
 
 Besides the Table 3.2 names, both accept ``'r200j150'``: an alternative reading of the
 thesis's undefined r200 (:func:`r200_with_joins`, see ``docs/thesis-notes.md`` ch. 3.4.3).
@@ -22,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from aheadcover.errors import ParameterError
 from aheadcover.experiments.chapter3 import FOOTPRINT_M, GV_SPEED_MPS, WIDTH_M, _corridor
 from aheadcover.geometry.corridor import Corridor
 from aheadcover.geometry.path import ArcPath
@@ -29,6 +31,7 @@ from aheadcover.geometry.route import Route
 from aheadcover.io.tables import write_rows_csv
 from aheadcover.plans.base import Planner
 from aheadcover.plans.conformal import ConformalPlanner
+from aheadcover.plans.refined import RefinedPlanner
 from aheadcover.plans.trimmed import TrimmedPlanner
 from aheadcover.routes.generators import LEAD_IN_M, THESIS_LENGTH_M, THESIS_ROUTES
 from aheadcover.simulation.raster import rasterize
@@ -94,7 +97,7 @@ def _flown_by_deadline_end_m(distance_m: float, speed_mps: float, end_time_s: fl
 def table_3_1(out: Path | None = None, cell_m: float = 2.0, progress: Progress = None,
               speeds_mps: Sequence[float] = tuple(map(float, range(20, 31))),
               route: str = "r200") -> list[dict[str, Any]]:
-    """UAV distance and coverage per speed, Conformal and trimmed (Table 3.1's layout).
+    """UAV distance and coverage per speed, Conformal, trimmed and refined (Table 3.1's layout).
 
     Parameters
     ----------
@@ -118,7 +121,8 @@ def table_3_1(out: Path | None = None, cell_m: float = 2.0, progress: Progress =
     """
     c = planner_corridor(route)
     ras = rasterize(c, cell_m)
-    planners: dict[str, Planner] = {"conformal": ConformalPlanner(), "trimmed": TrimmedPlanner()}
+    planners: dict[str, Planner] = {"conformal": ConformalPlanner(), "trimmed": TrimmedPlanner(),
+                                    "refined": RefinedPlanner()}
     rows = []
     for k, v in enumerate(speeds_mps):
         row: dict[str, Any] = {"route": route, "uav_speed_mps": float(v), "cell_m": cell_m}
@@ -146,10 +150,12 @@ def table_3_1(out: Path | None = None, cell_m: float = 2.0, progress: Progress =
 def planner_comparison(out: Path | None = None, cell_m: float = 2.0,
                        required_fraction: float = 0.995, tolerance_mps: float = 0.05,
                        routes: Sequence[str] = THESIS_ROUTES, progress: Progress = None,
-                       full_coverage: bool = True) -> list[dict[str, Any]]:
-    """Minimum UAV speed [m/s] per route type, Conformal and trimmed, beside ``w/f·v_gv``.
+                       full_coverage: bool = True,
+                       planners: Sequence[str] = ("conformal", "trimmed", "refined"),
+                       ) -> list[dict[str, Any]]:
+    """Minimum UAV speed [m/s] per route type, Conformal, trimmed and refined, beside ``w/f·v_gv``.
 
-    Both planners see the same window (``2·f`` beyond the deadline) and are measured by the
+    All planners see the same window (``2·f`` beyond the deadline) and are measured by the
     same simulator on the same raster. Writes ``planner-comparison.csv`` into ``out``.
     With ``full_coverage``, each row also has ``<planner>_min_uav_speed_full_mps``: the
     smallest speed at which *every* cell is seen in time (``None`` if none up to
@@ -157,13 +163,20 @@ def planner_comparison(out: Path | None = None, cell_m: float = 2.0,
     ``<planner>_cells_unseen`` at 2w/f·v_gv.
     """
     lower = WIDTH_M / FOOTPRINT_M * GV_SPEED_MPS
+    made: dict[str, Callable[[], Planner]] = {"conformal": ConformalPlanner,
+                                               "trimmed": TrimmedPlanner,
+                                               "refined": RefinedPlanner}
+    unknown = [p for p in planners if p not in made]
+    if unknown:
+        raise ParameterError(f"unknown planner {unknown[0]!r} (choose from {', '.join(made)})")
     rows = []
     for k, name in enumerate(routes):
+        planners_ = [(p, made[p]()) for p in planners]
         c = planner_corridor(name)
         ras = rasterize(c, cell_m)
         row: dict[str, Any] = {"route": name, "lower_bound_mps": lower, "cell_m": cell_m,
                                "required_fraction": required_fraction}
-        for pname, pl in (("conformal", ConformalPlanner()), ("trimmed", TrimmedPlanner())):
+        for pname, pl in planners_:
             res = min_uav_speed(pl, c, ras, required_fraction=required_fraction,
                                 tolerance_mps=tolerance_mps)
             v = res.min_uav_speed_mps
@@ -171,6 +184,7 @@ def planner_comparison(out: Path | None = None, cell_m: float = 2.0,
             row[f"{pname}_ratio_to_lower_bound"] = None if v is None else v / lower
             row[f"{pname}_coverage_fraction"] = res.coverage_fraction
             row[f"{pname}_distance_m"] = pl.plan(c, 40.0).distance_m
+            row[f"{pname}_distance_at_min_m"] = None if v is None else pl.plan(c, v).distance_m
             if full_coverage:
                 fast = simulate(pl.plan(c, 2 * lower), ras).summary()
                 row[f"{pname}_cells_unseen"] = fast["cells_unseen"]

@@ -101,8 +101,13 @@ class Plan:
 
     @property
     def wait_s(self) -> float:
-        """Total time spent hovering between pieces (including before the first) [s]."""
-        return float(self.end_time_s - self.distance_m / self.speed_mps)
+        """Total time spent hovering between pieces (including before the first) [s].
+
+        Round-off below a nanosecond per second of flight counts as no wait (it printed as
+        "waited -0.0 s").
+        """
+        w = float(self.end_time_s - self.distance_m / self.speed_mps)
+        return 0.0 if abs(w) <= 1e-9 * max(1.0, self.end_time_s) else w
 
     def piece_end_time_s(self) -> FloatArray:
         return self.start_time_s + self.path.length / self.speed_mps

@@ -1,0 +1,359 @@
+"""Trimmed plans with tooth tips raised against the union of swaths, online (issue 3).
+
+:class:`~aheadcover.plans.trimmed.TrimmedPlanner` credits each lateral band of the
+corridor to the *last* traversal whose swath spans it, so on tight curves its teeth reach
+deeper than the union of all swaths needs (``docs/planners.md``, "Session 5": on the r200
+route the same teeth with their tips moved towards the rim still see every cell). This
+planner flies the trimmed plan and, where the UAV turns at the tip of a *tooth pair*
+(a traversal ending inside the corridor, a straight connection, a traversal starting
+inside it), decides *at that moment* whether it can turn earlier:
+
+* The UAV flies tooth ``A`` towards its tip. At a point ``dA`` short of the tip (time
+  ``t``), it knows the route up to ``s_D(t) + lookahead`` and therefore every segment of
+  the trimmed plan whose information lies within that window (indices ``<= J``). It may
+  turn there, towards a point ``dB`` short of the tip of tooth ``B``, when every point
+  that the old tooth tips and connection saw in time is still seen in time — by the new
+  connection and shortened teeth, or by a known segment (before ``A``, or after ``B`` up
+  to ``J``) — and a turn deeper down does not look cheaper with what is known at ``t``.
+  Going on is always safe: the trimmed plan's own tip is valid.
+* *Seen in time* is the simulator's footprint test (:func:`~aheadcover.simulation.footprint.first_contact`)
+  on a grid of ``sample_m`` spacing, with margins: a point counts as needing cover
+  when the old geometry's footprint *widened* by ``m = sample_m/√2`` reached it, and as
+  covered only when a footprint *narrowed* by ``m`` does, by ``time_margin_s`` before its
+  expiry; every point of the plane then lies within ``m`` of a grid point, so what the old
+  plan saw stays seen. Expiry times come from the corridor's sweep, and only for points
+  that a known normal reaches; any other point gets the deadline time of the window's
+  end, a lower bound on its true expiry.
+* The later segments start earlier by the distance the cut saves (up to the slack before
+  their own information arrives), which the test uses: it is the UAV's own decision.
+* Cuts are ranked by flight length plus ``debt_weight`` times the area that only *later*
+  segments cover, divided by ``f`` (a cut that leans on the next teeth leaves them less
+  to give; docs/planners.md, "Session 6").
+
+The connection's information (``info_s``) becomes the window end the decision used, so
+:func:`~aheadcover.plans.base.run_online`'s rule holds: no segment starts before its
+information exists, and the refinement never introduces waiting. Unlike the trimmed
+plan, the refined plan depends on the UAV speed (the decision instants and the
+deadlines do).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from aheadcover.errors import ParameterError, check_nonnegative, check_positive
+from aheadcover.geometry.corridor import Corridor
+from aheadcover.geometry.path import ArcPath
+from aheadcover.plans.base import Commitment, info_time_s
+from aheadcover.plans.plan import Plan
+from aheadcover.plans.trimmed import TrimmedPlanner
+from aheadcover.simulation.footprint import first_contact
+
+FloatArray = NDArray[np.float64]
+#: per sample point: needs cover; seen in time by segments before A; by known ones after B
+_Need = tuple[NDArray[np.bool_], FloatArray, FloatArray]
+
+
+def schedule(segments: list[ArcPath], info_s: list[float], corridor: Corridor, speed_mps: float,
+             lookahead_m: float) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Start times, cumulative information and earliest starts of segments flown back to back.
+
+    As :meth:`Plan.from_segments` with :func:`run_online`'s earliest starts: segment ``i``
+    starts at the later of the previous end and the time its (cumulative) information exists.
+    """
+    cum = np.maximum.accumulate(np.asarray(info_s, dtype=float))
+    earliest = info_time_s(corridor, cum, lookahead_m)
+    starts = np.empty(len(segments))
+    t = 0.0
+    for i, seg in enumerate(segments):
+        t = max(t, float(earliest[i]))
+        starts[i] = t
+        t += seg.total_length / speed_mps
+    return starts, cum, earliest
+
+
+def seen_times(px: FloatArray, py: FloatArray, segments: list[ArcPath], which: range | list[int],
+               starts: FloatArray, speed_mps: float, half_m: float) -> FloatArray:
+    """Earliest time [s] a square footprint of half-side ``half_m`` flown along the segments
+    ``which`` (starting at ``starts``) contains each point; ``inf`` where none does."""
+    best = np.full(px.shape, np.inf)
+    if px.size == 0:
+        return best
+    for i in which:
+        seg = segments[i]
+        t0 = starts[i] + seg.s0 / speed_mps
+        for j in range(seg.n_pieces):
+            x0, y0, h0 = seg.x0[j], seg.y0[j], seg.heading0[j]
+            k, length = seg.curvature[j], seg.length[j]
+            reach = length + half_m * np.sqrt(2.0) + 1.0  # covers the swath, caps and arcs
+            sel = np.flatnonzero((np.abs(px - x0) <= reach) & (np.abs(py - y0) <= reach))
+            if sel.size == 0:
+                continue
+            n = sel.size
+            tau = first_contact(px[sel], py[sel], np.full(n, x0), np.full(n, y0), np.full(n, h0),
+                                np.full(n, k), np.full(n, length), half_m, speed_mps)
+            t = np.where(np.isnan(tau), np.inf, t0[j] + tau)
+            best[sel] = np.minimum(best[sel], t)
+    return best
+
+
+def _ends(seg: ArcPath) -> tuple[FloatArray, FloatArray]:
+    return seg.position(np.array([0.0]))[0], seg.position(np.array([seg.total_length]))[0]
+
+
+def _is_line(seg: ArcPath) -> bool:
+    return seg.n_pieces == 1 and float(seg.curvature[0]) == 0.0
+
+
+@dataclass(frozen=True)
+class Cut:
+    """How much shorter a tooth pair is flown: ``a_m`` off tooth A's tip, ``b_m`` off B's."""
+
+    connection: int  #: index of the connection segment (A = connection − 1, B = connection + 1)
+    a_m: float
+    b_m: float
+    saved_m: float
+    known_m: float  #: window end the decision used [m]
+
+
+class RefinedPlanner:
+    """The trimmed plan with tooth-pair tips raised online against the union of swaths.
+
+    Parameters
+    ----------
+    start_side, trim_step_m, lookahead_m
+        As :class:`~aheadcover.plans.trimmed.TrimmedPlanner` (whose plan is refined).
+    sample_m : float
+        Spacing of the points the coverage test checks [m]; the footprint margin is
+        ``sample_m/√2``. Default 1.
+    cut_step_m : float
+        Spacing of the points along tooth A where the UAV considers turning [m]; default 2.
+    time_margin_s : float
+        A point counts as covered only this long before its expiry [s]; default 0.1.
+    debt_weight : float
+        Weight of the area only later segments cover, in metres of flight per ``f`` of
+        area, when cuts are ranked; default 8 (docs/planners.md, "Session 6"). 0 ranks by
+        length alone.
+    """
+
+    name = "refined"
+
+    def __init__(self, start_side: str = "left", trim_step_m: float | None = None,
+                 lookahead_m: float | None = None, sample_m: float = 1.0,
+                 cut_step_m: float = 2.0, time_margin_s: float = 0.1,
+                 debt_weight: float = 8.0) -> None:
+        self.trimmed = TrimmedPlanner(start_side=start_side, trim_step_m=trim_step_m,
+                                      lookahead_m=lookahead_m)
+        self.sample_m = check_positive("sample spacing", sample_m)
+        self.cut_step_m = check_positive("cut step", cut_step_m)
+        self.time_margin_s = check_nonnegative("time margin", time_margin_s)
+        self.debt_weight = check_nonnegative("debt weight", debt_weight)
+        #: the cuts of the last plan (for reports and tests)
+        self.cuts: list[Cut] = []
+
+    def default_lookahead_m(self, corridor: Corridor) -> float:
+        return self.trimmed.default_lookahead_m(corridor)
+
+    # ---------------------------------------------------------------- Planner API
+    def plan(self, corridor: Corridor, uav_speed_mps: float,
+             progress: Callable[[float], None] | None = None) -> Plan:
+        """Plan online over ``corridor`` for a UAV flying at ``uav_speed_mps`` [m/s]."""
+        v = check_positive("UAV speed", uav_speed_mps)
+        lookahead = self.default_lookahead_m(corridor)
+        if corridor.footprint_m >= corridor.width_m:
+            self.cuts = []
+            return self.trimmed.plan(corridor, v, progress)
+        commits = self.commitments(corridor, v, progress)
+        info = np.maximum.accumulate(np.array([c.info_s for c in commits]))
+        earliest = info_time_s(corridor, info, lookahead).tolist()
+        return Plan.from_segments([c.segment for c in commits], [c.label for c in commits],
+                                  v, earliest, planner=self.name)
+
+    def commitments(self, corridor: Corridor, uav_speed_mps: float,
+                    progress: Callable[[float], None] | None = None) -> list[Commitment]:
+        """The trimmed planner's commitments with the tooth pairs cut (:attr:`cuts`)."""
+        v = check_positive("UAV speed", uav_speed_mps)
+        if corridor.footprint_m >= corridor.width_m:
+            raise ParameterError("the refined planner needs a footprint narrower than the corridor")
+        lookahead = self.default_lookahead_m(corridor)
+        self.trimmed.plan(corridor, v, progress)
+        base = list(self.trimmed._memo[2])  # type: ignore[index]
+        segs = [c.segment for c in base]
+        info = [float(c.info_s) for c in base]
+        labels = [c.label for c in base]
+        self.cuts = []
+        for c in range(1, len(segs) - 1):
+            if not (labels[c] == "transit" and labels[c - 1] == labels[c + 1] == "traversal"
+                    and _is_line(segs[c - 1]) and _is_line(segs[c]) and _is_line(segs[c + 1])):
+                continue
+            cut = self._cut_pair(segs, info, c, corridor, v, lookahead)
+            if cut is None:
+                continue
+            a, b = c - 1, c + 1
+            A0, A1 = _ends(segs[a])
+            B0, B1 = _ends(segs[b])
+            a1 = A1 + cut.a_m * (A0 - A1) / segs[a].total_length
+            b0 = B0 + cut.b_m * (B1 - B0) / segs[b].total_length
+            segs[a], segs[c], segs[b] = ArcPath.line(A0, a1), ArcPath.line(a1, b0), ArcPath.line(b0, B1)
+            info[c] = max(info[c], cut.known_m)
+            info[b] = max(info[b], info[c])
+            self.cuts.append(cut)
+        return [Commitment(s, lab, i, cm.route_s)
+                for s, lab, i, cm in zip(segs, labels, info, base, strict=True)]
+
+    # ---------------------------------------------------------------- one tooth pair
+    def _cut_pair(self, segs: list[ArcPath], info: list[float], c: int, corridor: Corridor,
+                  v: float, lookahead: float) -> Cut | None:
+        """The cut the UAV makes at the tip of the pair around connection ``c``, or None."""
+        f = corridor.footprint_m
+        d = self.sample_m
+        m = d / np.sqrt(2.0) + 1e-6
+        h_in, h_out = 0.5 * f - m, 0.5 * f + m
+        tm = self.time_margin_s
+        L = corridor.length_m
+        a, b = c - 1, c + 1
+        starts, cum, earliest = schedule(segs, info, corridor, v, lookahead)
+        A0, A1 = _ends(segs[a])
+        B0, B1 = _ends(segs[b])
+        LA, LB = segs[a].total_length, segs[b].total_length
+        uA, uB = (A0 - A1) / LA, (B1 - B0) / LB  # from each tip towards the rim
+        max_a, max_b = LA - d, LB - d
+        if max_a <= 0 or max_b <= 0:
+            return None
+        # grid points around the three old swaths; keep those a cut could uncover
+        pts = np.concatenate([segs[i].position(segs[i].sample(2.0)) for i in (a, c, b)])
+        lo = np.floor((pts.min(0) - h_out) / d) * d
+        hi = np.ceil((pts.max(0) + h_out) / d) * d
+        gx, gy = np.meshgrid(np.arange(lo[0], hi[0] + 0.5 * d, d), np.arange(lo[1], hi[1] + 0.5 * d, d))
+        X, Y = gx.ravel(), gy.ravel()
+
+        def frame(P: FloatArray, u: FloatArray) -> tuple[FloatArray, FloatArray]:
+            rx, ry = X - P[0], Y - P[1]
+            return rx * u[0] + ry * u[1], np.abs(-rx * u[1] + ry * u[0])
+
+        alA, acA = frame(A1, uA)
+        alB, acB = frame(B0, uB)
+        in_c = np.isfinite(seen_times(X, Y, segs, [c], starts, v, h_out))
+        keep = (in_c | ((acA <= h_out) & (alA >= -h_out) & (alA <= max_a - 0.5 * f + m))
+                | ((acB <= h_out) & (alB >= -h_out) & (alB <= max_b - 0.5 * f + m)))
+        X, Y, alA, acA, alB, acB, in_c = (q[keep] for q in (X, Y, alA, acA, alB, acB, in_c))
+        if X.size == 0:
+            return None
+        t_old = seen_times(X, Y, segs, [a, c, b], starts, v, h_out)
+        s_star, _ = corridor.sweep(np.column_stack([X, Y]))
+        # tooth A (flown rim -> tip) and B (tip -> rim), narrowed, as closed forms
+        tA = starts[a] + (LA - np.minimum(LA, alA + h_in)) / v
+        okA, okB = acA <= h_in, acB <= h_in
+
+        def conn_len(da: float, db: float) -> float:
+            return float(np.hypot(*((B0 + db * uB) - (A1 + da * uA))))
+
+        def cost(da: float, db: float) -> float:
+            return (LA - da) + (LB - db) + conn_len(da, db)
+
+        base_cost = cost(0.0, 0.0)
+        states: dict[int, tuple[FloatArray, FloatArray, FloatArray, float]] = {}
+
+        def state(known: float) -> tuple[int, FloatArray, _Need, float] | None:
+            J = int(np.searchsorted(cum, known + 1e-9, side="right")) - 1
+            if J < b:
+                return None
+            seen_known = s_star <= known
+            # unknown points expire no earlier than the window's end; outside points never matter
+            bound = -np.inf if known >= L else float(corridor.time_of_deadline_at(np.array(known)))
+            E = np.where(seen_known, corridor.time_of_deadline_at(np.where(seen_known, s_star, 0.0)),
+                         bound)
+            if J not in states:
+                before, after = range(a), range(b + 1, J + 1)
+                t_out = np.minimum(seen_times(X, Y, segs, before, starts, v, h_out),
+                                   seen_times(X, Y, segs, after, starts, v, h_out))
+                slack = min((starts[j] - earliest[j] for j in after), default=np.inf)
+                states[J] = (t_out, seen_times(X, Y, segs, before, starts, v, h_in),
+                             seen_times(X, Y, segs, after, starts, v, h_in), float(slack))
+            t_out, t_bef, t_aft, slack = states[J]
+            needed = np.minimum(t_old, t_out) <= E + tm
+            return J, E, (needed, t_bef, t_aft), slack
+
+        def check(da: float, db: float, E: FloatArray, S: _Need,
+                  slack: float) -> tuple[bool, int]:
+            """Does the cut keep every needed point seen in time; how many only later segments see."""
+            needed, t_bef, t_aft = S
+            shift = min(max(0.0, base_cost - cost(da, db)) / v, slack)
+            zone = (in_c | ((acA <= h_out) & (alA >= -h_out) & (alA <= da - 0.5 * f + m))
+                    | ((acB <= h_out) & (alB >= -h_out) & (alB <= db - 0.5 * f + m)))
+            due = E - tm
+            by_before = t_bef <= due
+            by_after = t_aft - shift <= due
+            req = np.flatnonzero(needed & zone & ~by_before & ~by_after)
+            debt = int(np.count_nonzero(needed & zone & ~by_before & by_after))
+            if req.size == 0:
+                return True, debt
+            t_c = starts[a] + (LA - da) / v
+            lc = conn_len(da, db)
+            t_b = t_c + lc / v
+            seen = okA[req] & (alA[req] >= da - h_in) & (tA[req] <= due[req])
+            seen |= okB[req] & (alB[req] >= db - h_in) & (
+                t_b + (np.maximum(db, alB[req] - h_in) - db) / v <= due[req])
+            rest = req[~seen]
+            if rest.size == 0:
+                return True, debt
+            if lc < 1e-6:
+                return False, debt
+            a1, b0 = A1 + da * uA, B0 + db * uB
+            n = rest.size
+            tau = first_contact(X[rest], Y[rest], np.full(n, a1[0]), np.full(n, a1[1]),
+                                np.full(n, np.arctan2(b0[1] - a1[1], b0[0] - a1[0])),
+                                np.zeros(n), np.full(n, lc), h_in, v)
+            return bool(np.all(~np.isnan(tau) & (t_c + tau <= due[rest]))), debt
+
+        scores: dict[tuple[int, float], tuple[float, float | None]] = {}
+
+        def best_for(J: int, da: float, E: FloatArray, S: _Need,
+                     slack: float) -> tuple[float, float | None]:
+            """Score and the largest passing cut of B (cost falls with it; bisection)."""
+            key = (J, da)
+            if key not in scores:
+                ok, _ = check(da, 0.0, E, S, slack)
+                db: float | None = None
+                if ok:
+                    if check(da, max_b, E, S, slack)[0]:
+                        db = max_b
+                    else:
+                        lo_, hi_ = 0.0, max_b
+                        while hi_ - lo_ > d:
+                            mid = 0.5 * (lo_ + hi_)
+                            if check(da, mid, E, S, slack)[0]:
+                                lo_ = mid
+                            else:
+                                hi_ = mid
+                        db = lo_
+                if db is None or cost(da, db) >= base_cost - 1e-6:
+                    scores[key] = (np.inf, None)
+                else:
+                    debt = check(da, db, E, S, slack)[1]
+                    scores[key] = (cost(da, db) + self.debt_weight * debt * d * d / f, db)
+            return scores[key]
+
+        # the UAV flies down A: shallow cuts come first in time
+        grid = np.arange(np.floor(max_a / self.cut_step_m) * self.cut_step_m, -1e-9,
+                         -self.cut_step_m)
+        for i, da in enumerate(grid):
+            da = float(da)
+            t_turn = starts[a] + (LA - da) / v
+            known = float(corridor.deadline_s(t_turn)) + lookahead
+            st = state(np.inf if known >= L else known)
+            if st is None:
+                continue
+            J, E, S, slack = st
+            score, db = best_for(J, da, E, S, slack)
+            if db is None:
+                continue
+            deeper = min((best_for(J, float(x), E, S, slack)[0] for x in grid[i + 1:]),
+                         default=np.inf)
+            if score <= deeper + 1e-9:
+                return Cut(c, da, db, base_cost - cost(da, db), float(cum[J]))
+        return None

@@ -1,0 +1,173 @@
+"""The refined planner (issue 3 b): window discipline, nothing the trimmed plan sees is lost."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from aheadcover.errors import ParameterError
+from aheadcover.experiments.chapter3_planners import planner_corridor
+from aheadcover.geometry.corridor import Corridor
+from aheadcover.geometry.route import Route
+from aheadcover.plans.base import info_time_s
+from aheadcover.plans.conformal import ConformalPlanner
+from aheadcover.plans.refined import RefinedPlanner, schedule, seen_times
+from aheadcover.plans.trimmed import TrimmedPlanner
+from aheadcover.routes.generators import s_curve
+from aheadcover.simulation.raster import rasterize
+from aheadcover.simulation.simulate import simulate
+from aheadcover.simulation.speed import min_uav_speed
+from conftest import small_random_route
+
+W, F, V = 400.0, 100.0, 5.0
+ARC = ("arc", W / 2, np.pi / 2)
+ARC_R = ("arc", W / 2, -np.pi / 2)
+
+
+def _seen(plan, ras):
+    return simulate(plan, ras).covered
+
+
+def _cross(u, v):
+    return float(u[0] * v[1] - u[1] * v[0])
+
+
+@pytest.fixture(scope="module")
+def scurve():
+    """The radius-w/2 S-curve and one refined planner (its trimmed plan is computed once)."""
+    return Corridor(s_curve(W / 2, length_m=1400.0, lead_in_m=100.0), W, V, F), RefinedPlanner()
+
+
+def test_parameters_are_checked():
+    for kw in ({"sample_m": 0.0}, {"cut_step_m": -1.0}, {"time_margin_s": -0.1},
+               {"debt_weight": -1.0}):
+        with pytest.raises(ParameterError):
+            RefinedPlanner(**kw)
+    c = Corridor(Route.straight(300.0), W, V, F)
+    with pytest.raises(ParameterError):
+        RefinedPlanner().plan(c, 0.0)
+
+
+def test_seen_times_match_the_simulator_on_its_own_cells():
+    """The coverage test's footprint times equal the simulator's, cell by cell."""
+    c = Corridor(s_curve(W / 2, length_m=500.0, lead_in_m=100.0), W, V, F)
+    pl = TrimmedPlanner()
+    plan = pl.plan(c, 30.0)
+    com = pl._memo[2]
+    segs = [m.segment for m in com]
+    starts, _, _ = schedule(segs, [m.info_s for m in com], c, 30.0, pl.default_lookahead_m(c))
+    ras = rasterize(c, 4.0)
+    t = seen_times(ras.x, ras.y, segs, range(len(segs)), starts, 30.0, 0.5 * F)
+    res = simulate(plan, ras)
+    seen = np.isfinite(t)
+    assert np.array_equal(seen, np.isfinite(res.cover_time_s))
+    assert np.allclose(t[seen], res.cover_time_s[seen], atol=1e-6)
+
+
+def test_cuts_lose_nothing_the_trimmed_plan_sees(scurve):
+    """On the radius-w/2 S-curve: at every speed the refined plan is no longer, never waits
+    more, and sees in time every cell the trimmed plan sees in time (2 m cells)."""
+    c, ref = scurve
+    ras = rasterize(c, 2.0)
+    trim = ref.trimmed
+    total_cuts = 0
+    for v in (22.0, 24.0, 27.0, 40.0):
+        pt, pr = trim.plan(c, v), ref.plan(c, v)
+        assert pr.distance_m <= pt.distance_m + 1e-9
+        assert pr.wait_s <= pt.wait_s + 1e-9
+        assert pr.distance_m == pytest.approx(pt.distance_m - sum(k.saved_m for k in ref.cuts))
+        st_, sr = _seen(pt, ras), _seen(pr, ras)
+        assert not np.any(st_ & ~sr), f"{np.count_nonzero(st_ & ~sr)} cells lost at {v} m/s"
+        total_cuts += len(ref.cuts)
+    assert total_cuts >= 3
+
+
+def test_cut_teeth_keep_their_normals_and_rim_ends(scurve):
+    c, ref = scurve
+    ref.trimmed.plan(c, 24.0)
+    old = ref.trimmed._memo[2]
+    new = ref.commitments(c, 24.0)
+    assert ref.cuts and len(new) == len(old)
+    for cut in ref.cuts:
+        a, k, b = cut.connection - 1, cut.connection, cut.connection + 1
+        for i in (a, b):
+            o, n = old[i].segment, new[i].segment
+            oa, ob = o.position(0.0), o.position(o.total_length)
+            na, nb = n.position(0.0), n.position(n.total_length)
+            if i == a:   # A keeps its rim start, its tip moves back along the normal
+                assert np.allclose(oa, na) and n.total_length == pytest.approx(o.total_length - cut.a_m)
+                assert abs(_cross(ob - oa, nb - oa)) < 1e-6 * o.total_length
+            else:        # B keeps its rim end
+                assert np.allclose(ob, nb) and n.total_length == pytest.approx(o.total_length - cut.b_m)
+                assert abs(_cross(ob - oa, na - oa)) < 1e-6 * o.total_length
+        assert np.allclose(new[k].segment.position(0.0), new[a].segment.position(new[a].segment.total_length))
+        assert new[k].info_s >= old[k].info_s
+
+
+def _commitments(route, v):
+    return RefinedPlanner().commitments(Corridor(route, W, V, F), v)
+
+
+def test_plan_never_uses_route_beyond_window():
+    """Two routes equal up to s*: every commitment whose information ends before s* is identical
+    (cuts included), and the refined plan has cuts there."""
+    common = [("straight", 100.0), ARC, ARC_R]
+    a = Route.from_primitives([*common, ARC, ("straight", 100.0)])
+    b = Route.from_primitives([*common, ("straight", 200.0), ARC_R])
+    s_star = 100.0 + 2 * W / 2 * np.pi / 2
+    ca, cb = _commitments(a, 24.0), _commitments(b, 24.0)
+    info_a = np.maximum.accumulate([m.info_s for m in ca])
+    info_b = np.maximum.accumulate([m.info_s for m in cb])
+    ea = [m for m, i in zip(ca, info_a, strict=True) if i <= s_star]
+    eb = [m for m, i in zip(cb, info_b, strict=True) if i <= s_star]
+    assert len(ea) == len(eb) > 10
+    for x, y in zip(ea, eb, strict=True):
+        assert x.label == y.label and x.info_s == y.info_s
+        assert np.allclose(x.segment.piece_ends(), y.segment.piece_ends())
+    trimmed = TrimmedPlanner()
+    trimmed.plan(Corridor(a, W, V, F), 24.0)
+    base = trimmed._memo[2]
+    pairs = zip(ea, base[:len(ea)], strict=True)
+    assert any(x.segment.total_length < y.segment.total_length - 1.0 for x, y in pairs)
+
+
+def test_segments_start_only_after_their_information_exists(scurve):
+    c, pl = scurve
+    for v in (24.0, 200.0):
+        plan = pl.plan(c, v)
+        com = pl.commitments(c, v)
+        starts, k = [], 0
+        for cm in com:
+            starts.append(plan.start_time_s[k])
+            k += cm.segment.n_pieces
+        need = info_time_s(c, np.maximum.accumulate([cm.info_s for cm in com]),
+                           pl.default_lookahead_m(c))
+        assert np.all(np.array(starts) >= need - 1e-9)
+
+
+@settings(max_examples=2, deadline=None)
+@given(st.integers(0, 100_000))
+def test_random_routes_fully_covered_at_own_minimum_speed(seed):
+    """Target (c) for the refined planner: every cell of a random route in ℙ seen in time at
+    its own minimum speed for ``required_fraction = 1``, and none missed at 2w/f·v_gv."""
+    route = small_random_route(seed, length_m=700.0)
+    c = Corridor(route, W, V, F)
+    ras = rasterize(c, 4.0)
+    pl = RefinedPlanner()
+    fast = simulate(pl.plan(c, 2 * W / F * V), ras).summary()
+    assert fast["cells_unseen"] == 0 and fast["cells_expired"] == 0
+    res = min_uav_speed(pl, c, ras, required_fraction=1.0, tolerance_mps=0.2)
+    assert res.min_uav_speed_mps is not None and res.min_uav_speed_mps <= 2 * W / F * V
+    at_min = simulate(pl.plan(c, res.min_uav_speed_mps), ras).summary()
+    assert at_min["cells_covered"] == ras.n_cells
+
+
+@pytest.mark.slow
+def test_table_3_1_route_needs_at_most_24_mps():
+    """Target (b): r200 of Table 3.1 (2 km, w = 400, f = 100), 2 m cells, 99.5 % of cells."""
+    c = planner_corridor("r200")
+    ras = rasterize(c, 2.0)
+    res = min_uav_speed(RefinedPlanner(), c, ras, required_fraction=0.995, tolerance_mps=0.05)
+    assert res.min_uav_speed_mps is not None and res.min_uav_speed_mps <= 24.0
+    conf = min_uav_speed(ConformalPlanner(), c, ras, required_fraction=0.995, tolerance_mps=0.05)
+    assert res.min_uav_speed_mps < conf.min_uav_speed_mps
