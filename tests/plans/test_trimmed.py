@@ -10,6 +10,7 @@ from aheadcover.geometry.corridor import Corridor
 from aheadcover.geometry.route import Route
 from aheadcover.plans.base import RouteWindow, info_time_s
 from aheadcover.plans.conformal import ConformalPlanner
+from aheadcover.plans.refined import RefinedPlanner
 from aheadcover.plans.trimmed import TrimmedPlanner
 from aheadcover.routes.generators import s_curve, spiral
 from aheadcover.simulation.raster import rasterize
@@ -143,7 +144,8 @@ _FAST = ("straight",)
     *(pytest.param(n, marks=pytest.mark.slow) for n in _COARSE_ROUTES if n not in _FAST),
 ])
 def test_needs_no_more_speed_than_conformal(name):
-    """Target (a) on 900 m versions of every Table 3.2 route type (4 m cells, 0.1 m/s).
+    """Target (a) on 900 m versions of every Table 3.2 route type (4 m cells, 0.1 m/s), for the
+    trimmed and the refined planner.
 
     ``random7`` is the case that failed before the frontier knew the inner-edge reach
     (:meth:`TrimmedPlanner._reach_m`): 27.1 against Conformal's 26.2 m/s.
@@ -155,6 +157,9 @@ def test_needs_no_more_speed_than_conformal(name):
     trim = min_uav_speed(TrimmedPlanner(), c, ras, tolerance_mps=0.1)
     assert trim.min_uav_speed_mps <= conf.min_uav_speed_mps + 0.1
     assert TrimmedPlanner().plan(c, 30.0).distance_m <= ConformalPlanner().plan(c, 30.0).distance_m
+    # the refined planner (issue 3 b) only shortens the trimmed plan
+    ref = min_uav_speed(RefinedPlanner(), c, ras, tolerance_mps=0.1)
+    assert ref.min_uav_speed_mps <= conf.min_uav_speed_mps + 0.1
 
 
 @settings(max_examples=3)

@@ -26,9 +26,9 @@ inside it), decides *at that moment* whether it can turn earlier:
   end, a lower bound on its true expiry.
 * The later segments start earlier by the distance the cut saves (up to the slack before
   their own information arrives), which the test uses: it is the UAV's own decision.
-* Cuts are ranked by flight length plus ``debt_weight`` times the area that only *later*
-  segments cover, divided by ``f`` (a cut that leans on the next teeth leaves them less
-  to give; docs/planners.md, "Session 6").
+* Cuts are ranked by flight length (optionally plus ``debt_weight`` times the area that
+  only *later* segments cover, divided by ``f``: a cut that leans on the next teeth leaves
+  them less to give; measured no better, so off by default — docs/planners.md, "Session 6").
 
 The connection's information (``info_s``) becomes the window end the decision used, so
 :func:`~aheadcover.plans.base.run_online`'s rule holds: no segment starts before its
@@ -136,8 +136,8 @@ class RefinedPlanner:
         A point counts as covered only this long before its expiry [s]; default 0.1.
     debt_weight : float
         Weight of the area only later segments cover, in metres of flight per ``f`` of
-        area, when cuts are ranked; default 8 (docs/planners.md, "Session 6"). 0 ranks by
-        length alone.
+        area, when cuts are ranked; default 0 (length alone: no weight tried did better,
+        docs/planners.md, "Session 6").
     """
 
     name = "refined"
@@ -145,7 +145,7 @@ class RefinedPlanner:
     def __init__(self, start_side: str = "left", trim_step_m: float | None = None,
                  lookahead_m: float | None = None, sample_m: float = 1.0,
                  cut_step_m: float = 2.0, time_margin_s: float = 0.1,
-                 debt_weight: float = 8.0) -> None:
+                 debt_weight: float = 0.0) -> None:
         self.trimmed = TrimmedPlanner(start_side=start_side, trim_step_m=trim_step_m,
                                       lookahead_m=lookahead_m)
         self.sample_m = check_positive("sample spacing", sample_m)
