@@ -117,7 +117,7 @@ class Cut:
     a_m: float
     b_m: float
     saved_m: float
-    known_m: float  #: window end the decision used [m]
+    known_m: float  #: route known at the decision instant (the connection's ``info_s``) [m]
 
 
 class RefinedPlanner:
@@ -180,13 +180,15 @@ class RefinedPlanner:
         if corridor.footprint_m >= corridor.width_m:
             raise ParameterError("the refined planner needs a footprint narrower than the corridor")
         lookahead = self.default_lookahead_m(corridor)
-        self.trimmed.plan(corridor, v, progress)
+        self.trimmed.plan(corridor, v, None if progress is None else (lambda x: progress(0.8 * x)))
         base = list(self.trimmed._memo[2])  # type: ignore[index]
         segs = [c.segment for c in base]
         info = [float(c.info_s) for c in base]
         labels = [c.label for c in base]
         self.cuts = []
         for c in range(1, len(segs) - 1):
+            if progress is not None:
+                progress(0.8 + 0.2 * c / len(segs))
             if not (labels[c] == "transit" and labels[c - 1] == labels[c + 1] == "traversal"
                     and _is_line(segs[c - 1]) and _is_line(segs[c]) and _is_line(segs[c + 1])):
                 continue
@@ -202,6 +204,8 @@ class RefinedPlanner:
             info[c] = max(info[c], cut.known_m)
             info[b] = max(info[b], info[c])
             self.cuts.append(cut)
+        if progress is not None:
+            progress(1.0)
         return [Commitment(s, lab, i, cm.route_s)
                 for s, lab, i, cm in zip(segs, labels, info, base, strict=True)]
 
@@ -355,5 +359,5 @@ class RefinedPlanner:
             deeper = min((best_for(J, float(x), E, S, slack)[0] for x in grid[i + 1:]),
                          default=np.inf)
             if score <= deeper + 1e-9:
-                return Cut(c, da, db, base_cost - cost(da, db), float(cum[J]))
+                return Cut(c, da, db, base_cost - cost(da, db), min(known, L))
         return None
