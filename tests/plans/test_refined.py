@@ -17,7 +17,7 @@ from aheadcover.routes.generators import s_curve
 from aheadcover.simulation.raster import rasterize
 from aheadcover.simulation.simulate import simulate
 from aheadcover.simulation.speed import min_uav_speed
-from conftest import small_random_route
+from conftest import assert_fully_covered_at_own_minimum_speed, small_random_route
 
 W, F, V = 400.0, 100.0, 5.0
 ARC = ("arc", W / 2, np.pi / 2)
@@ -150,16 +150,7 @@ def test_segments_start_only_after_their_information_exists(scurve):
 def test_random_routes_fully_covered_at_own_minimum_speed(seed):
     """Target (c) for the refined planner: every cell of a random route in ℙ seen in time at
     its own minimum speed for ``required_fraction = 1``, and none missed at 2w/f·v_gv."""
-    route = small_random_route(seed, length_m=700.0)
-    c = Corridor(route, W, V, F)
-    ras = rasterize(c, 4.0)
-    pl = RefinedPlanner()
-    fast = simulate(pl.plan(c, 2 * W / F * V), ras).summary()
-    assert fast["cells_unseen"] == 0 and fast["cells_expired"] == 0
-    res = min_uav_speed(pl, c, ras, required_fraction=1.0, tolerance_mps=0.2)
-    assert res.min_uav_speed_mps is not None and res.min_uav_speed_mps <= 2 * W / F * V
-    at_min = simulate(pl.plan(c, res.min_uav_speed_mps), ras).summary()
-    assert at_min["cells_covered"] == ras.n_cells
+    assert_fully_covered_at_own_minimum_speed(RefinedPlanner(), small_random_route(seed, length_m=700.0))
 
 
 @pytest.mark.slow

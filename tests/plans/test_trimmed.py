@@ -16,7 +16,7 @@ from aheadcover.routes.generators import s_curve, spiral
 from aheadcover.simulation.raster import rasterize
 from aheadcover.simulation.simulate import simulate
 from aheadcover.simulation.speed import min_uav_speed
-from conftest import small_random_route
+from conftest import assert_fully_covered_at_own_minimum_speed, small_random_route
 
 W, F, V = 400.0, 100.0, 5.0
 
@@ -169,17 +169,7 @@ def test_random_routes_fully_covered_at_own_minimum_speed(seed):
     """Target (c): every cell of a random route in ℙ is seen in time at the planner's own
     minimum speed for ``required_fraction = 1`` (no late and no never-seen cell), and no cell
     is missed at 2w/f·v_gv either."""
-    route = small_random_route(seed, length_m=700.0)
-    c = Corridor(route, W, V, F)
-    ras = rasterize(c, 4.0)
-    pl = TrimmedPlanner()
-    fast = simulate(pl.plan(c, 2 * W / F * V), ras).summary()
-    assert fast["cells_unseen"] == 0 and fast["cells_expired"] == 0
-    res = min_uav_speed(pl, c, ras, required_fraction=1.0, tolerance_mps=0.2)
-    assert res.min_uav_speed_mps is not None and res.min_uav_speed_mps <= 2 * W / F * V
-    at_min = simulate(pl.plan(c, res.min_uav_speed_mps), ras).summary()
-    assert at_min["cells_unseen"] == 0 and at_min["cells_expired"] == 0
-    assert at_min["cells_covered"] == ras.n_cells
+    assert_fully_covered_at_own_minimum_speed(TrimmedPlanner(), small_random_route(seed, length_m=700.0))
 
 
 def test_rim_transits_replace_the_outer_corner_rule():

@@ -83,6 +83,7 @@ def seen_times(px: FloatArray, py: FloatArray, segments: list[ArcPath], which: r
     best = np.full(px.shape, np.inf)
     if px.size == 0:
         return best
+    x_lo, x_hi, y_lo, y_hi = px.min(), px.max(), py.min(), py.max()
     for i in which:
         seg = segments[i]
         t0 = starts[i] + seg.s0 / speed_mps
@@ -90,6 +91,9 @@ def seen_times(px: FloatArray, py: FloatArray, segments: list[ArcPath], which: r
             x0, y0, h0 = seg.x0[j], seg.y0[j], seg.heading0[j]
             k, length = seg.curvature[j], seg.length[j]
             reach = length + half_m * np.sqrt(2.0) + 1.0  # covers the swath, caps and arcs
+            if (x0 + reach < x_lo or x0 - reach > x_hi or y0 + reach < y_lo
+                    or y0 - reach > y_hi):
+                continue
             sel = np.flatnonzero((np.abs(px - x0) <= reach) & (np.abs(py - y0) <= reach))
             if sel.size == 0:
                 continue
@@ -249,9 +253,11 @@ class RefinedPlanner:
             return None
         t_old = seen_times(X, Y, segs, [a, c, b], starts, v, h_out)
         s_star, _ = corridor.sweep(np.column_stack([X, Y]))
+        expiry = corridor.time_of_deadline_at(s_star)  # inf outside the corridor
         # tooth A (flown rim -> tip) and B (tip -> rim), narrowed, as closed forms
         tA = starts[a] + (LA - np.minimum(LA, alA + h_in)) / v
-        okA, okB = acA <= h_in, acB <= h_in
+        okA = (acA <= h_in) & (alA <= LA + h_in)
+        okB = (acB <= h_in) & (alB <= LB + h_in)
 
         def conn_len(da: float, db: float) -> float:
             return float(np.hypot(*((B0 + db * uB) - (A1 + da * uA))))
@@ -266,11 +272,13 @@ class RefinedPlanner:
             J = int(np.searchsorted(cum, known + 1e-9, side="right")) - 1
             if J < b:
                 return None
-            seen_known = s_star <= known
-            # unknown points expire no earlier than the window's end; outside points never matter
-            bound = -np.inf if known >= L else float(corridor.time_of_deadline_at(np.array(known)))
-            E = np.where(seen_known, corridor.time_of_deadline_at(np.where(seen_known, s_star, 0.0)),
-                         bound)
+            # unknown points expire no earlier than the window's end; once the whole route is
+            # known, points outside the corridor (s* = inf) never matter
+            if known >= L:
+                E = np.where(np.isfinite(s_star), expiry, -np.inf)
+            else:
+                E = np.where(s_star <= known, expiry,
+                             float(corridor.time_of_deadline_at(np.array(known))))
             if J not in states:
                 before, after = range(a), range(b + 1, J + 1)
                 t_out = np.minimum(seen_times(X, Y, segs, before, starts, v, h_out),
