@@ -82,6 +82,51 @@ def test_cuts_lose_nothing_the_trimmed_plan_sees(scurve):
     assert total_cuts >= 3
 
 
+def tight_route(seed: int, length_m: float = 1100.0) -> Route:
+    """Alternating arcs of radius 200–240 m (w/2 to 1.2·w/2) turning 60–120°, some joined by
+    straights: routes in ℙ with the tooth pairs the refined planner cuts."""
+    rng = np.random.default_rng(seed)
+    prims: list[tuple] = [("straight", float(rng.uniform(50, 150)))]
+    total, sign = prims[0][1], 1.0
+    while total < length_m:
+        r, ang = float(rng.uniform(200, 240)), float(np.radians(rng.uniform(60, 120)))
+        prims.append(("arc", r, sign * ang))
+        total, sign = total + r * ang, -sign
+        if rng.random() < 0.3:
+            join = float(rng.uniform(20, 100))
+            prims.append(("straight", join))
+            total += join
+    return Route.from_primitives(prims)
+
+
+def _lost_cells(route: Route, speeds: tuple[float, ...]) -> tuple[int, int]:
+    c = Corridor(route, W, V, F)
+    ras = rasterize(c, 2.0)
+    ref = RefinedPlanner()
+    lost = cuts = 0
+    for v in speeds:
+        seen_t = _seen(ref.trimmed.plan(c, v), ras)
+        seen_r = _seen(ref.plan(c, v), ras)
+        lost += int(np.count_nonzero(seen_t & ~seen_r))
+        cuts += len(ref.cuts)
+    return lost, cuts
+
+
+def test_a_connection_turning_at_a_rim_keeps_what_its_corner_saw():
+    """Regression: a cut whose A is a full traversal turned the connection at the rim; the
+    heading-aligned square there reaches f/2·√2 from the turn, beyond the sample grid's box,
+    and 9 cells the old connection saw were lost (tight_route(8) at 22.5 m/s)."""
+    assert _lost_cells(tight_route(8), (22.5,)) == (0, 0)
+
+
+@pytest.mark.slow
+@settings(max_examples=6, deadline=None)
+@given(st.integers(0, 10_000))
+def test_cuts_lose_nothing_on_random_tight_routes(seed):
+    lost, _ = _lost_cells(tight_route(seed), (21.0, 22.5, 24.0, 25.5, 27.0))
+    assert lost == 0
+
+
 def test_cut_teeth_keep_their_normals_and_rim_ends(scurve):
     c, ref = scurve
     ref.trimmed.plan(c, 24.0)

@@ -232,10 +232,12 @@ class RefinedPlanner:
         max_a, max_b = LA - d, LB - d
         if max_a <= 0 or max_b <= 0:
             return None
-        # grid points around the three old swaths; keep those a cut could uncover
+        # grid points around the three old swaths (a heading-aligned square reaches h·√2 from
+        # its centre at a corner of the path); keep those a cut could uncover
         pts = np.concatenate([segs[i].position(segs[i].sample(2.0)) for i in (a, c, b)])
-        lo = np.floor((pts.min(0) - h_out) / d) * d
-        hi = np.ceil((pts.max(0) + h_out) / d) * d
+        pad = h_out * np.sqrt(2.0) + d
+        lo = np.floor((pts.min(0) - pad) / d) * d
+        hi = np.ceil((pts.max(0) + pad) / d) * d
         gx, gy = np.meshgrid(np.arange(lo[0], hi[0] + 0.5 * d, d), np.arange(lo[1], hi[1] + 0.5 * d, d))
         X, Y = gx.ravel(), gy.ravel()
 
