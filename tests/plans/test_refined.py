@@ -198,6 +198,13 @@ def test_random_routes_fully_covered_at_own_minimum_speed(seed):
     assert_fully_covered_at_own_minimum_speed(RefinedPlanner(), small_random_route(seed, length_m=700.0))
 
 
+@settings(max_examples=2, deadline=None)
+@given(st.integers(0, 100_000))
+def test_tight_random_routes_fully_covered_at_own_minimum_speed(seed):
+    """Target (c) on random routes of radius-w/2…1.2·w/2 arcs (in ℙ), where tooth pairs exist."""
+    assert_fully_covered_at_own_minimum_speed(RefinedPlanner(), tight_route(seed, length_m=900.0))
+
+
 @pytest.mark.slow
 def test_table_3_1_route_needs_at_most_24_mps():
     """Target (b): r200 of Table 3.1 (2 km, w = 400, f = 100), 2 m cells, 99.5 % of cells."""
