@@ -23,7 +23,9 @@ inside it), decides *at that moment* whether it can turn earlier:
   expiry; every point of the plane then lies within ``m`` of a grid point, so what the old
   plan saw stays seen. Expiry times come from the corridor's sweep, and only for points
   that a known normal reaches; any other point gets the deadline time of the window's
-  end, a lower bound on its true expiry.
+  end, a lower bound on its true expiry (once the whole route is known, points outside the
+  corridor no longer count). The grid covers the old swaths padded by ``f/2·√2``: at a
+  turn of the path the heading-aligned square reaches that far.
 * The later segments start earlier by the distance the cut saves (up to the slack before
   their own information arrives), which the test uses: it is the UAV's own decision.
 * Cuts are ranked by flight length (optionally plus ``debt_weight`` times the area that
