@@ -12,8 +12,7 @@ Coordinate descent over the four cuts (single and pairwise moves, steps 40 → 5
 
 Session 5 (r200, trim step f/6): the arc's pairs 1 022 m → 822 m with every cell still seen —
 a bound on what union-aware depth choices could save, not a plan (no deadline is checked, and
-the other arcs are left as they are). About 30 s. Reads the planner's private commitments on
-purpose (a research tool, not an API).
+the other arcs are left as they are). About 30 s.
 """
 
 from __future__ import annotations
@@ -40,8 +39,7 @@ def main() -> None:
     c = planner_corridor("r200")
     half_f = 0.5 * c.footprint_m
     pl = TrimmedPlanner()
-    pl.plan(c, 40.0)
-    com = pl._memo[2]  # type: ignore[index]
+    com = pl.commitments(c)
     assert [com[i].label for i in _ARC] == ["traversal", "transit"] * 3 + ["traversal"]
     ras = rasterize(c, 2.0)
     x, y = ras.x, ras.y

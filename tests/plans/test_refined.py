@@ -53,7 +53,7 @@ def test_seen_times_match_the_simulator_on_its_own_cells():
     c = Corridor(s_curve(W / 2, length_m=500.0, lead_in_m=100.0), W, V, F)
     pl = TrimmedPlanner()
     plan = pl.plan(c, 30.0)
-    com = pl._memo[2]
+    com = pl.commitments(c)
     segs = [m.segment for m in com]
     starts, _, _ = schedule(segs, [m.info_s for m in com], c, 30.0, pl.default_lookahead_m(c))
     ras = rasterize(c, 4.0)
@@ -129,8 +129,7 @@ def test_cuts_lose_nothing_on_random_tight_routes(seed):
 
 def test_cut_teeth_keep_their_normals_and_rim_ends(scurve):
     c, ref = scurve
-    ref.trimmed.plan(c, 24.0)
-    old = ref.trimmed._memo[2]
+    old = ref.trimmed.commitments(c)
     new = ref.commitments(c, 24.0)
     assert ref.cuts and len(new) == len(old)
     for cut in ref.cuts:
@@ -169,9 +168,7 @@ def test_plan_never_uses_route_beyond_window():
     for x, y in zip(ea, eb, strict=True):
         assert x.label == y.label and x.info_s == y.info_s
         assert np.allclose(x.segment.piece_ends(), y.segment.piece_ends())
-    trimmed = TrimmedPlanner()
-    trimmed.plan(Corridor(a, W, V, F), 24.0)
-    base = trimmed._memo[2]
+    base = TrimmedPlanner().commitments(Corridor(a, W, V, F))
     pairs = zip(ea, base[:len(ea)], strict=True)
     assert any(x.segment.total_length < y.segment.total_length - 1.0 for x, y in pairs)
 

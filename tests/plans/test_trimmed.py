@@ -187,7 +187,7 @@ def test_rim_transits_replace_the_outer_corner_rule():
     c = Corridor(route, W, V, F)
     pl = TrimmedPlanner()
     plan = pl.plan(c, 2 * W / F * V)
-    rim = [cm.segment.total_length for cm in pl._memo[2]
+    rim = [cm.segment.total_length for cm in pl.commitments(c)
            if cm.label == "transit" and cm.segment.total_length > 1.1 * F]
     assert len(rim) >= 3
     assert plan.distance_m <= 0.9 * ConformalPlanner().plan(c, 2 * W / F * V).distance_m

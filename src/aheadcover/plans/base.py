@@ -170,8 +170,14 @@ def run_online(
         window.advance_to(window.known_m + step)
     if not commits:
         raise WindowError(f"planner {planner.name!r} committed nothing")
+    return timed_plan(commits, corridor, uav_speed_mps, lookahead, planner.name)
+
+
+def timed_plan(commits: list[Commitment], corridor: Corridor, uav_speed_mps: float,
+               lookahead_m: float, planner: str) -> Plan:
+    """Fly ``commits`` back to back, none before the information it was built from existed."""
     # info availability can only move forward along the plan
     info = np.maximum.accumulate(np.array([c.info_s for c in commits]))
-    earliest = info_time_s(corridor, info, lookahead).tolist()
+    earliest = info_time_s(corridor, info, lookahead_m).tolist()
     return Plan.from_segments([c.segment for c in commits], [c.label for c in commits],
-                              uav_speed_mps, earliest, planner=planner.name)
+                              uav_speed_mps, earliest, planner=planner)

@@ -47,10 +47,10 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from aheadcover.errors import ParameterError, check_nonnegative, check_positive
+from aheadcover.errors import check_nonnegative, check_positive
 from aheadcover.geometry.corridor import Corridor
 from aheadcover.geometry.path import ArcPath
-from aheadcover.plans.base import Commitment, info_time_s
+from aheadcover.plans.base import Commitment, info_time_s, timed_plan
 from aheadcover.plans.plan import Plan
 from aheadcover.plans.trimmed import TrimmedPlanner
 from aheadcover.simulation.footprint import first_contact
@@ -169,25 +169,19 @@ class RefinedPlanner:
              progress: Callable[[float], None] | None = None) -> Plan:
         """Plan online over ``corridor`` for a UAV flying at ``uav_speed_mps`` [m/s]."""
         v = check_positive("UAV speed", uav_speed_mps)
-        lookahead = self.default_lookahead_m(corridor)
         if corridor.footprint_m >= corridor.width_m:
             self.cuts = []
             return self.trimmed.plan(corridor, v, progress)
-        commits = self.commitments(corridor, v, progress)
-        info = np.maximum.accumulate(np.array([c.info_s for c in commits]))
-        earliest = info_time_s(corridor, info, lookahead).tolist()
-        return Plan.from_segments([c.segment for c in commits], [c.label for c in commits],
-                                  v, earliest, planner=self.name)
+        return timed_plan(self.commitments(corridor, v, progress), corridor, v,
+                          self.default_lookahead_m(corridor), self.name)
 
     def commitments(self, corridor: Corridor, uav_speed_mps: float,
                     progress: Callable[[float], None] | None = None) -> list[Commitment]:
         """The trimmed planner's commitments with the tooth pairs cut (:attr:`cuts`)."""
         v = check_positive("UAV speed", uav_speed_mps)
-        if corridor.footprint_m >= corridor.width_m:
-            raise ParameterError("the refined planner needs a footprint narrower than the corridor")
         lookahead = self.default_lookahead_m(corridor)
-        self.trimmed.plan(corridor, v, None if progress is None else (lambda x: progress(0.8 * x)))
-        base = list(self.trimmed._memo[2])  # type: ignore[index]
+        base = self.trimmed.commitments(
+            corridor, None if progress is None else (lambda x: progress(0.8 * x)))
         segs = [c.segment for c in base]
         info = [float(c.info_s) for c in base]
         labels = [c.label for c in base]
@@ -350,7 +344,7 @@ class RefinedPlanner:
                 if db is None or cost(da, db) >= base_cost - 1e-6:
                     scores[key] = (np.inf, None)
                 else:
-                    debt = check(da, db, E, S, slack)[1]
+                    debt = check(da, db, E, S, slack)[1] if self.debt_weight > 0 else 0
                     scores[key] = (cost(da, db) + self.debt_weight * debt * d * d / f, db)
             return scores[key]
 

@@ -70,7 +70,7 @@ from scipy.optimize import brentq
 from aheadcover.errors import ParameterError, RouteError, SolverError, check_choice, check_positive
 from aheadcover.geometry.corridor import Corridor
 from aheadcover.geometry.path import ArcPath
-from aheadcover.plans.base import Commitment, RouteWindow, info_time_s, run_online
+from aheadcover.plans.base import Commitment, RouteWindow, run_online, timed_plan
 from aheadcover.plans.conformal import SIDES, ConformalPlanner
 from aheadcover.plans.plan import Plan
 
@@ -198,16 +198,27 @@ class TrimmedPlanner:
         if corridor.footprint_m >= corridor.width_m:
             return ConformalPlanner(start_side=self.start_side, lookahead_m=lookahead
                                     ).plan(corridor, uav_speed_mps)
+        return timed_plan(self.commitments(corridor, progress), corridor, uav_speed_mps,
+                          lookahead, self.name)
+
+    def commitments(self, corridor: Corridor,
+                    progress: Callable[[float], None] | None = None) -> list[Commitment]:
+        """The segments of the plan over ``corridor`` with the information each needed.
+
+        Computed once per corridor (and window) and reused: they do not depend on the speed.
+        """
+        if corridor.footprint_m >= corridor.width_m:
+            raise ParameterError("trimming needs a footprint narrower than the corridor "
+                                 "(for f >= w every planner flies the route)")
+        lookahead = self.default_lookahead_m(corridor)
         memo = self._memo
         if memo is None or memo[0] is not corridor or memo[1] != lookahead:
             recorder = _Recorder(self)
-            run_online(recorder, corridor, uav_speed_mps, lookahead, progress)
-            self._memo = (corridor, lookahead, recorder.commitments)
-        commits = self._memo[2]  # type: ignore[index]
-        info = np.maximum.accumulate(np.array([c.info_s for c in commits]))
-        earliest = info_time_s(corridor, info, lookahead).tolist()
-        return Plan.from_segments([c.segment for c in commits], [c.label for c in commits],
-                                  uav_speed_mps, earliest, planner=self.name)
+            # the speed only times the plan run_online returns, not the commitments
+            run_online(recorder, corridor, 2.0 * corridor.width_m / corridor.footprint_m
+                       * corridor.gv_speed_mps, lookahead, progress)
+            memo = self._memo = (corridor, lookahead, recorder.commitments)
+        return list(memo[2])
 
     # ---------------------------------------------------------------- online API
     def _reset_state(self) -> None:
