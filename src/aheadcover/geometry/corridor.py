@@ -102,7 +102,8 @@ class Corridor:
     def deadline_s(self, t: ArrayLike) -> FloatArray:
         """Arc length of the deadline at time ``t`` [s]."""
         t = np.asarray(t, dtype=float)
-        return np.clip(self.gv_speed_mps * (t - self.delay_s), 0.0, self.length_m)
+        d: FloatArray = np.clip(self.gv_speed_mps * (t - self.delay_s), 0.0, self.length_m)
+        return d
 
     def gv_s(self, t: ArrayLike) -> FloatArray:
         """Arc length of the ground vehicle at time ``t`` (negative: not yet on the route)."""

@@ -181,7 +181,8 @@ class ArcPath:
         """Heading [rad] at arc length ``s``."""
         s = np.asarray(s, dtype=float)
         i = self.piece_index(s)
-        return self.heading0[i] + self.curvature[i] * (s - self.s0[i])
+        h: FloatArray = self.heading0[i] + self.curvature[i] * (s - self.s0[i])
+        return h
 
     def curvature_at(self, s: ArrayLike) -> FloatArray:
         """Signed curvature [1/m] at arc length ``s`` (right-continuous at piece joins)."""

@@ -274,7 +274,7 @@ class OPTWInstance:
         fin = list(self.finish)
         c[fin] = np.minimum(c[fin], self.t_max)
         with np.errstate(invalid="ignore"):
-            ok = (o + self.service)[:, None] + self.travel <= c[None, :] + TIME_TOL
+            ok: NDArray[np.bool_] = (o + self.service)[:, None] + self.travel <= c[None, :] + TIME_TOL
         same = (self.pair[:, None] == self.pair[None, :]) & (self.pair[:, None] >= 0)
         ok &= ~same & np.isfinite(self.travel)
         np.fill_diagonal(ok, False)

@@ -20,6 +20,7 @@ from matplotlib.patches import Patch
 
 from aheadcover.errors import ParameterError
 from aheadcover.io.atomic import write_bytes_atomic
+from aheadcover.plans.plan import Plan, TeamPlan
 from aheadcover.simulation.simulate import CoverageResult
 
 #: Colour-blind-safe palette (Okabe–Ito) plus the thesis's greys.
@@ -61,6 +62,20 @@ def save_figure(fig: Any, path: str | os.PathLike[str], dpi: int = 150) -> None:
     write_bytes_atomic(path, buf.getvalue())
 
 
+#: Blue, green, purple, sky (Okabe-Ito), then wine and indigo (Tol): none near UNSEEN's orange.
+UAV_COLOURS = ("#0072B2", "#009E73", "#CC79A7", "#56B4E9", "#882255", "#332288")
+
+
+def uav_plans(plan: Plan | TeamPlan) -> tuple[Plan, ...]:
+    """The single-UAV plans of ``plan``: itself, or each UAV of a team."""
+    return plan.plans if isinstance(plan, TeamPlan) else (plan,)
+
+
+def uav_colour(k: int, n: int) -> str:
+    """Colour of UAV ``k`` of ``n`` (the plan colour when there is one UAV)."""
+    return PLAN if n == 1 else UAV_COLOURS[k % len(UAV_COLOURS)]
+
+
 def coverage_image(result: CoverageResult) -> np.ma.MaskedArray:
     """Grid image of codes: 0 covered in time, 1 expired (seen late), 2 never seen; masked outside."""
     ras = result.raster
@@ -94,11 +109,10 @@ def plot_coverage(result: CoverageResult, ax: Any = None, path: str | Path | Non
     pts = route.sample(max(1.0, route.length_m / 2000))
     ax.plot(pts[:, 0], pts[:, 1], color=ROUTE, lw=0.8, ls="-", label="route")
     if show_plan:
-        plans = getattr(result.plan, "plans", (result.plan,))  # a team draws every UAV
-        for k, plan in enumerate(plans):
+        for k, plan in enumerate(plans := uav_plans(result.plan)):
             rows = plan.sample(max(1.0, plan.distance_m / 20000))
-            ax.plot(rows[:, 1], rows[:, 2], color=PLAN, lw=0.7, ls="--",
-                    label="UAV plan" if len(plans) == 1 else ("UAV plans" if k == 0 else None))
+            ax.plot(rows[:, 1], rows[:, 2], color=uav_colour(k, len(plans)), lw=0.7, ls="--",
+                    label="UAV plan" if len(plans) == 1 else f"UAV {k + 1}")
     ax.plot(*route.position(0.0), marker="o", color=ROUTE, ms=5, ls="none")
     s = result.summary()
     handles = [Patch(color=COVERED, label=f"seen in time ({s['cells_covered']:,} cells)"),
