@@ -212,6 +212,13 @@ def test_selective_world_and_graph(tmp_path, capsys):
     assert graph.exists()
     code, _, err = run(capsys, "selective", "graph", "--world", str(tmp_path / "none.geojson"))
     assert code == 2 and err.count("\n") == 1
+    pytest.importorskip("pyvispoly", reason="the cgal extra (pyvispoly) is not installed")
+    code, out, err = run(capsys, "selective", "graph", "--world", str(world), "--cell", "10",
+                         "--visibility", "cgal", "--json", "--quiet")
+    assert code == 0, err
+    cgal = json.loads(out)
+    for key in ("hidden_cells", "sweep_lines", "vertices", "edges"):
+        assert cgal[key] == d[key], key
 
 
 def test_animate_writes_a_gif_of_the_run(route_file, tmp_path, capsys):

@@ -510,7 +510,8 @@ def _selective_on_world(args: argparse.Namespace, world: str) -> int:
 
     prog = Progress("building graph" if args.which == "graph" else "planning", not args.quiet)
     extra = {"cutoff": args.cutoff, "hull": args.hull, "windows": args.windows,
-             "travel": args.travel, "turn_radius_m": args.turn_radius}
+             "travel": args.travel, "turn_radius_m": args.turn_radius,
+             "visibility": args.visibility}
     if args.which == "plan":
         from aheadcover.selective.plan import plan_command
 
@@ -810,6 +811,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="UAV speed [m/s] (default 5)")
     sl.add_argument("--step", type=_positive("step"), default=5.0,
                     help="visibility sampling step along the route [m] (default 5)")
+    sl.add_argument("--visibility", choices=("builtin", "cgal"), default="builtin",
+                    help="visibility solver: the built-in exact sweep (default) or CGAL "
+                         "(needs the 'cgal' extra, pyvispoly; Linux)")
     sl.add_argument("--cutoff", choices=("close", "open"), default="close",
                     help="hidden if unseen before the close time (default) or the open time")
     sl.add_argument("--hull", choices=("convex", "concave"), default="convex")

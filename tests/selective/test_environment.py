@@ -144,7 +144,7 @@ def test_negative_obstacle_count() -> None:
         random_environment(-1, seed=0)
 
 
-def test_free_space_orientation_suits_pyvispoly() -> None:
+def test_free_space_orientation_suits_cgal() -> None:
     free = small_world().free_space()
     assert shapely.is_ccw(free.exterior)
     assert all(not shapely.is_ccw(h) for h in free.interiors)

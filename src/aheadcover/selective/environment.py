@@ -186,7 +186,7 @@ class Environment:
     def free_space(self) -> Polygon:
         """The free space: the connected part of world minus obstacles that holds the start.
 
-        Exterior counter-clockwise, holes clockwise (the orientation pyvispoly needs).
+        Exterior counter-clockwise, holes clockwise (the orientation CGAL needs).
         """
         free = self.world.difference(self._union)
         if free.geom_type == "MultiPolygon":

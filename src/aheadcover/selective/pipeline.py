@@ -31,6 +31,7 @@ from aheadcover.selective.sweeps import (
     make_polygon,
     merge_polygons,
 )
+from aheadcover.selective.visibility import BACKENDS as VISIBILITY_BACKENDS
 from aheadcover.selective.visibility import VisibilitySamples, sample_visibility
 from aheadcover.selective.windows import WINDOW_MODES, SweepLines, line_windows
 
@@ -75,6 +76,9 @@ class SelectiveParams:
     turn_radius_m : float
         Dubins radius [m] (the thesis adds 1 m turns).
     include_obstacle_cells : bool
+    visibility : {'builtin', 'cgal'}
+        Visibility solver (:class:`~aheadcover.selective.visibility.VisibilitySolver`); both
+        exact, the same polygons up to rounding.
     rrt : RRTStarOptions
     """
 
@@ -94,6 +98,7 @@ class SelectiveParams:
     travel: str = "straight"
     turn_radius_m: float = 1.0
     include_obstacle_cells: bool = False
+    visibility: str = "builtin"
     rrt: RRTStarOptions = field(default_factory=RRTStarOptions)
 
     def __post_init__(self) -> None:
@@ -104,6 +109,7 @@ class SelectiveParams:
         check_choice("hull", self.hull, HULLS)
         check_choice("window mode", self.windows, WINDOW_MODES)
         check_choice("travel model", self.travel, TRAVEL_MODELS)
+        check_choice("visibility backend", self.visibility, VISIBILITY_BACKENDS)
         if not (0.0 <= self.concave_ratio <= 1.0):
             raise ParameterError(f"concave_ratio must be in [0, 1], got {self.concave_ratio!r}")
         if self.merge_distance_m is not None and not self.merge_distance_m >= 0:
@@ -205,7 +211,7 @@ def build_selective_graph(env: Environment, params: SelectiveParams | None = Non
     assert route is not None
     vis: VisibilitySamples = timed(
         "visibility", lambda: sample_visibility(env, route, p.step_m, p.gv_speed_mps,
-                                                p.width_m))
+                                                p.width_m, p.visibility))
     hidden: HiddenCells = timed("hidden", lambda: compute_hidden(
         env, route, width_m=p.width_m, d_m=p.d_m, gv_speed_mps=p.gv_speed_mps,
         footprint_m=p.footprint_m, cell_m=p.cell_m, cutoff=p.cutoff,
