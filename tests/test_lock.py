@@ -122,6 +122,8 @@ def test_ci_run_stops_in_one_line_on_a_stale_lock(tmp_path, change):
     assert len(lines) == 1, proc.stderr
     assert "uv.lock does not match pyproject.toml" in lines[0]
     assert "scripts/uv lock" in lines[0]
+    assert ("(requests >=2 is new)" if change == "a new dependency"
+            else "(shapely >=2.0 -> >=2.1.5)") in lines[0]
     assert not (proj / ".venv").exists()  # nothing was installed
 
 
