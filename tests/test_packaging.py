@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 import tarfile
@@ -42,10 +43,16 @@ def test_cli_version(capsys):
 
 def test_wheel_installs_into_a_clean_environment_and_runs_the_demo(tmp_path):
     dist = tmp_path / "dist"
-    # sdist first, then the wheel from the sdist (what a release publishes); setuptools comes
-    # from the locked test environment, so nothing is downloaded
-    _run(UV, "build", "--project", ROOT, "--no-build-isolation", "--python", sys.executable,
-         "--out-dir", dist, cwd=tmp_path)
+    # PyPA's `python -m build`: the sdist, then the wheel from the sdist (what a release
+    # publishes); setuptools comes from the locked test environment, so nothing is downloaded
+    src = tmp_path / "src"
+    files = subprocess.run(["git", "ls-files", "-z"], cwd=ROOT, capture_output=True,
+                           check=True).stdout.decode().split("\0")
+    for f in filter(None, files):  # a clean copy of the tracked tree: no build/ or egg-info
+        if (ROOT / f).is_file():
+            (src / f).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(ROOT / f, src / f)
+    _run(sys.executable, "-m", "build", "--no-isolation", "--outdir", dist, src, cwd=tmp_path)
     (wheel,) = dist.glob("aheadcover-*.whl")
     (sdist,) = dist.glob("aheadcover-*.tar.gz")
     names = zipfile.ZipFile(wheel).namelist()
