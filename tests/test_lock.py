@@ -101,18 +101,31 @@ def test_the_runtime_lock_installs_from_wheels_everywhere_it_promises(minor, pla
     assert not missing, f"no wheel for Python 3.{minor} on {platform}: {sorted(missing)}"
 
 
-@pytest.mark.parametrize("change", ["a new dependency", "a changed range"])
+EXPECTED = {
+    "a new dependency": "(requests >=2 is new)",
+    "a changed range": "(shapely >=2.0 -> >=2.1.5)",
+    "a range edited in the lock": "(shapely >=1.8 -> >=2.0)",
+    "a version edited in the lock": "uv.lock is stale or damaged (uv: ",
+}
+
+
+@pytest.mark.parametrize("change", sorted(EXPECTED))
 def test_ci_run_stops_in_one_line_on_a_stale_lock(tmp_path, change):
     uv = _pinned_uv()
     proj = _copy_project(tmp_path / "proj")
-    pyproject = proj / "pyproject.toml"
-    text = pyproject.read_text(encoding="utf-8")
-    if change == "a new dependency":
-        text = text.replace('    "numpy>=2.0",\n', '    "numpy>=2.0",\n    "requests>=2",\n', 1)
-    else:
-        text = text.replace('"shapely>=2.0"', '"shapely>=2.1.5"', 1)
-    assert text != pyproject.read_text(encoding="utf-8")
-    pyproject.write_text(text, encoding="utf-8")
+    name, old, new = {
+        "a new dependency": ("pyproject.toml", '    "numpy>=2.0",\n',
+                             '    "numpy>=2.0",\n    "requests>=2",\n'),
+        "a changed range": ("pyproject.toml", '"shapely>=2.0"', '"shapely>=2.1.5"'),
+        "a range edited in the lock": ("uv.lock", '{ name = "shapely", specifier = ">=2.0" }',
+                                       '{ name = "shapely", specifier = ">=1.8" }'),
+        "a version edited in the lock": ("uv.lock", 'name = "shapely"\nversion = "',
+                                         'name = "shapely"\nversion = "0.'),
+    }[change]
+    path = proj / name
+    text = path.read_text(encoding="utf-8")
+    assert text.count(old) == 1, (name, old)
+    path.write_text(text.replace(old, new), encoding="utf-8")
     env = {**os.environ, "UV": uv}
     proc = subprocess.run([str(proj / ".ci" / "run")], cwd=proj, capture_output=True,
                           text=True, timeout=120, env=env)
@@ -120,10 +133,8 @@ def test_ci_run_stops_in_one_line_on_a_stale_lock(tmp_path, change):
     assert proc.stdout == ""
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1, proc.stderr
-    assert "uv.lock does not match pyproject.toml" in lines[0]
     assert "scripts/uv lock" in lines[0]
-    assert ("(requests >=2 is new)" if change == "a new dependency"
-            else "(shapely >=2.0 -> >=2.1.5)") in lines[0]
+    assert EXPECTED[change] in lines[0]
     assert not (proj / ".venv").exists()  # nothing was installed
 
 
