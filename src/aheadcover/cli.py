@@ -18,6 +18,14 @@ from typing import Any, NoReturn
 
 from aheadcover import __version__
 from aheadcover.errors import AheadcoverError, ParameterError
+from aheadcover.limits import (
+    MAX_FRAMES,
+    MAX_OBSTACLES,
+    MAX_SEED,
+    MAX_TRIALS,
+    MAX_UAVS,
+    MAX_WORKERS,
+)
 
 PLANNERS = ("conformal", "trimmed", "refined", "lawnmower")
 
@@ -108,6 +116,22 @@ def _nonneg(name: str) -> Callable[[str], float]:
     return conv
 
 
+def _int_range(name: str, lo: int, hi: int) -> Callable[[str], int]:
+    """An integer option in ``[lo, hi]`` (a bad value is a one-line usage error, exit 2)."""
+    def conv(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be an integer, got {text!r}") from None
+        if not lo <= v <= hi:
+            raise argparse.ArgumentTypeError(f"{name} must be an integer in [{lo}, {hi}], "
+                                             f"got {text!r}")
+        return v
+
+    conv.__name__ = name
+    return conv
+
+
 def _fraction(text: str) -> float:
     try:
         v = float(text)
@@ -186,9 +210,9 @@ def _add_corridor_args(p: argparse.ArgumentParser, uav_speed: bool) -> None:
     p.add_argument("--turn-radius", type=_positive("turn-radius"), default=None, metavar="R",
                    help="fly the plan's transits as Dubins paths of this minimum turning radius "
                         "[m] (thesis 6.4.1); default: turn on the spot")
-    p.add_argument("--uavs", type=int, default=1, metavar="K",
+    p.add_argument("--uavs", type=_int_range("uavs", 1, MAX_UAVS), default=1, metavar="K",
                    help="number of UAVs at the same speed, each flying Conformal on one of K "
-                        "equal lanes (thesis 6.2.1; conformal planner only)")
+                        f"equal lanes (thesis 6.2.1; conformal planner only; 1-{MAX_UAVS})")
     p.add_argument("--tracking-error", type=_nonneg("tracking-error"), default=0.0, metavar="D",
                    help="largest distance the UAV may stray from its plan [m]: plan and judge "
                         "with the effective footprint f - D (thesis 6.1.1)")
@@ -717,7 +741,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="spiral end radius [m]")
     r.add_argument("--max-curvature", type=_positive("max-curvature"), default=1 / 200,
                    help="random route curvature bound [1/m] (default 1/200)")
-    r.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    r.add_argument("--seed", type=_int_range("seed", 0, MAX_SEED), default=0,
+                   help="random seed, 0 to 2^32-1 (default 0)")
     r.add_argument("--name", default=None,
                    help="thesis route name: straight, r200…r1000, random, spiral")
     r.add_argument("--json", action="store_true")
@@ -792,9 +817,11 @@ def build_parser() -> argparse.ArgumentParser:
                                     "ch. 5.4), fly the tour with Dubins transits and waits, and "
                                     "simulate the hidden cells covered in time (ch. 5.5).")
     sl.add_argument("which", choices=("world", "graph", "plan"))
-    sl.add_argument("--obstacles", type=int, default=50, help="world: number of obstacles "
-                                                               "(default 50; thesis 20-100)")
-    sl.add_argument("--seed", type=int, default=0, help="world and RRT* seed (default 0)")
+    sl.add_argument("--obstacles", type=_int_range("obstacles", 0, MAX_OBSTACLES), default=50,
+                    help=f"world: number of obstacles, 0-{MAX_OBSTACLES} (default 50; thesis "
+                         "20-100)")
+    sl.add_argument("--seed", type=_int_range("seed", 0, MAX_SEED), default=0,
+                    help="world and RRT* seed, 0 to 2^32-1 (default 0)")
     sl.add_argument("--no-route", action="store_true", help="world: do not plan the RRT* route")
     sl.add_argument("--world", metavar="FILE", help="graph: world GeoJSON")
     sl.add_argument("--out", metavar="FILE", help="world: GeoJSON out (required); graph: JSON out")
@@ -835,7 +862,8 @@ def build_parser() -> argparse.ArgumentParser:
     sl.add_argument("--backend", default="highs",
                     help="plan: OPTW backend: highs (default), cpsat, dp, gurobi (if installed), heuristic")
     sl.add_argument("--animate", metavar="GIF", help="plan: write a GIF of the flight")
-    sl.add_argument("--frames", type=int, default=60, help="plan: GIF frames (default 60)")
+    sl.add_argument("--frames", type=_int_range("frames", 1, MAX_FRAMES), default=60,
+                    help=f"plan: GIF frames, 1-{MAX_FRAMES} (default 60)")
     sl.add_argument("--plan-out", metavar="CSV",
                     help="plan: write the flown plan: t_s,x_m,y_m,heading_rad")
     sl.add_argument("--geo", action="store_true",
@@ -862,8 +890,10 @@ def build_parser() -> argparse.ArgumentParser:
                          "or ils for the heuristic")
     ow.add_argument("--time-limit", type=_positive("time-limit"), default=60.0, metavar="S",
                     help="wall-clock limit [s] (default 60)")
-    ow.add_argument("--threads", type=int, default=2, help="solver threads (default 2)")
-    ow.add_argument("--seed", type=int, default=0)
+    ow.add_argument("--threads", type=_int_range("threads", 1, MAX_WORKERS), default=2,
+                    help=f"solver threads, 1-{MAX_WORKERS} (default 2)")
+    ow.add_argument("--seed", type=_int_range("seed", 0, MAX_SEED), default=0,
+                    help="random seed of the heuristics, 0 to 2^32-1 (default 0)")
     ow.add_argument("--json", action="store_true")
     ow.add_argument("--quiet", action="store_true")
     ow.set_defaults(func=cmd_optw)
@@ -876,11 +906,13 @@ def build_parser() -> argparse.ArgumentParser:
                                     "trial in SQLite; re-running skips finished trials "
                                     "(docs/distributed.md).")
     sw.add_argument("experiment", choices=tuple(SWEEPS))
-    sw.add_argument("--trials", type=int, default=None, help="number of trials (seeds)")
+    sw.add_argument("--trials", type=_int_range("trials", 1, MAX_TRIALS), default=None,
+                    help=f"number of trials (seeds), 1-{MAX_TRIALS:,}")
     sw.add_argument("--store", default="results.sqlite", help="SQLite store (default "
                                                               "results.sqlite)")
     sw.add_argument("--executor", choices=tuple(EXECUTORS), default="local")
-    sw.add_argument("--workers", type=int, default=None, help="local worker processes")
+    sw.add_argument("--workers", type=_int_range("workers", 1, MAX_WORKERS), default=None,
+                    help=f"local worker processes, 1-{MAX_WORKERS}")
     sw.add_argument("--scheduler", default=None, metavar="ADDR",
                     help="Dask scheduler address, e.g. tcp://host:8786 (with --executor dask)")
     sw.add_argument("--retry-failed", action="store_true", help="re-run trials that failed")
@@ -891,7 +923,8 @@ def build_parser() -> argparse.ArgumentParser:
                     metavar="S", help="solver time limit inside each trial [s]")
     sw.add_argument("--set", action="append", default=None, metavar="KEY=VALUE",
                     help="override an experiment parameter (repeatable)")
-    sw.add_argument("--first-seed", type=int, default=0)
+    sw.add_argument("--first-seed", type=_int_range("first-seed", 0, MAX_SEED), default=0,
+                    help="seed of the first trial; trial k uses first-seed + k (default 0)")
     sw.add_argument("--out", default=None, help="also write the reduced table here")
     sw.add_argument("--tls-ca-file", default=None)
     sw.add_argument("--tls-cert", default=None)
@@ -920,7 +953,7 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--cell", type=_positive("cell"), default=None,
                     help="simulation cell size [m] (default per entry: 2 for ch. 3 - the "
                          "thesis-quality run: 1 -, 10 for ch. 4, 5 for ch. 5)")
-    rp.add_argument("--trials", type=int, default=None,
+    rp.add_argument("--trials", type=_int_range("trials", 1, MAX_TRIALS), default=None,
                     help="ch. 5 entries: trials (random worlds; default 3, thesis 100 / 1000)")
     rp.add_argument("--time-limit", type=_positive("time-limit"), default=None, metavar="S",
                     help="ch. 5 entries: solve budget t_total per method [s] (default 5, "
@@ -930,7 +963,8 @@ def build_parser() -> argparse.ArgumentParser:
                          "finished trials are not run again")
     rp.add_argument("--executor", choices=tuple(EXECUTORS), default=None,
                     help="ch. 5 entries: where trials run (default inline)")
-    rp.add_argument("--workers", type=int, default=None, help="ch. 5 entries: worker processes")
+    rp.add_argument("--workers", type=_int_range("workers", 1, MAX_WORKERS), default=None,
+                    help=f"ch. 5 entries: worker processes, 1-{MAX_WORKERS}")
     rp.add_argument("--set", action="append", default=None, metavar="KEY=VALUE",
                     help="ch. 5 entries: override a trial parameter, e.g. obstacles_max=40")
     rp.add_argument("--json", action="store_true")

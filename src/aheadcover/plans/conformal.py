@@ -26,6 +26,7 @@ from scipy.optimize import brentq
 from aheadcover.errors import ParameterError, RouteError, check_choice, check_positive
 from aheadcover.geometry.corridor import Corridor
 from aheadcover.geometry.path import ArcPath
+from aheadcover.limits import MAX_UAVS
 from aheadcover.plans.base import Commitment, RouteWindow, run_online
 from aheadcover.plans.plan import Plan, TeamPlan
 
@@ -244,8 +245,8 @@ class TeamPlanner:
     """``n_uavs`` UAVs at the same speed, one Conformal lane each (:func:`lane_planners`)."""
 
     def __init__(self, n_uavs: int, **options: object) -> None:
-        if int(n_uavs) < 1:
-            raise ParameterError(f"the number of UAVs must be >= 1, got {n_uavs!r}")
+        if not 1 <= int(n_uavs) <= MAX_UAVS:
+            raise ParameterError(f"the number of UAVs must be in [1, {MAX_UAVS}], got {n_uavs!r}")
         self.n_uavs = int(n_uavs)
         self.options = options
         self.name = f"conformal-x{self.n_uavs}"

@@ -1,0 +1,61 @@
+"""Limits that hold (issue 16): out-of-range sizes are one-line usage errors (exit 2), found
+before any work starts, and the library refuses them too."""
+
+from __future__ import annotations
+
+import pytest
+
+from aheadcover.cli import main
+from aheadcover.errors import ParameterError
+from aheadcover.limits import MAX_SEED, MAX_TRIALS, MAX_UAVS
+from aheadcover.plans.conformal import TeamPlanner
+
+ROUTE = ["--route", "r.geojson"]  # never read: the option is rejected first
+
+# (argv, the option's name in the message); every value lies just outside its range
+CASES = [
+    (["route", "random", "--out", "x.geojson", "--seed", "-2"], "seed"),
+    (["route", "random", "--out", "x.geojson", "--seed", str(MAX_SEED + 1)], "seed"),
+    (["route", "random", "--out", "x.geojson", "--seed", "1.5"], "seed"),
+    (["cover", *ROUTE, "--uavs", "0"], "uavs"),
+    (["cover", *ROUTE, "--uavs", str(MAX_UAVS + 1)], "uavs"),
+    (["cover", *ROUTE, "--uavs", "1000000000"], "uavs"),
+    (["selective", "world", "--out", "w.geojson", "--seed", "-1"], "seed"),
+    (["selective", "world", "--out", "w.geojson", "--obstacles", "-1"], "obstacles"),
+    (["selective", "world", "--out", "w.geojson", "--obstacles", "1000000"], "obstacles"),
+    (["selective", "plan", "--world", "w.geojson", "--frames", "0"], "frames"),
+    (["optw", "solve", "x.txt", "--threads", "0"], "threads"),
+    (["optw", "solve", "x.txt", "--seed", "-5"], "seed"),
+    (["sweep", "min-speed-random", "--trials", str(10**12)], "trials"),
+    (["sweep", "min-speed-random", "--trials", "0"], "trials"),
+    (["sweep", "min-speed-random", "--workers", "0"], "workers"),
+    (["sweep", "min-speed-random", "--first-seed", "-1"], "first-seed"),
+    (["reproduce", "table-5.1", "--trials", str(MAX_TRIALS + 1)], "trials"),
+]
+
+
+@pytest.mark.parametrize(("argv", "name"), CASES, ids=[" ".join(a[:2] + a[-2:]) for a, _ in CASES])
+def test_integer_options_out_of_range_are_one_line_usage_errors(argv, name, capsys, tmp_path,
+                                                                monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    code = main(argv)
+    out, err = capsys.readouterr()
+    assert code == 2
+    assert out == ""
+    assert err.count("\n") == 1, err
+    assert f"argument --{name}: {name} must be an integer" in err
+    assert not list(tmp_path.iterdir())  # nothing was written
+
+
+def test_integer_options_at_their_bounds_are_accepted(capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(["route", "random", "--out", "r.geojson", "--length", "300", "--seed",
+                 str(MAX_SEED)]) == 0
+    assert main(["route", "random", "--out", "r0.geojson", "--length", "300", "--seed", "0"]) == 0
+    capsys.readouterr()
+
+
+@pytest.mark.parametrize("n", [0, -3, MAX_UAVS + 1, 10**9])
+def test_team_planner_refuses_team_sizes_outside_its_range(n):
+    with pytest.raises(ParameterError, match=r"number of UAVs must be in \[1, 100\]"):
+        TeamPlanner(n)
