@@ -59,3 +59,15 @@ def test_integer_options_at_their_bounds_are_accepted(capsys, tmp_path, monkeypa
 def test_team_planner_refuses_team_sizes_outside_its_range(n):
     with pytest.raises(ParameterError, match=r"number of UAVs must be in \[1, 100\]"):
         TeamPlanner(n)
+
+
+@pytest.mark.parametrize("value", ["1e-300", "0", "-1", "5e-5", "1e9", "nan"])
+def test_min_speed_tolerance_outside_its_range_is_a_usage_error(value, capsys, tmp_path,
+                                                                monkeypatch):
+    """Issue 16 item 6: `--tolerance 1e-300` looped for ever."""
+    monkeypatch.chdir(tmp_path)
+    code = main(["min-speed", "--route", "r.geojson", "--width", "200", "--footprint", "25",
+                 "--gv-speed", "1", "--tolerance", value])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1
+    assert "argument --tolerance: tolerance must be a number" in err

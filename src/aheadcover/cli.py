@@ -22,9 +22,11 @@ from aheadcover.limits import (
     MAX_FRAMES,
     MAX_OBSTACLES,
     MAX_SEED,
+    MAX_TOLERANCE_MPS,
     MAX_TRIALS,
     MAX_UAVS,
     MAX_WORKERS,
+    MIN_TOLERANCE_MPS,
 )
 
 PLANNERS = ("conformal", "trimmed", "refined", "lawnmower")
@@ -125,6 +127,22 @@ def _int_range(name: str, lo: int, hi: int) -> Callable[[str], int]:
             raise argparse.ArgumentTypeError(f"{name} must be an integer, got {text!r}") from None
         if not lo <= v <= hi:
             raise argparse.ArgumentTypeError(f"{name} must be an integer in [{lo}, {hi}], "
+                                             f"got {text!r}")
+        return v
+
+    conv.__name__ = name
+    return conv
+
+
+def _float_range(name: str, lo: float, hi: float) -> Callable[[str], float]:
+    """A number option in ``[lo, hi]`` (a bad value is a one-line usage error, exit 2)."""
+    def conv(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
+        if not lo <= v <= hi:
+            raise argparse.ArgumentTypeError(f"{name} must be a number in [{lo:g}, {hi:g}], "
                                              f"got {text!r}")
         return v
 
@@ -513,12 +531,11 @@ def _local_world_from_geo(args: argparse.Namespace) -> str:
 
     from aheadcover.errors import FileFormatError
     from aheadcover.io.geodetic import LocalFrame, geojson_to_local
+    from aheadcover.io.inputs import read_input_text
 
     try:
-        doc = _json.loads(Path(args.world).read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise FileFormatError(f"world file not found: {args.world}") from None
-    except (OSError, ValueError) as exc:
+        doc = _json.loads(read_input_text(args.world, "world"))
+    except ValueError as exc:
         raise FileFormatError(f"{args.world}: not readable GeoJSON ({exc})") from None
     origin = LocalFrame.parse(args.origin) if args.origin else None
     local, _ = geojson_to_local(doc, origin, source=str(args.world))
@@ -603,11 +620,11 @@ def cmd_optw(args: argparse.Namespace) -> int:
     if fmt == "righini-salani":
         inst = read_optw(path)
     else:
+        from aheadcover.io.inputs import read_input_text
+
         try:
-            keys = set(_json.loads(path.read_text(encoding="utf-8")))
-        except FileNotFoundError:
-            raise FileFormatError(f"OPTW file not found: {path}") from None
-        except (OSError, ValueError) as exc:
+            keys = set(_json.loads(read_input_text(path, "OPTW")))
+        except (ValueError, TypeError) as exc:
             raise FileFormatError(f"{path}: not readable JSON ({exc})") from None
         if "entry_m" in keys:  # a selective graph (aheadcover selective graph --out)
             from aheadcover.selective.graph import SelectiveGraph
@@ -785,8 +802,10 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--required-coverage", type=_fraction, default=0.995, metavar="FRAC",
                    help="fraction of cells that must be seen in time (default 0.995, the "
                         "thesis's own Table 3.2 convention; 1 = every cell)")
-    m.add_argument("--tolerance", type=_positive("tolerance"), default=0.05,
-                   help="speed tolerance [m/s] (default 0.05)")
+    m.add_argument("--tolerance", default=0.05,
+                   type=_float_range("tolerance", MIN_TOLERANCE_MPS, MAX_TOLERANCE_MPS),
+                   help=f"speed tolerance [m/s], {MIN_TOLERANCE_MPS:g} to {MAX_TOLERANCE_MPS:g} "
+                        "(default 0.05)")
     m.add_argument("--max-speed", type=_positive("max-speed"), default=None,
                    help="give up above this speed [m/s] (default 4·2w/f·v_gv)")
     m.add_argument("--plot", metavar="PNG", help="write coverage against speed")

@@ -21,3 +21,11 @@ MAX_FRAMES = 10_000
 MAX_TRIALS = 100_000
 #: Largest number of solver threads or worker processes.
 MAX_WORKERS = 256
+#: Finest speed tolerance of a minimum-speed search [m/s]: 0.1 mm/s, far below what any
+#: autopilot holds (a tolerance of 1e-300 looped for ever).
+MIN_TOLERANCE_MPS = 1e-4
+#: Coarsest speed tolerance [m/s].
+MAX_TOLERANCE_MPS = 100.0
+#: Most bisection steps of a minimum-speed search: 2^-40 of the starting bracket, below
+#: MIN_TOLERANCE_MPS for any bracket under 100 km/s.
+MAX_BISECTION_STEPS = 40

@@ -125,7 +125,7 @@ def test_malformed_geojson(tmp_path, text: str, match: str) -> None:  # type: ig
 
 
 def test_missing_file_is_a_file_format_error(tmp_path) -> None:  # type: ignore[no-untyped-def]
-    with pytest.raises(FileFormatError, match="cannot read"):
+    with pytest.raises(FileFormatError, match="world file not found"):
         Environment.load(tmp_path / "nope.geojson")
 
 

@@ -63,3 +63,35 @@ def test_a_billion_cell_raster_is_refused_before_allocating(straight_corridor):
     _, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
     assert peak < 50 * 1024**2  # nothing near the ~60 GB the raster would need
+
+
+# ------------------------------------------------- the search always ends (issue 16, item 6)
+@pytest.mark.parametrize("tol", [1e-300, 5e-5, 0.0])
+def test_a_tolerance_finer_than_any_uav_holds_is_refused(straight_corridor, tol):
+    with pytest.raises(ParameterError, match="tolerance must be"):
+        min_uav_speed(ConformalPlanner(), straight_corridor, cell_m=10.0, tolerance_mps=tol)
+
+
+@pytest.mark.parametrize("threshold", [20.0 + 1e-7, 23.456789012345, 39.99999999])
+def test_the_bisection_ends_within_its_step_cap_at_the_finest_tolerance(
+        straight_corridor, monkeypatch, threshold):
+    """A step function of the speed stands in for the simulator; at the finest tolerance the
+    search ends within the bracket evaluations plus MAX_BISECTION_STEPS, and the answer is
+    within that tolerance above the threshold."""
+    from types import SimpleNamespace
+
+    import aheadcover.simulation.speed as speed
+    from aheadcover.limits import MAX_BISECTION_STEPS, MIN_TOLERANCE_MPS
+
+    calls = []
+
+    def fake(planner, corridor, raster, v, orientation):
+        calls.append(v)
+        return SimpleNamespace(coverage_fraction=1.0 if v >= threshold else 0.5)
+
+    monkeypatch.setattr(speed, "coverage_at", fake)
+    ras = rasterize(straight_corridor, 20.0)
+    res = min_uav_speed(ConformalPlanner(), straight_corridor, raster=ras,
+                        tolerance_mps=MIN_TOLERANCE_MPS)
+    assert threshold <= res.min_uav_speed_mps <= threshold + MIN_TOLERANCE_MPS
+    assert len(calls) <= 2 + MAX_BISECTION_STEPS

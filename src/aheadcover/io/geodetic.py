@@ -38,6 +38,7 @@ from shapely.geometry import Polygon
 from aheadcover.errors import AheadcoverError, FileFormatError, ParameterError
 from aheadcover.geometry.route import Route
 from aheadcover.io.atomic import write_text_atomic
+from aheadcover.io.inputs import read_input_text
 
 FloatArray = NDArray[np.float64]
 
@@ -257,12 +258,7 @@ def validate_lonlat(lonlat_deg: ArrayLike, where: str, order: str = "lonlat") ->
 
 
 def _read_text(path: Path, what: str) -> str:
-    try:
-        return path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise FileFormatError(f"{what} file not found: {path}") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise FileFormatError(f"cannot read {what} file {path}: {exc}") from None
+    return read_input_text(path, what)
 
 
 def _load_json(path: Path, what: str) -> Any:

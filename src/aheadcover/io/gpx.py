@@ -28,6 +28,7 @@ from numpy.typing import ArrayLike, NDArray
 from aheadcover.errors import FileFormatError, check_choice
 from aheadcover.io.atomic import write_text_atomic
 from aheadcover.io.geodetic import DEG_DECIMALS, validate_lonlat
+from aheadcover.io.inputs import read_input_bytes
 
 GPX_NS = "http://www.topografix.com/GPX/1/1"
 GPX_NAMESPACES = (GPX_NS, "http://www.topografix.com/GPX/1/0")
@@ -48,12 +49,7 @@ def parse_xml_file(path: Path, what: str) -> ET.Element:
     Raises :class:`FileFormatError` for a missing or unreadable file, malformed
     XML, or any DOCTYPE/ENTITY declaration.
     """
-    try:
-        data = path.read_bytes()
-    except FileNotFoundError:
-        raise FileFormatError(f"{what} file not found: {path}") from None
-    except OSError as exc:
-        raise FileFormatError(f"cannot read {what} file {path}: {exc.strerror or exc}") from None
+    data = read_input_bytes(path, what)
     if not data.strip():
         raise FileFormatError(f"{path}: empty {what} file")
     check = expat.ParserCreate()

@@ -51,6 +51,7 @@ from aheadcover.errors import FileFormatError, ParameterError, check_choice, che
 from aheadcover.geometry.path import advance
 from aheadcover.io.atomic import write_text_atomic
 from aheadcover.io.geodetic import DEG_DECIMALS, LocalFrame
+from aheadcover.io.inputs import read_input_bytes
 from aheadcover.plans.plan import Plan
 
 FloatArray = NDArray[np.float64]
@@ -619,8 +620,7 @@ def read_wpl(path: str | Path) -> list[Any]:
     from pymavlink import mavwp
 
     path = Path(path)
-    if not path.is_file():
-        raise FileFormatError(f"waypoint file not found: {path}")
+    read_input_bytes(path, "waypoint")  # a regular file under the size cap, before mavwp reads it
     loader = mavwp.MAVWPLoader()
     try:
         loader.load(str(path))

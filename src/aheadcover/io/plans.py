@@ -15,6 +15,7 @@ import numpy as np
 
 from aheadcover.errors import FileFormatError
 from aheadcover.io.atomic import write_text_atomic
+from aheadcover.io.inputs import read_input_text
 from aheadcover.plans.plan import Plan
 
 HEADER = ("t_s", "x_m", "y_m", "heading_rad")
@@ -35,12 +36,7 @@ def write_plan_csv(plan: Plan, path: str | Path, max_spacing_m: float = 0.5) -> 
 def read_plan_csv(path: str | Path) -> np.ndarray:
     """Rows ``(t_s, x_m, y_m, heading_rad)`` of a plan CSV, as an ``(N, 4)`` array."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise FileFormatError(f"plan file not found: {path}") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise FileFormatError(f"cannot read plan file {path}: {exc}") from None
+    text = read_input_text(path, "plan")
     rows = list(csv.reader(io.StringIO(text)))
     if not rows or tuple(h.strip() for h in rows[0]) != HEADER:
         raise FileFormatError(f"{path}: header must be {','.join(HEADER)}")

@@ -23,6 +23,7 @@ from aheadcover.errors import AheadcoverError, FileFormatError
 from aheadcover.geometry.path import ArcPath
 from aheadcover.geometry.route import Route
 from aheadcover.io.atomic import write_text_atomic
+from aheadcover.io.inputs import read_input_text
 
 PIECES_KEY = "aheadcover:pieces"
 #: Spacing of the LineString written beside the exact pieces [m].
@@ -66,12 +67,7 @@ def read_route(path: str | Path, **fit: Any) -> Route:
     Raises :class:`FileFormatError` (one line) for unreadable or malformed files.
     """
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise FileFormatError(f"route file not found: {path}") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise FileFormatError(f"cannot read route file {path}: {exc}") from None
+    text = read_input_text(path, "route")
     suffix = path.suffix.lower()
     try:
         if suffix == ".csv":

@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from aheadcover.errors import FileFormatError, InputError, ParameterError
+from aheadcover.io.inputs import read_input_text
 from aheadcover.optw.instance import OPTWInstance
 from aheadcover.optw.solution import Solution
 
@@ -124,10 +125,7 @@ def parse_optw(text: str, decimals: int, name: str = "<string>") -> OPTWInstance
 def read_optw(path: str | Path, decimals: int | None = None) -> OPTWInstance:
     """Read a benchmark file; ``decimals`` defaults to :func:`distance_decimals` of its name."""
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise FileFormatError(f"cannot read {p}: {getattr(exc, 'strerror', None) or exc}") from None
+    text = read_input_text(p, "OPTW")
     return parse_optw(text, distance_decimals(p.name) if decimals is None else decimals,
                       name=str(p))
 

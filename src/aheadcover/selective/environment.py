@@ -38,6 +38,7 @@ from aheadcover.errors import FileFormatError, InputError, ParameterError, check
 from aheadcover.geometry.path import ArcPath
 from aheadcover.geometry.route import Route
 from aheadcover.io.atomic import write_text_atomic
+from aheadcover.io.inputs import read_input_text
 from aheadcover.io.routes import PIECES_KEY, route_to_geojson
 
 __all__ = [
@@ -300,10 +301,7 @@ class Environment:
     def load(cls, path: str | Path) -> Environment:
         """Read an environment written by :meth:`save` (or any GeoJSON of that layout)."""
         p = Path(path)
-        try:
-            text = p.read_text(encoding="utf-8")
-        except (OSError, UnicodeDecodeError) as exc:
-            raise FileFormatError(f"cannot read {p}: {getattr(exc, 'strerror', None) or exc}") from None
+        text = read_input_text(p, "world")
         try:
             doc = json.loads(text)
         except json.JSONDecodeError as exc:

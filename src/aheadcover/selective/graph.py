@@ -37,6 +37,7 @@ from aheadcover.errors import (
     check_positive,
 )
 from aheadcover.io.atomic import write_text_atomic
+from aheadcover.io.inputs import read_input_text
 from aheadcover.selective.windows import SweepLines
 
 __all__ = ["GRAPH_FORMAT", "TRAVEL_MODELS", "SelectiveGraph", "build_graph"]
@@ -333,9 +334,7 @@ class SelectiveGraph:
         """Read a graph written by :meth:`save_json`."""
         p = Path(path)
         try:
-            data = json.loads(p.read_text(encoding="utf-8"))
-        except (OSError, UnicodeDecodeError) as exc:
-            raise FileFormatError(f"cannot read {p}: {getattr(exc, 'strerror', None) or exc}") from None
+            data = json.loads(read_input_text(p, "graph"))
         except json.JSONDecodeError as exc:
             raise FileFormatError(f"{p}: invalid JSON ({exc.msg} at line {exc.lineno})") \
                 from None

@@ -15,6 +15,7 @@ from typing import Any
 
 from aheadcover.errors import ParameterError, check_positive
 from aheadcover.geometry.corridor import Corridor
+from aheadcover.limits import MAX_BISECTION_STEPS, MIN_TOLERANCE_MPS
 from aheadcover.plans.base import Planner
 from aheadcover.simulation.raster import CorridorRaster, rasterize
 from aheadcover.simulation.simulate import CoverageResult, simulate
@@ -82,13 +83,19 @@ def min_uav_speed(
         (whose "complete coverage" rows report 99.63–99.96 %); ``1.0`` demands every
         cell (see ``docs/thesis-notes.md``, ch. 3.5).
     tolerance_mps : float
-        Bisection stops when the bracket is narrower than this [m/s].
+        Bisection stops when the bracket is narrower than this [m/s]; at least
+        :data:`aheadcover.limits.MIN_TOLERANCE_MPS`. The bisection also stops after
+        :data:`~aheadcover.limits.MAX_BISECTION_STEPS` halvings or when the bracket cannot be
+        halved in floating point, so it always ends.
     max_speed_mps : float, optional
         Give up above this speed; default 4× the sufficient bound ``2w/f·v_gv``.
     """
     if not 0.0 < required_fraction <= 1.0:
         raise ParameterError(f"required fraction must be in (0, 1], got {required_fraction!r}")
     tol = check_positive("tolerance", tolerance_mps)
+    if tol < MIN_TOLERANCE_MPS:
+        raise ParameterError(f"tolerance must be >= {MIN_TOLERANCE_MPS:g} m/s, got {tol:g} "
+                             "(finer than any speed a UAV holds)")
     # a team of n UAVs on n lanes: the bounds of one lane, w/n wide
     n_uavs = int(getattr(planner, "n_uavs", 1))
     bounds = known_route_speeds(corridor.width_m / n_uavs, corridor.footprint_m,
@@ -118,8 +125,12 @@ def min_uav_speed(
         hi, lo = lo, 0.5 * lo
         if lo < 1e-3:
             break
-    while hi - lo > tol:
+    for _ in range(MAX_BISECTION_STEPS):
+        if hi - lo <= tol:
+            break
         mid = 0.5 * (lo + hi)
+        if not lo < mid < hi:  # the bracket is one floating-point step wide
+            break
         if ok(mid):
             hi = mid
         else:
