@@ -71,3 +71,65 @@ def test_min_speed_tolerance_outside_its_range_is_a_usage_error(value, capsys, t
     err = capsys.readouterr().err
     assert code == 2 and err.count("\n") == 1
     assert "argument --tolerance: tolerance must be a number" in err
+
+
+# ------------------------------------------ empty or absurd problems are errors (items 3, 7, 8)
+COVER = ["--width", "200", "--footprint", "25", "--gv-speed", "1", "--uav-speed", "10"]
+
+
+def _pieces_file(path, pieces):
+    import json
+
+    path.write_text(json.dumps({
+        "type": "Feature", "properties": {"aheadcover:pieces": pieces},
+        "geometry": {"type": "LineString", "coordinates": [[0, 0], [1, 0]]}}))
+    return path
+
+
+def _exit2(capsys, argv, needle):
+    code = main(argv)
+    out, err = capsys.readouterr()
+    assert code == 2, (code, err)
+    assert err.count("\n") == 1 or ("warning" in err and err.rstrip().splitlines()[-1]
+                                    .startswith("aheadcover: error")), err
+    assert needle in err, err
+    return err
+
+
+def test_a_corridor_with_no_cells_is_an_error_not_a_perfect_result(capsys, tmp_path):
+    route = tmp_path / "r.geojson"
+    assert main(["route", "straight", "--length", "300", "--out", str(route)]) == 0
+    _exit2(capsys, ["cover", "--route", str(route), *COVER, "--cell", "1e6"], "nothing to cover")
+    _exit2(capsys, ["min-speed", "--route", str(route), "--width", "200", "--footprint", "25",
+                    "--gv-speed", "1", "--cell", "1e6"], "nothing to cover")
+
+
+def test_route_pieces_far_from_the_origin_are_refused(capsys, tmp_path):
+    p = _pieces_file(tmp_path / "far.geojson", [[1e300, 0, 0, 0, 100.0]])
+    _exit2(capsys, ["cover", "--route", str(p), *COVER], "must lie within 1e+07 m")
+
+
+def test_booleans_are_not_coordinates(capsys, tmp_path):
+    p = tmp_path / "b.geojson"
+    p.write_text('{"type": "LineString", "coordinates": [[true, 0], [300, false]]}')
+    _exit2(capsys, ["cover", "--route", str(p), *COVER], "must be numbers")
+    q = _pieces_file(tmp_path / "bp.geojson", [[0, 0, 0, 0, True]])
+    _exit2(capsys, ["cover", "--route", str(q), *COVER], "aheadcover:pieces")
+
+
+def test_a_route_that_turns_too_much_is_refused_before_splitting(capsys, tmp_path):
+    """Item 3: 2 km of curvature 1e4 1/m would split into ~2e8 raster pieces (GiB)."""
+    p = _pieces_file(tmp_path / "curly.geojson", [[0, 0, 0, 1e4, 2000.0]])
+    _exit2(capsys, ["cover", "--route", str(p), *COVER], "would be split into")
+
+
+@pytest.mark.parametrize("argv", [
+    ["route", "random", "--max-curvature", "1e6"],
+    ["route", "straight", "--length", "1e12"],
+    ["route", "arc", "--angle-deg", "1e9"],
+])
+def test_route_generators_refuse_absurd_shapes(argv, capsys, tmp_path):
+    code = main([*argv, "--out", str(tmp_path / "r.geojson")])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1, err
+    assert not (tmp_path / "r.geojson").exists()

@@ -756,7 +756,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="spiral start radius [m]")
     r.add_argument("--end-radius", type=_positive("end-radius"), default=200.0,
                    help="spiral end radius [m]")
-    r.add_argument("--max-curvature", type=_positive("max-curvature"), default=1 / 200,
+    r.add_argument("--max-curvature", type=_float_range("max-curvature", 1e-9, 1.0),
+                   default=1 / 200,
                    help="random route curvature bound [1/m] (default 1/200)")
     r.add_argument("--seed", type=_int_range("seed", 0, MAX_SEED), default=0,
                    help="random seed, 0 to 2^32-1 (default 0)")

@@ -29,3 +29,7 @@ MAX_TOLERANCE_MPS = 100.0
 #: Most bisection steps of a minimum-speed search: 2^-40 of the starting bracket, below
 #: MIN_TOLERANCE_MPS for any bracket under 100 km/s.
 MAX_BISECTION_STEPS = 40
+#: Most pieces a path may be split into for rasterising or simulating (each holds a sweep
+#: polygon of about 1 KB): a 100 km route at 10 m width needs about 10 000. `route random
+#: --max-curvature 1e6` made a route that asked for 25-109 GiB.
+MAX_SPLIT_PIECES = 500_000

@@ -23,6 +23,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from aheadcover.errors import RouteError
+from aheadcover.limits import MAX_SPLIT_PIECES
 
 FloatArray = NDArray[np.float64]
 
@@ -344,7 +345,16 @@ class ArcPath:
         """:meth:`split_for_raster` plus the index of the original piece of every new piece."""
         n_t = np.ceil(np.abs(self.curvature) * self.length / max_turn_rad)
         n_l = np.ceil(self.length / max_len_m)
-        n_sub = np.maximum(1, np.maximum(n_t, n_l)).astype(np.int64)
+        n_float = np.maximum(1.0, np.maximum(n_t, n_l))
+        total = float(n_float.sum())
+        if not total <= MAX_SPLIT_PIECES:  # before any allocation (also catches inf/nan)
+            turn = float(np.sum(np.abs(self.curvature) * self.length))
+            raise RouteError(
+                f"this path would be split into {total:.3g} pieces (at most "
+                f"{MAX_SPLIT_PIECES:,}): it turns {turn:.3g} rad over {self.total_length:.3g} m "
+                f"(curvature up to {float(np.max(np.abs(self.curvature))):.3g} 1/m); "
+                "a ground vehicle's route turns far less")
+        n_sub = n_float.astype(np.int64)
         piece = np.repeat(np.arange(self.n_pieces), n_sub)
         if np.all(n_sub == 1):
             return self, piece

@@ -27,6 +27,8 @@ HEADING_TOL_RAD = 1e-6
 #: Largest |x| or |y| of a polyline fitted to a route [m] (10 000 km: any local-metre route is
 #: far inside; beyond it is a file in degrees read as metres, or garbage).
 MAX_COORDINATE_M = 1e7
+#: Longest route [m] (10 000 km, a quarter of the Earth's circumference).
+MAX_ROUTE_LENGTH_M = 1e7
 #: Most knots of a spline fit (a guard against a long polyline with a tiny knot spacing).
 MAX_SPLINE_KNOTS = 20_000
 
@@ -76,6 +78,13 @@ class Route:
 
     def __init__(self, path: ArcPath) -> None:
         ends = path.piece_ends()
+        xy = np.concatenate([np.stack([path.x0, path.y0], axis=1), ends[:, :2]])
+        if not np.all(np.isfinite(xy)) or np.any(np.abs(xy) > MAX_COORDINATE_M):
+            raise RouteError(f"route pieces must lie within {MAX_COORDINATE_M:g} m of the origin "
+                             "(local metres; a WGS84 file needs --geo)")
+        if not path.total_length <= MAX_ROUTE_LENGTH_M:
+            raise RouteError(f"a route may be at most {MAX_ROUTE_LENGTH_M:g} m long, got "
+                             f"{path.total_length:.3g} m")
         if path.n_pieces > 1:
             gap = np.hypot(ends[:-1, 0] - path.x0[1:], ends[:-1, 1] - path.y0[1:])
             if np.any(gap > 1e-6 * max(1.0, path.total_length)):

@@ -278,6 +278,8 @@ def _positions(coords: Any, where: str, min_points: int) -> FloatArray:
         if not isinstance(c, list) or len(c) < 2:
             raise FileFormatError(f"{where}[{k}] must be a [longitude, latitude] position")
         try:
+            if isinstance(c[0], bool) or isinstance(c[1], bool):
+                raise TypeError("a boolean is not a coordinate")
             out.append((float(c[0]), float(c[1])))
         except (TypeError, ValueError):
             raise FileFormatError(f"{where}[{k}] must hold numbers") from None

@@ -95,3 +95,16 @@ def read_input_text(path: str | os.PathLike[str], what: str) -> str:
         return data.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
         raise FileFormatError(f"{what} file {path} is not UTF-8 text (byte {exc.start})") from None
+
+
+def has_bool(value: object, depth: int = 0) -> bool:
+    """Whether a parsed JSON/TOML value holds a boolean in its (nested) lists.
+
+    ``true`` is not the number 1: ``np.asarray([[true, 0]], dtype=float)`` would read it as one,
+    so readers of coordinates refuse booleans first (issue 16, item 7).
+    """
+    if isinstance(value, bool):
+        return True
+    if isinstance(value, list | tuple) and depth < 64:
+        return any(has_bool(v, depth + 1) for v in value)
+    return False

@@ -23,7 +23,7 @@ from aheadcover.errors import AheadcoverError, FileFormatError
 from aheadcover.geometry.path import ArcPath
 from aheadcover.geometry.route import Route
 from aheadcover.io.atomic import write_text_atomic
-from aheadcover.io.inputs import read_input_text
+from aheadcover.io.inputs import has_bool, read_input_text
 
 PIECES_KEY = "aheadcover:pieces"
 #: Spacing of the LineString written beside the exact pieces [m].
@@ -89,7 +89,7 @@ def _route_from_geojson_text(text: str, path: Path, fit: dict[str, Any]) -> Rout
     pieces = props.get(PIECES_KEY) if isinstance(props, dict) else None
     if pieces is not None:
         try:
-            arr = np.asarray(pieces, dtype=float)
+            arr = np.empty((0, 0)) if has_bool(pieces) else np.asarray(pieces, dtype=float)
         except (TypeError, ValueError, OverflowError):
             arr = np.empty((0, 0))
         if arr.ndim != 2 or arr.shape[1] != 5 or arr.shape[0] == 0:
@@ -101,6 +101,8 @@ def _route_from_geojson_text(text: str, path: Path, fit: dict[str, Any]) -> Rout
                                                for c in coords):
         raise FileFormatError(f"{path}: LineString coordinates must be a list of [x, y] pairs")
     try:
+        if has_bool(coords):
+            raise TypeError("a boolean is not a coordinate")
         pts = np.asarray([c[:2] for c in coords], dtype=float)
     except (TypeError, ValueError):
         raise FileFormatError(f"{path}: LineString coordinates must be numbers") from None

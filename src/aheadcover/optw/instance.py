@@ -33,7 +33,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from aheadcover.errors import FileFormatError, InputError
 from aheadcover.io.atomic import write_text_atomic
-from aheadcover.io.inputs import read_input_text
+from aheadcover.io.inputs import has_bool, read_input_text
 
 __all__ = ["JSON_FORMAT", "OPTWInstance", "TightWindows", "reward_resolution", "time_scale"]
 
@@ -366,6 +366,9 @@ class OPTWInstance:
             raise FileFormatError(f"not an {JSON_FORMAT} JSON document")
         if data.get("version") != _JSON_VERSION:
             raise FileFormatError(f"unsupported {JSON_FORMAT} version {data.get('version')!r}")
+        for key in ("open", "close", "service", "reward", "travel", "t_max", "start_time"):
+            if has_bool(data.get(key)):
+                raise FileFormatError(f"{JSON_FORMAT} '{key}' must hold numbers, not booleans")
         try:
             travel = np.array([[math.inf if x is None else x for x in row]
                                for row in data["travel"]], dtype=float)

@@ -38,7 +38,7 @@ from aheadcover.errors import FileFormatError, InputError, ParameterError, check
 from aheadcover.geometry.path import ArcPath
 from aheadcover.geometry.route import Route
 from aheadcover.io.atomic import write_text_atomic
-from aheadcover.io.inputs import read_input_text
+from aheadcover.io.inputs import has_bool, read_input_text
 from aheadcover.io.routes import PIECES_KEY, route_to_geojson
 
 __all__ = [
@@ -65,6 +65,8 @@ FloatArray = NDArray[np.float64]
 
 def _as_point(name: str, value: ArrayLike) -> tuple[float, float]:
     try:
+        if has_bool(value):
+            raise TypeError("a boolean is not a coordinate")
         p = np.asarray(value, dtype=float).reshape(-1)
     except (TypeError, ValueError):
         raise WorldError(f"{name} must be two numbers (x, y) in metres") from None
@@ -326,6 +328,8 @@ def _plain(obj: Any) -> Any:
 
 def _coords(value: Any, where: str) -> FloatArray:
     try:
+        if has_bool(value):
+            raise TypeError("a boolean is not a coordinate")
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
         raise FileFormatError(f"{where}: coordinates must be numbers") from None

@@ -113,6 +113,10 @@ def rasterize(corridor: Corridor, cell_m: float = 1.0,
         ok = np.isfinite(s)
         _reduce_first(s_grid, l_grid, flat[ok], s[ok], lat[ok])
     flat = np.flatnonzero(np.isfinite(s_grid))
+    if flat.size == 0:  # an empty problem is an error, never a 100 % result
+        raise ParameterError(
+            f"no cell centre of a {cell_m:g} m grid lies in this corridor ({corridor.width_m:g} m "
+            f"wide, {corridor.length_m:.3g} m long): nothing to cover; use a smaller cell size")
     lookup = np.full(grid.size, -1, dtype=np.int32)
     lookup[flat] = np.arange(flat.size, dtype=np.int32)
     x, y = grid.centres(flat)
