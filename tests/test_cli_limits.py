@@ -88,7 +88,7 @@ def _pieces_file(path, pieces):
 
 def _exit2(capsys, argv, needle):
     code = main(argv)
-    out, err = capsys.readouterr()
+    err = capsys.readouterr().err
     assert code == 2, (code, err)
     assert err.count("\n") == 1 or ("warning" in err and err.rstrip().splitlines()[-1]
                                     .startswith("aheadcover: error")), err
@@ -99,9 +99,9 @@ def _exit2(capsys, argv, needle):
 def test_a_corridor_with_no_cells_is_an_error_not_a_perfect_result(capsys, tmp_path):
     route = tmp_path / "r.geojson"
     assert main(["route", "straight", "--length", "300", "--out", str(route)]) == 0
-    _exit2(capsys, ["cover", "--route", str(route), *COVER, "--cell", "1e6"], "nothing to cover")
+    _exit2(capsys, ["cover", "--route", str(route), *COVER, "--cell", "5000"], "nothing to cover")
     _exit2(capsys, ["min-speed", "--route", str(route), "--width", "200", "--footprint", "25",
-                    "--gv-speed", "1", "--cell", "1e6"], "nothing to cover")
+                    "--gv-speed", "1", "--cell", "5000"], "nothing to cover")
 
 
 def test_route_pieces_far_from_the_origin_are_refused(capsys, tmp_path):
@@ -133,3 +133,43 @@ def test_route_generators_refuse_absurd_shapes(argv, capsys, tmp_path):
     err = capsys.readouterr().err
     assert code == 2 and err.count("\n") == 1, err
     assert not (tmp_path / "r.geojson").exists()
+
+
+@pytest.mark.parametrize(("argv", "name"), [
+    (["cover", "--route", "r.geojson", "--width", "1e308", "--footprint", "25",
+      "--gv-speed", "1", "--uav-speed", "10"], "width"),
+    (["cover", "--route", "r.geojson", *COVER, "--cell", "1e-300"], "cell"),
+    (["animate", "--route", "r.geojson", *COVER, "--fps", "1e-300", "--out", "a.gif"], "fps"),
+    (["selective", "graph", "--world", "w.geojson", "--step", "1e-9"], "step"),
+    (["route", "straight", "--length", "1e12", "--out", "r.geojson"], "length"),
+    (["bounds", "known", "--width", "1e300", "--footprint", "1e-300", "--gv-speed", "1"],
+     "width"),
+])
+def test_number_options_beyond_their_physical_range_are_usage_errors(argv, name, capsys,
+                                                                     tmp_path, monkeypatch):
+    """Issue 16 item 8: these were internal errors (OverflowError, ZeroDivisionError)."""
+    monkeypatch.chdir(tmp_path)
+    code = main(argv)
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1, err
+    assert f"argument --{name}: {name} must be in [" in err
+
+
+def test_every_default_lies_in_its_range():
+    import argparse
+
+    from aheadcover.cli import build_parser
+
+    def walk(parser):
+        for action in parser._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                for sub in action.choices.values():
+                    yield from walk(sub)
+            elif callable(action.type) and action.default not in (None, argparse.SUPPRESS):
+                yield parser.prog, action
+    checked = 0
+    for _prog, action in walk(build_parser()):
+        if isinstance(action.default, int | float) and not isinstance(action.default, bool):
+            action.type(str(action.default))  # raises if the default is out of range
+            checked += 1
+    assert checked > 40

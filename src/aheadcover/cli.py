@@ -19,6 +19,7 @@ from typing import Any, NoReturn
 from aheadcover import __version__
 from aheadcover.errors import AheadcoverError, ParameterError
 from aheadcover.limits import (
+    DEFAULT_OPTION_RANGE,
     MAX_FRAMES,
     MAX_OBSTACLES,
     MAX_SEED,
@@ -27,6 +28,7 @@ from aheadcover.limits import (
     MAX_UAVS,
     MAX_WORKERS,
     MIN_TOLERANCE_MPS,
+    OPTION_RANGES,
 )
 
 PLANNERS = ("conformal", "trimmed", "refined", "lawnmower")
@@ -90,32 +92,33 @@ class Progress:
             self._bar = None
 
 
-def _positive(name: str) -> Callable[[str], float]:
+def _number(name: str, strict: bool) -> Callable[[str], float]:
+    """A number option > 0 (``strict``) or >= 0, at most its largest value (OPTION_RANGES)."""
+    lo, hi = OPTION_RANGES.get(name, DEFAULT_OPTION_RANGE)
+    rel = ">" if strict else ">="
+
     def conv(text: str) -> float:
         try:
             v = float(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
-        if not (v > 0 and math.isfinite(v)):
-            raise argparse.ArgumentTypeError(f"{name} must be a finite number > 0, got {text!r}")
+        if not ((v > 0 if strict else v >= 0) and math.isfinite(v)):
+            raise argparse.ArgumentTypeError(f"{name} must be a finite number {rel} 0, got "
+                                             f"{text!r}")
+        if not lo <= v <= hi:
+            raise argparse.ArgumentTypeError(f"{name} must be in [{lo:g}, {hi:g}], got {text!r}")
         return v
 
     conv.__name__ = name
     return conv
+
+
+def _positive(name: str) -> Callable[[str], float]:
+    return _number(name, strict=True)
 
 
 def _nonneg(name: str) -> Callable[[str], float]:
-    def conv(text: str) -> float:
-        try:
-            v = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
-        if not (v >= 0 and math.isfinite(v)):
-            raise argparse.ArgumentTypeError(f"{name} must be a finite number >= 0, got {text!r}")
-        return v
-
-    conv.__name__ = name
-    return conv
+    return _number(name, strict=False)
 
 
 def _int_range(name: str, lo: int, hi: int) -> Callable[[str], int]:

@@ -33,3 +33,39 @@ MAX_BISECTION_STEPS = 40
 #: polygon of about 1 KB): a 100 km route at 10 m width needs about 10 000. `route random
 #: --max-curvature 1e6` made a route that asked for 25-109 GiB.
 MAX_SPLIT_PIECES = 500_000
+
+#: Ranges of the CLI's number options, ``name: (smallest, largest)``, in the option's unit (m,
+#: m/s, s, degrees). Values beyond them are no physical problem (a corridor 10^308 m wide, a
+#: cell of 10^-300 m, 10^-300 frames a second) and only overflowed or divided by zero.
+OPTION_RANGES: dict[str, tuple[float, float]] = {
+    "width": (0.1, 1e5),  # m: a corridor up to 100 km wide
+    "footprint": (1e-3, 1e5),  # m
+    "cell": (1e-3, 1e4),  # m: the memory check then decides what fits
+    "gv-speed": (1e-3, 1e3),  # m/s
+    "uav-speed": (1e-3, 1e4),  # m/s
+    "max-speed": (1e-3, 1e4),  # m/s
+    "turn-radius": (1e-3, 1e5),  # m
+    "rho": (1e-3, 1e5),  # m
+    "radius": (1e-2, 1e7),  # m: route arcs
+    "start-radius": (1e-2, 1e7),
+    "end-radius": (1e-2, 1e7),
+    "length": (1e-3, 1e7),  # m: MAX_ROUTE_LENGTH_M
+    "d": (1e-3, 1e7),  # m
+    "d-map": (0.0, 1e7),  # m
+    "lookahead": (0.0, 1e7),  # m
+    "lead-in": (0.0, 1e7),  # m
+    "startup-delay": (0.0, 1e7),  # s
+    "tracking-error": (0.0, 1e5),  # m
+    "step": (1e-2, 1e4),  # m: visibility sampling
+    "max-chord-error": (1e-6, 1e4),  # m
+    "altitude": (0.1, 1e5),  # m
+    "hfov": (1e-3, 179.9),  # degrees
+    "vfov": (1e-3, 179.9),  # degrees
+    "turn-deg": (1e-3, 3600.0),  # degrees
+    "fps": (0.1, 240.0),  # frames per second
+    "frames": (1.0, 1e4),
+    "time-limit": (1e-3, 1e7),  # s (116 days)
+    "solver-time-limit": (1e-3, 1e7),  # s
+}
+#: Range of a number option not in OPTION_RANGES.
+DEFAULT_OPTION_RANGE = (0.0, 1e9)
