@@ -534,10 +534,10 @@ def _local_world_from_geo(args: argparse.Namespace) -> str:
 
     from aheadcover.errors import FileFormatError
     from aheadcover.io.geodetic import LocalFrame, geojson_to_local
-    from aheadcover.io.inputs import read_input_text
+    from aheadcover.io.inputs import parse_json, read_input_text
 
     try:
-        doc = _json.loads(read_input_text(args.world, "world"))
+        doc = parse_json(read_input_text(args.world, "world"), str(args.world))
     except ValueError as exc:
         raise FileFormatError(f"{args.world}: not readable GeoJSON ({exc})") from None
     origin = LocalFrame.parse(args.origin) if args.origin else None
@@ -610,7 +610,6 @@ def cmd_init(args: argparse.Namespace) -> int:
 
 
 def cmd_optw(args: argparse.Namespace) -> int:
-    import json as _json
 
     from aheadcover.errors import FileFormatError
     from aheadcover.optw.io import benchmark_record, read_optw
@@ -623,10 +622,10 @@ def cmd_optw(args: argparse.Namespace) -> int:
     if fmt == "righini-salani":
         inst = read_optw(path)
     else:
-        from aheadcover.io.inputs import read_input_text
+        from aheadcover.io.inputs import parse_json, read_input_text
 
         try:
-            keys = set(_json.loads(read_input_text(path, "OPTW")))
+            keys = set(parse_json(read_input_text(path, "OPTW"), str(path)))
         except (ValueError, TypeError) as exc:
             raise FileFormatError(f"{path}: not readable JSON ({exc})") from None
         if "entry_m" in keys:  # a selective graph (aheadcover selective graph --out)

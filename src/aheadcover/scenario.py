@@ -17,7 +17,7 @@ from typing import Any
 
 from aheadcover.errors import FileFormatError, ParameterError
 from aheadcover.io.atomic import write_text_atomic
-from aheadcover.io.inputs import read_input_text
+from aheadcover.io.inputs import parse_toml, read_input_text
 
 #: Option keys whose values are file paths (resolved relative to the scenario file).
 PATH_KEYS = {"route", "world", "out", "plot", "plan_out", "mission_out", "plan", "store"}
@@ -61,7 +61,7 @@ def scenario_argv(path: str | Path, parser: argparse.ArgumentParser) -> list[str
     """The command line a scenario file stands for, after checking every key."""
     path = Path(path)
     try:
-        data = tomllib.loads(read_input_text(path, "scenario"))
+        data = parse_toml(read_input_text(path, "scenario"), str(path))
     except tomllib.TOMLDecodeError as exc:
         raise FileFormatError(f"{path} is not valid TOML: {exc}") from None
     command = data.pop("command", None)

@@ -147,3 +147,32 @@ def test_the_cli_refuses_a_huge_route_file_without_reading_it(tmp_path):
     assert proc.returncode == 2
     assert proc.stderr.count("\n") == 1
     assert "is 307,200.0 MiB, over the limit of 256.0 MiB" in proc.stderr
+
+
+JSON_READERS = ["route", "geo route", "geo world", "OPTW JSON", "world", "graph"]
+
+
+@pytest.mark.parametrize("depth", [65, 100_000])
+@pytest.mark.parametrize("reader", JSON_READERS)
+def test_deeply_nested_json_is_a_format_error(reader, depth, tmp_path):
+    """Issue 16 item 8: a deeply nested document was a RecursionError (an internal error)."""
+    p = _name(tmp_path, reader, "deep")
+    p.write_text("[" * depth + "]" * depth)
+    with pytest.raises(FileFormatError, match="nested too deeply") as ei:
+        _read(reader, p)
+    _one_line(ei.value)
+
+
+def test_nesting_at_the_limit_is_parsed():
+    from aheadcover.io.inputs import MAX_NESTING, parse_json
+
+    assert parse_json("[" * MAX_NESTING + "]" * MAX_NESTING, "x") is not None
+
+
+@pytest.mark.parametrize("depth", [65, 100_000])
+def test_deeply_nested_toml_scenario_is_a_usage_error(depth, tmp_path, capsys):
+    sc = tmp_path / "deep.toml"
+    sc.write_text('command = "cover"\nx = ' + "[" * depth + "]" * depth + "\n")
+    assert main(["run", str(sc)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "nested too deeply" in err

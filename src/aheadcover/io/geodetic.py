@@ -38,7 +38,7 @@ from shapely.geometry import Polygon
 from aheadcover.errors import AheadcoverError, FileFormatError, ParameterError
 from aheadcover.geometry.route import Route
 from aheadcover.io.atomic import write_text_atomic
-from aheadcover.io.inputs import read_input_text
+from aheadcover.io.inputs import parse_json, read_input_text
 
 FloatArray = NDArray[np.float64]
 
@@ -264,7 +264,7 @@ def _read_text(path: Path, what: str) -> str:
 def _load_json(path: Path, what: str) -> Any:
     text = _read_text(path, what)
     try:
-        return json.loads(text)
+        return parse_json(text, str(path))
     except json.JSONDecodeError as exc:
         raise FileFormatError(f"{path} is not valid JSON: {exc.msg} at line {exc.lineno}") from None
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 import os
 import stat
 from pathlib import Path
+from typing import Any
 
 from aheadcover.errors import FileFormatError
 
@@ -108,3 +109,52 @@ def has_bool(value: object, depth: int = 0) -> bool:
     if isinstance(value, list | tuple) and depth < 64:
         return any(has_bool(v, depth + 1) for v in value)
     return False
+
+
+#: Deepest nesting of lists and objects accepted in an input document (ours need at most 6).
+MAX_NESTING = 64
+
+
+def parse_json(text: str, where: str) -> Any:
+    """``json.loads`` of an input, refusing documents nested deeper than :data:`MAX_NESTING`.
+
+    A deeply nested document (``[[[[…]]]]``) made ``json.loads`` raise RecursionError, an
+    internal error; now it is a one-line :class:`FileFormatError`. Syntax errors propagate as
+    ``json.JSONDecodeError`` for the caller's own message.
+    """
+    import json
+
+    try:
+        obj = json.loads(text)
+    except RecursionError:
+        raise FileFormatError(f"{where}: nested too deeply (at most {MAX_NESTING} levels)") from None
+    check_nesting(obj, where)
+    return obj
+
+
+def parse_toml(text: str, where: str) -> dict[str, Any]:
+    """``tomllib.loads`` with the nesting limit of :func:`parse_json`."""
+    import tomllib
+
+    try:
+        obj = tomllib.loads(text)
+    except RecursionError:
+        raise FileFormatError(f"{where}: nested too deeply (at most {MAX_NESTING} levels)") from None
+    check_nesting(obj, where)
+    return obj
+
+
+def check_nesting(obj: object, where: str, max_depth: int = MAX_NESTING) -> None:
+    """Raise :class:`FileFormatError` if ``obj`` nests lists/dicts deeper than ``max_depth``."""
+    stack: list[tuple[object, int]] = [(obj, 0)]
+    while stack:
+        value, depth = stack.pop()
+        if isinstance(value, dict):
+            children = list(value.values())
+        elif isinstance(value, list):
+            children = value
+        else:
+            continue
+        if depth >= max_depth:
+            raise FileFormatError(f"{where}: nested too deeply (at most {max_depth} levels)")
+        stack.extend((c, depth + 1) for c in children)

@@ -23,7 +23,7 @@ from aheadcover.errors import AheadcoverError, FileFormatError
 from aheadcover.geometry.path import ArcPath
 from aheadcover.geometry.route import Route
 from aheadcover.io.atomic import write_text_atomic
-from aheadcover.io.inputs import has_bool, read_input_text
+from aheadcover.io.inputs import has_bool, parse_json, read_input_text
 
 PIECES_KEY = "aheadcover:pieces"
 #: Spacing of the LineString written beside the exact pieces [m].
@@ -81,7 +81,7 @@ def read_route(path: str | Path, **fit: Any) -> Route:
 
 def _route_from_geojson_text(text: str, path: Path, fit: dict[str, Any]) -> Route:
     try:
-        obj = json.loads(text)
+        obj = parse_json(text, str(path))
     except json.JSONDecodeError as exc:
         raise FileFormatError(f"{path} is not valid JSON: {exc.msg} at line {exc.lineno}") from None
     feat = _find_linestring(obj, path)

@@ -33,7 +33,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from aheadcover.errors import FileFormatError, InputError
 from aheadcover.io.atomic import write_text_atomic
-from aheadcover.io.inputs import has_bool, read_input_text
+from aheadcover.io.inputs import has_bool, parse_json, read_input_text
 
 __all__ = ["JSON_FORMAT", "OPTWInstance", "TightWindows", "reward_resolution", "time_scale"]
 
@@ -390,7 +390,7 @@ class OPTWInstance:
     def load_json(cls, path: str | Path) -> OPTWInstance:
         """Read an instance written by :meth:`save_json`."""
         try:
-            data = json.loads(read_input_text(path, "OPTW instance"))
+            data = parse_json(read_input_text(path, "OPTW instance"), str(path))
         except json.JSONDecodeError as exc:
             raise FileFormatError(f"{path}: invalid JSON ({exc.msg} at line {exc.lineno})") from None
         return cls.from_dict(data)

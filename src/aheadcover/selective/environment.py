@@ -38,7 +38,7 @@ from aheadcover.errors import FileFormatError, InputError, ParameterError, check
 from aheadcover.geometry.path import ArcPath
 from aheadcover.geometry.route import Route
 from aheadcover.io.atomic import write_text_atomic
-from aheadcover.io.inputs import has_bool, read_input_text
+from aheadcover.io.inputs import has_bool, parse_json, read_input_text
 from aheadcover.io.routes import PIECES_KEY, route_to_geojson
 
 __all__ = [
@@ -305,7 +305,7 @@ class Environment:
         p = Path(path)
         text = read_input_text(p, "world")
         try:
-            doc = json.loads(text)
+            doc = parse_json(text, str(p))
         except json.JSONDecodeError as exc:
             raise FileFormatError(f"{p}: invalid JSON ({exc.msg} at line {exc.lineno})") from None
         return cls.from_geojson(doc, source=str(p))

@@ -37,7 +37,7 @@ from aheadcover.errors import (
     check_positive,
 )
 from aheadcover.io.atomic import write_text_atomic
-from aheadcover.io.inputs import read_input_text
+from aheadcover.io.inputs import parse_json, read_input_text
 from aheadcover.selective.windows import SweepLines
 
 __all__ = ["GRAPH_FORMAT", "TRAVEL_MODELS", "SelectiveGraph", "build_graph"]
@@ -334,7 +334,7 @@ class SelectiveGraph:
         """Read a graph written by :meth:`save_json`."""
         p = Path(path)
         try:
-            data = json.loads(read_input_text(p, "graph"))
+            data = parse_json(read_input_text(p, "graph"), str(p))
         except json.JSONDecodeError as exc:
             raise FileFormatError(f"{p}: invalid JSON ({exc.msg} at line {exc.lineno})") \
                 from None
