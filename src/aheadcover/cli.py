@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import signal
 import sys
 import warnings
 from collections.abc import Callable, Sequence
@@ -1021,6 +1022,27 @@ def _one_line_warnings(message: Any, category: Any, filename: str, lineno: int,
     sys.stderr.write(f"aheadcover: warning: {_one_line(message)}\n")
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM (what ``timeout``, Slurm and ``docker stop`` send), raised where the program is,
+    like Ctrl-C: every cleanup and resume path for Ctrl-C also runs for it."""
+
+
+def _terminate_like_ctrl_c() -> Any:
+    """Make SIGTERM raise :class:`Terminated` in the main thread; returns the old handler."""
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return None
+
+    def handler(signum: int, frame: Any) -> None:
+        raise Terminated()
+
+    try:
+        return signal.signal(signal.SIGTERM, handler)
+    except (ValueError, OSError):  # pragma: no cover - not the main interpreter
+        return None
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; returns the exit status."""
     parser = build_parser()
@@ -1029,11 +1051,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SystemExit as exc:
         return int(exc.code or 0)
     warnings.showwarning = _one_line_warnings
+    previous = _terminate_like_ctrl_c()
     try:
         return int(args.func(args))
     except AheadcoverError as exc:
         sys.stderr.write(f"aheadcover: error: {_one_line(exc)}\n")
         return exc.exit_code
+    except Terminated:
+        sys.stderr.write("aheadcover: terminated (SIGTERM); finished work is kept\n")
+        return 128 + signal.SIGTERM
     except KeyboardInterrupt:
         sys.stderr.write("aheadcover: interrupted\n")
         return 130
@@ -1041,6 +1067,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         sys.stderr.write(f"aheadcover: internal error: {type(exc).__name__}: {_one_line(exc)} "
                          "(please report this with the command you ran)\n")
         return 1
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":  # pragma: no cover

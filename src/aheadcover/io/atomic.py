@@ -1,13 +1,18 @@
 """Atomic file output: write to a temporary file beside the target, then rename.
 
 A reader of the target sees either the old file or the whole new one; an interrupted write
-(an error, Ctrl-C, a full disk) leaves the old file as it was and no temporary file behind.
-A crash of the whole machine may leave a ``.NAME.*.tmp`` file, never a half-written target.
+(an error, Ctrl-C, SIGTERM, a full disk) leaves the old file as it was and no temporary file
+behind. A writer killed outright (SIGKILL, a crash of the machine) may leave its temporary file,
+never a half-written target. Temporary files are named ``.NAME.aheadcover~HOST~PID~XXXX.tmp``
+so that the next write of ``NAME`` can recognise them safely: it removes those of this host
+whose process no longer runs, and leaves every other file alone.
 """
 
 from __future__ import annotations
 
 import os
+import re
+import socket
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
@@ -23,13 +28,58 @@ def _mode_for(path: Path) -> int:
         return 0o644
 
 
+def _host() -> str:
+    return re.sub(r"[^A-Za-z0-9_.-]", "_", socket.gethostname() or "host")
+
+
+def _temp_prefix(path: Path) -> str:
+    return f".{path.name}.aheadcover~{_host()}~{os.getpid()}~"
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:  # exists, owned by someone else
+        return True
+    return True
+
+
+def remove_stale_temporaries(path: str | os.PathLike[str]) -> list[Path]:
+    """Remove temporary files of ``path`` left by killed writers on this host; return them.
+
+    Only files named as this module names them (``.NAME.aheadcover~HOST~PID~…``) with this
+    host's name and the id of a process that no longer exists are removed.
+    """
+    path = Path(path)
+    parent = path.parent if str(path.parent) else Path(".")
+    pattern = re.compile(r"\." + re.escape(path.name) + r"\.aheadcover~" + re.escape(_host())
+                         + r"~(\d+)~[^/]*$")
+    removed: list[Path] = []
+    try:
+        names = os.listdir(parent)
+    except OSError:
+        return removed
+    for name in names:
+        m = pattern.match(name)
+        if m and int(m.group(1)) != os.getpid() and not _alive(int(m.group(1))):
+            try:
+                (parent / name).unlink()
+                removed.append(parent / name)
+            except OSError:
+                pass
+    return removed
+
+
 def write_bytes_atomic(path: str | os.PathLike[str], data: bytes) -> None:
     """Write ``data`` to ``path`` so that readers see either the old file or the whole new one."""
     path = Path(path)
     parent = path.parent if str(path.parent) else Path(".")
     try:
         parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=parent)
+        remove_stale_temporaries(path)
+        fd, tmp = tempfile.mkstemp(prefix=_temp_prefix(path), suffix=".tmp", dir=parent)
     except OSError as exc:
         raise FileFormatError(f"cannot write {path}: {exc.strerror or exc}") from None
     try:
@@ -67,7 +117,8 @@ def replace_from_temp(path: str | os.PathLike[str], write: Callable[[Path], None
     parent = path.parent if str(path.parent) else Path(".")
     try:
         parent.mkdir(parents=True, exist_ok=True)
-        fd, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix, dir=parent)
+        remove_stale_temporaries(path)
+        fd, name = tempfile.mkstemp(prefix=_temp_prefix(path), suffix=suffix, dir=parent)
         os.close(fd)
     except OSError as exc:
         raise FileFormatError(f"cannot write {path}: {exc.strerror or exc}") from None
