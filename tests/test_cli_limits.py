@@ -173,3 +173,23 @@ def test_every_default_lies_in_its_range():
             action.type(str(action.default))  # raises if the default is out of range
             checked += 1
     assert checked > 40
+
+
+@pytest.mark.parametrize("address", ["not a url", "tcp://", "tcp://host", "http://h:8786",
+                                     "tcp://h:0", "tcp://h:70000", "tcp://a b:8786", ""])
+def test_a_malformed_dask_scheduler_address_is_refused_before_connecting(address, capsys,
+                                                                         tmp_path):
+    """Issue 16 item 9: `--scheduler 'not a url'` waited 60 s, then a 10-line traceback."""
+    code = main(["sweep", "min-speed-random", "--executor", "dask", "--scheduler", address,
+                 "--trials", "2", "--store", str(tmp_path / "s.sqlite"), "--quiet"])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1, err
+    assert "Dask scheduler" in err or "scheduler address" in err
+
+
+@pytest.mark.parametrize("address", ["tcp://10.0.0.5:8786", "tls://sched.example.org:8786",
+                                     "127.0.0.1:8786", "tcp://[::1]:8786", "node-7:8786"])
+def test_well_formed_scheduler_addresses_pass_the_check(address):
+    from aheadcover.experiments.runner import check_scheduler_address
+
+    check_scheduler_address(address)

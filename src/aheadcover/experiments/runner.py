@@ -53,6 +53,7 @@ import importlib
 import multiprocessing
 import os
 import queue
+import re
 import signal
 import socket
 import sys
@@ -520,11 +521,13 @@ class _DaskBackend(_Backend):
             if not scheduler:
                 raise ParameterError("executor 'dask' needs a scheduler address, "
                                      "e.g. tcp://HOST:8786 (or use executor 'dask-local')")
+            check_scheduler_address(scheduler)
             try:
                 self.client = Client(scheduler, security=security, timeout=connect_timeout_s,
                                      set_as_default=False)
-            except OSError as exc:
-                raise InputError(f"cannot reach the Dask scheduler at {scheduler}: {exc}") from None
+            except Exception as exc:  # OSError, TimeoutError, distributed's own: all one line
+                raise InputError(f"cannot reach the Dask scheduler at {scheduler}: "
+                                 f"{type(exc).__name__}: {exc}") from None
         if self._cluster is not None or workers:
             self.client.wait_for_workers(1 if self._cluster is None else (workers or 1),
                                          timeout=connect_timeout_s + 60)
@@ -628,6 +631,20 @@ def _cpu_count() -> int:
         return max(1, len(os.sched_getaffinity(0)))
     except AttributeError:  # pragma: no cover - not Linux
         return max(1, os.cpu_count() or 1)
+
+
+_SCHEDULER = re.compile(r"^(?:(?P<scheme>tcp|tls|ucx|ws|wss)://)?"
+                        r"(?P<host>\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9](?:[A-Za-z0-9._-]*[A-Za-z0-9])?)"
+                        r":(?P<port>\d{1,5})$")
+
+
+def check_scheduler_address(address: str) -> None:
+    """Refuse a Dask scheduler address that is not ``[SCHEME://]HOST:PORT`` before connecting
+    (``--scheduler 'not a url'`` waited 60 s and ended in a traceback)."""
+    m = _SCHEDULER.match(address.strip())
+    if m is None or not 1 <= int(m.group("port")) <= 65535:
+        raise ParameterError(f"not a Dask scheduler address: {address!r}; expected "
+                             "tcp://HOST:PORT or tls://HOST:PORT (e.g. tcp://10.0.0.5:8786)")
 
 
 def open_executor(executor: str = "local", workers: int | None = None, scheduler: str | None = None,
