@@ -78,6 +78,7 @@ from aheadcover.experiments.store import (
     TrialRecord,
     canonical_json,
     json_safe,
+    run_lock,
 )
 from aheadcover.experiments.sweeps import Sweep, Trial, get_sweep
 
@@ -768,7 +769,7 @@ def run_sweep(
     t_start = time.perf_counter()
     counts = dict.fromkeys(STATUSES, 0)
     trial_time = 0.0
-    with ResultStore(store) as st:
+    with run_lock(store), ResultStore(store) as st:
         done = st.finished(sw.name)
         todo = [t for t in all_trials if t.key not in done
                 or (retry_failed and done[t.key] in FAILED_STATUSES)]

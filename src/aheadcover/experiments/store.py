@@ -252,6 +252,47 @@ class StoreSummary:
                 "last_finished_at": self.last_finished_at}
 
 
+# ---------------------------------------------------------------------- the run lock
+class StoreBusyError(ParameterError):
+    """Another runner holds the store (:func:`run_lock`)."""
+
+
+@contextmanager
+def run_lock(path: str | Path) -> Iterator[Path]:
+    """Hold ``PATH.lock`` exclusively while a sweep writes the store at ``path``.
+
+    One runner writes a store at a time: a second one gets :class:`StoreBusyError` at once,
+    naming the holder (host and process id), instead of redoing every trial with the last
+    writer winning. The lock is ``flock`` on the lock file, so the kernel drops it when its
+    process ends in any way (SIGKILL included): a stale lock file holds nothing. (``flock``
+    on a network file system may be local to one host: run one sweep per store there.)
+    Readers (``results show``/``export``) take no lock.
+    """
+    import fcntl
+    import os
+    import socket
+
+    lock = Path(f"{path}.lock")
+    lock.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
+    except OSError as exc:
+        raise FileFormatError(f"cannot create the lock {lock}: {exc.strerror or exc}") from None
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = os.pread(fd, 200, 0).decode("utf-8", "replace").strip() or "another process"
+            raise StoreBusyError(f"the result store {path} is in use by another sweep "
+                                 f"({holder}); wait for it to finish, or use another --store"
+                                 ) from None
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"pid {os.getpid()} on {socket.gethostname()}\n".encode(), 0)
+        yield lock
+    finally:
+        os.close(fd)  # releases the flock
+
+
 # ---------------------------------------------------------------------- the store
 class ResultStore:
     """SQLite store of finished trials (WAL mode); use as a context manager.
