@@ -226,6 +226,48 @@ class _Builder:
         return sp.csr_matrix((self.vals, (self.rows, self.cols)), shape=(len(self.lb), n_cols))
 
 
+
+def _structure(inst: OPTWInstance, kind: str) -> tuple[NDArray[np.float64], NDArray[np.float64],
+                                                      NDArray[np.int64], NDArray[np.int64],
+                                                      NDArray[np.intp], NDArray[np.intp]]:
+    """Windows, customers, finishes and arcs (tails, heads) of the ``kind`` model of ``inst``."""
+    n = inst.n
+    fin = np.array(inst.finish, dtype=np.int64)
+    cust = inst.customers
+    if kind == "strong":
+        tw = inst.tightened_windows()
+        o, c, alive = tw.open, tw.close, tw.alive
+        adm = inst.admissible_edges(o, c) & alive[:, None] & alive[None, :]
+        cust = cust[alive[cust]]
+    else:
+        o = inst.open.astype(float).copy()
+        c = inst.close.astype(float).copy()
+        o[0] = c[0] = inst.start_time
+        c[fin] = np.minimum(c[fin], inst.t_max)
+        adm = np.isfinite(inst.travel)
+        np.fill_diagonal(adm, False)
+        adm[:, 0] = False
+        adm[fin, :] = False
+    # the finish window: open time of the instance (thesis: u in R+, (5.13) lower 0)
+    if kind == "thesis":
+        o[fin] = np.maximum(0.0, inst.open[fin])
+    tails_ok = np.zeros(n, dtype=bool)
+    tails_ok[0] = True
+    tails_ok[cust] = True
+    heads_ok = np.zeros(n, dtype=bool)
+    heads_ok[cust] = True
+    heads_ok[fin] = True
+    adm = adm & tails_ok[:, None] & heads_ok[None, :]
+    tail, head = np.nonzero(adm)
+    return o, c, cust, fin, tail, head
+
+
+def column_count(inst: OPTWInstance, kind: str) -> int:
+    """Columns of the ``kind`` MILP of ``inst`` without building its rows (what
+    :func:`build_model` gives as ``lp.n_cols``, in O(n^2) instead of the rows' cost)."""
+    _, _, cust, fin, tail, _ = _structure(inst, check_choice("formulation", kind, FORMULATIONS))
+    return int(len(cust) + len(fin) + len(tail) + 1 + len(cust) + len(fin))
+
 class OPTWModel:
     """A MILP model of an instance plus the maps between routes and variables.
 
@@ -239,34 +281,8 @@ class OPTWModel:
         self.kind = check_choice("formulation", kind, FORMULATIONS)
         self.objective = reward_objective(inst)
         n = inst.n
-        fin = np.array(inst.finish, dtype=np.int64)
-        cust = inst.customers
-        if kind == "strong":
-            tw = inst.tightened_windows()
-            o, c, alive = tw.open, tw.close, tw.alive
-            adm = inst.admissible_edges(o, c) & alive[:, None] & alive[None, :]
-            cust = cust[alive[cust]]
-        else:
-            o = inst.open.astype(float).copy()
-            c = inst.close.astype(float).copy()
-            o[0] = c[0] = inst.start_time
-            c[fin] = np.minimum(c[fin], inst.t_max)
-            adm = np.isfinite(inst.travel)
-            np.fill_diagonal(adm, False)
-            adm[:, 0] = False
-            adm[fin, :] = False
-        # the finish window: open time of the instance (thesis: u in R+, (5.13) lower 0)
-        if kind == "thesis":
-            o[fin] = np.maximum(0.0, inst.open[fin])
+        o, c, cust, fin, tail, head = _structure(inst, self.kind)
         self.open_, self.close_ = o, c
-        tails_ok = np.zeros(n, dtype=bool)
-        tails_ok[0] = True
-        tails_ok[cust] = True
-        heads_ok = np.zeros(n, dtype=bool)
-        heads_ok[cust] = True
-        heads_ok[fin] = True
-        adm = adm & tails_ok[:, None] & heads_ok[None, :]
-        tail, head = np.nonzero(adm)
         self.arc_tail, self.arc_head = tail, head
         nv, nz, na = len(cust), len(fin), len(tail)
         self.col_v = np.full(n, -1, dtype=np.int64)

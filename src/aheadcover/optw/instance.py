@@ -289,12 +289,23 @@ class OPTWInstance:
         ``tail[i, k]`` is the shortest path from ``i`` to finish ``self.finish[k]`` with arc
         weights ``s_a + t_ab`` (Floyd–Warshall, so valid without the triangle inequality).
         """
+        from scipy.sparse.csgraph import csgraph_from_dense, dijkstra
+
         w = self.service[:, None] + self.travel
-        np.fill_diagonal(w, 0.0)
-        d = w.copy()
-        for k in range(self.n):  # Floyd–Warshall, vectorised over (i, j)
-            np.minimum(d, d[:, k:k + 1] + d[k:k + 1, :], out=d)
-        return d[:, list(self.finish)]
+        np.fill_diagonal(w, np.inf)
+        fin = list(self.finish)
+        if np.any(w < 0):  # negative arc weights (never from our readers): Floyd–Warshall
+            np.fill_diagonal(w, 0.0)
+            d = w.copy()
+            for k in range(self.n):
+                np.minimum(d, d[:, k:k + 1] + d[k:k + 1, :], out=d)
+            return d[:, fin]
+        # Dijkstra from each finish over the reversed arcs: O(|F| n^2), not Floyd-Warshall's
+        # O(n^3) (6000 customers took minutes before any solver started). A weight of 0 is an
+        # arc (null_value=inf marks the missing ones).
+        graph = csgraph_from_dense(w.T, null_value=np.inf)
+        out: NDArray[np.float64] = dijkstra(graph, directed=True, indices=fin).T
+        return out
 
     def tightened_windows(self, max_rounds: int = 50) -> TightWindows:
         """Tighten the windows by propagation; no feasible route is lost.

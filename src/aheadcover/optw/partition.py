@@ -40,7 +40,7 @@ from numpy.typing import NDArray
 
 from aheadcover.errors import ParameterError, check_choice, check_positive
 from aheadcover.optw.feasibility import evaluate_route
-from aheadcover.optw.formulation import PHASES, build_model
+from aheadcover.optw.formulation import PHASES, column_count
 from aheadcover.optw.instance import TIME_TOL, OPTWInstance
 from aheadcover.optw.solution import PhaseRecord, Solution
 
@@ -300,8 +300,8 @@ def model_sizes(inst: OPTWInstance) -> dict[str, int]:
     ``"strong"`` formulation the HiGHS backend solves by default.
     """
     return {"vertices": int(inst.n),
-            "variables": int(build_model(inst, "thesis").lp.n_cols),
-            "variables_strong": int(build_model(inst, "strong").lp.n_cols)}
+            "variables": column_count(inst, "thesis"),
+            "variables_strong": column_count(inst, "strong")}
 
 
 def partition_info(sizes: Sequence[dict[str, int]], complete: bool = True,

@@ -214,7 +214,10 @@ class DssrEngine:
         g1 = np.full((n, K + 1), -np.inf)
         g2 = np.full((n, K + 1), -np.inf)
         l1 = np.full((n, K + 1), -2, dtype=np.int64)
+        deadline = getattr(self.req, "deadline", None)
         for k in range(K - 1, -1, -1):
+            if deadline is not None and k % 16 == 0 and time.monotonic() > deadline:
+                return None  # out of time: label without a completion bound (valid, weaker)
             tk = t0 + k * step
             arr = np.maximum(tk + st, o_h)
             ok = arr <= c_h + TIME_TOL
