@@ -147,3 +147,30 @@ def test_setup_venv_refuses_a_python_the_lock_does_not_cover(tmp_path):
     assert proc.returncode == 2
     assert "lock covers Python 3.11-3.13" in proc.stderr
     assert proc.stderr.count("\n") == 1
+
+
+def test_lock_versions_prints_the_changes_for_this_interpreter(tmp_path):
+    """scripts/lock-versions (used by check-latest and update-lock): markers are evaluated for
+    the interpreter, so a package locked at two versions (one per Python) compares right."""
+    import sys
+
+    old = tmp_path / "old.txt"
+    new = tmp_path / "new.txt"
+    old.write_text("numpy==2.4.6 ; python_full_version < '3.12'\n"
+                   "numpy==2.5.5 ; python_full_version >= '3.12'\n"
+                   "shapely==2.2.0\n    # via aheadcover\nold-only==1.0\n")
+    new.write_text("numpy==2.4.7\nShapely==2.2.0\nnew_only==0.3\n")
+    proc = subprocess.run([str(ROOT / "scripts" / "lock-versions"), str(old), str(new)],
+                          capture_output=True, text=True, timeout=60,
+                          env={**os.environ, "LOCK_PY": sys.executable})
+    assert proc.returncode == 0, proc.stderr
+    rows = {line.split()[0]: line.split()[1:] for line in proc.stdout.splitlines()}
+    locked_numpy = "2.4.6" if sys.version_info < (3, 12) else "2.5.5"
+    assert rows["numpy"] == [locked_numpy, "->", "2.4.7"]
+    assert rows["old-only"] == ["1.0", "->", "-"]
+    assert rows["new-only"] == ["-", "->", "0.3"]
+    assert "shapely" not in rows  # same version, other spelling
+    same = subprocess.run([str(ROOT / "scripts" / "lock-versions"), str(new), str(new)],
+                          capture_output=True, text=True, timeout=60,
+                          env={**os.environ, "LOCK_PY": sys.executable})
+    assert same.stdout.strip() == "no version changes"
