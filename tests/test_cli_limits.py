@@ -193,3 +193,24 @@ def test_well_formed_scheduler_addresses_pass_the_check(address):
     from aheadcover.experiments.runner import check_scheduler_address
 
     check_scheduler_address(address)
+
+
+@pytest.mark.parametrize("option", ["--plan-out", "--plot", "--mission-out"])
+def test_an_empty_output_name_is_a_usage_error_not_no_output(option, capsys, tmp_path,
+                                                            monkeypatch):
+    """Smaller items of issue 16: `--plan-out ""` was silently ignored."""
+    monkeypatch.chdir(tmp_path)
+    code = main(["cover", "--route", "r.geojson", *COVER, option, ""])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1
+    assert f"argument {option}: needs a file name" in err
+
+
+def test_animate_refuses_a_suffix_it_cannot_write_before_any_work(capsys, tmp_path):
+    route = tmp_path / "r.geojson"
+    assert main(["route", "straight", "--length", "300", "--out", str(route)]) == 0
+    capsys.readouterr()
+    code = main(["animate", "--route", str(route), *COVER, "--out", str(tmp_path / "a.txt")])
+    err = capsys.readouterr().err
+    assert code == 2 and "cannot write an animation as .txt" in err
+    assert not (tmp_path / "a.txt").exists()

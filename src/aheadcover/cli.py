@@ -154,6 +154,27 @@ def _float_range(name: str, lo: float, hi: float) -> Callable[[str], float]:
     return conv
 
 
+#: Options that name a file or folder: an empty name is a usage error, never "no output".
+PATH_OPTIONS = frozenset({"--route", "--mission-out", "--out", "--plot", "--plan-out", "--plan",
+                          "--world", "--graph", "--animate", "--store"})
+
+
+def _path_name(text: str) -> str:
+    if not text.strip():
+        raise argparse.ArgumentTypeError("needs a file name, got an empty one")
+    return text
+
+
+def _require_path_names(parser: argparse.ArgumentParser) -> None:
+    """Give every path option of ``parser`` and its subcommands the non-empty check."""
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in action.choices.values():
+                _require_path_names(sub)
+        elif action.type is None and PATH_OPTIONS.intersection(action.option_strings):
+            action.type = _path_name
+
+
 def _fraction(text: str) -> float:
     try:
         v = float(text)
@@ -438,6 +459,11 @@ def cmd_animate(args: argparse.Namespace) -> int:
     from aheadcover.simulation.raster import rasterize
     from aheadcover.simulation.simulate import simulate
 
+    suffix = Path(args.out).suffix.lower()
+    if suffix not in (".gif", ".mp4"):  # before any work
+        what = suffix or "a file without a suffix"
+        raise ParameterError(f"cannot write an animation as {what} ({args.out}); "
+                             "use .gif or .mp4")
     corridor = _load_corridor(args)
     if args.uavs != 1:
         raise ParameterError("animate shows one UAV; use --uavs 1")
@@ -1014,6 +1040,7 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--json", action="store_true")
     d.add_argument("--quiet", action="store_true")
     d.set_defaults(func=cmd_demo)
+    _require_path_names(p)
     return p
 
 

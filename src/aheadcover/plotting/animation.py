@@ -72,7 +72,11 @@ def animate_coverage(result: CoverageResult, path: str | Path, frames: int = 80,
     if not 1 <= n <= MAX_FRAMES:
         raise ParameterError(f"frames must be a whole number in 1..{MAX_FRAMES}, got {frames!r}")
     check_positive("fps", fps)
-    mp4 = str(path).lower().endswith(".mp4")
+    suffix = Path(path).suffix.lower()
+    if suffix not in (".gif", ".mp4"):
+        raise ParameterError(f"cannot write an animation as {suffix or 'a file without a suffix'} "
+                             f"({path}); use .gif or .mp4")
+    mp4 = suffix == ".mp4"
     if mp4 and shutil.which("ffmpeg") is None:
         raise ParameterError("writing MP4 needs ffmpeg on the PATH; write a .gif instead")
     ras = result.raster
