@@ -214,3 +214,19 @@ def test_animate_refuses_a_suffix_it_cannot_write_before_any_work(capsys, tmp_pa
     err = capsys.readouterr().err
     assert code == 2 and "cannot write an animation as .txt" in err
     assert not (tmp_path / "a.txt").exists()
+
+
+def test_json_output_is_valid_unicode_for_a_file_name_that_is_not_utf8(capsys, tmp_path,
+                                                                       monkeypatch):
+    """Smaller items of issue 16: a non-UTF-8 output name put a lone surrogate into --json."""
+    import json
+    import os
+
+    monkeypatch.chdir(tmp_path)
+    name = os.fsdecode(b"route-\xff.geojson")  # how Python hands such a name over: '\udcff'
+    assert main(["route", "straight", "--length", "300", "--out", name, "--json"]) == 0
+    out = capsys.readouterr().out
+    out.encode("utf-8")  # no lone surrogate: encodable
+    data = json.loads(out)
+    assert "\ufffd" in json.dumps(data, ensure_ascii=False) or "\\ufffd" in out
+    assert os.path.exists(os.fsencode(name))  # the file itself keeps its real name

@@ -185,11 +185,28 @@ def _fraction(text: str) -> float:
     return v
 
 
+def _valid_text(value: Any) -> Any:
+    """``value`` with every string made valid Unicode: a file name that is not UTF-8 reaches
+    Python with lone surrogates (``\\udcff``), which are no characters of any JSON text;
+    they become U+FFFD, as a terminal shows them."""
+    if isinstance(value, str):
+        try:
+            raw = value.encode("utf-8", "surrogateescape")  # undo Python's escape of bad bytes
+        except UnicodeEncodeError:  # other lone surrogates
+            raw = value.encode("utf-8", "surrogatepass")
+        return raw.decode("utf-8", "replace")
+    if isinstance(value, dict):
+        return {_valid_text(k): _valid_text(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_valid_text(v) for v in value]
+    return value
+
+
 def _emit(args: argparse.Namespace, data: dict[str, Any], text: str) -> None:
     if getattr(args, "json", False):
-        sys.stdout.write(json.dumps(data, default=_json_default) + "\n")
+        sys.stdout.write(json.dumps(_valid_text(data), default=_json_default) + "\n")
     else:
-        sys.stdout.write(text.rstrip("\n") + "\n")
+        sys.stdout.write(_valid_text(text).rstrip("\n") + "\n")
 
 
 def _json_default(o: Any) -> Any:
