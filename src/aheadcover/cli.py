@@ -122,36 +122,30 @@ def _nonneg(name: str) -> Callable[[str], float]:
     return _number(name, strict=False)
 
 
-def _int_range(name: str, lo: int, hi: int) -> Callable[[str], int]:
-    """An integer option in ``[lo, hi]`` (a bad value is a one-line usage error, exit 2)."""
-    def conv(text: str) -> int:
+def _in_range(name: str, lo: float, hi: float, integer: bool) -> Callable[[str], Any]:
+    """An integer or number option in ``[lo, hi]`` (a bad value: a one-line usage error)."""
+    kind = "an integer" if integer else "a number"
+    span = f"[{int(lo)}, {int(hi)}]" if integer else f"[{lo:g}, {hi:g}]"
+
+    def conv(text: str) -> int | float:
         try:
-            v = int(text)
+            v = int(text) if integer else float(text)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} must be an integer, got {text!r}") from None
+            raise argparse.ArgumentTypeError(f"{name} must be {kind}, got {text!r}") from None
         if not lo <= v <= hi:
-            raise argparse.ArgumentTypeError(f"{name} must be an integer in [{lo}, {hi}], "
-                                             f"got {text!r}")
+            raise argparse.ArgumentTypeError(f"{name} must be {kind} in {span}, got {text!r}")
         return v
 
     conv.__name__ = name
     return conv
+
+
+def _int_range(name: str, lo: int, hi: int) -> Callable[[str], int]:
+    return _in_range(name, lo, hi, integer=True)
 
 
 def _float_range(name: str, lo: float, hi: float) -> Callable[[str], float]:
-    """A number option in ``[lo, hi]`` (a bad value is a one-line usage error, exit 2)."""
-    def conv(text: str) -> float:
-        try:
-            v = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
-        if not lo <= v <= hi:
-            raise argparse.ArgumentTypeError(f"{name} must be a number in [{lo:g}, {hi:g}], "
-                                             f"got {text!r}")
-        return v
-
-    conv.__name__ = name
-    return conv
+    return _in_range(name, lo, hi, integer=False)
 
 
 #: Options that name a file or folder: an empty name is a usage error, never "no output".

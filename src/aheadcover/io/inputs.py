@@ -115,6 +115,15 @@ def has_bool(value: object, depth: int = 0) -> bool:
 MAX_NESTING = 64
 
 
+def _parse(loads: Any, text: str, where: str) -> Any:
+    try:
+        obj = loads(text)
+    except RecursionError:
+        raise FileFormatError(f"{where}: nested too deeply (at most {MAX_NESTING} levels)") from None
+    check_nesting(obj, where)
+    return obj
+
+
 def parse_json(text: str, where: str) -> Any:
     """``json.loads`` of an input, refusing documents nested deeper than :data:`MAX_NESTING`.
 
@@ -124,24 +133,15 @@ def parse_json(text: str, where: str) -> Any:
     """
     import json
 
-    try:
-        obj = json.loads(text)
-    except RecursionError:
-        raise FileFormatError(f"{where}: nested too deeply (at most {MAX_NESTING} levels)") from None
-    check_nesting(obj, where)
-    return obj
+    return _parse(json.loads, text, where)
 
 
 def parse_toml(text: str, where: str) -> dict[str, Any]:
     """``tomllib.loads`` with the nesting limit of :func:`parse_json`."""
     import tomllib
 
-    try:
-        obj = tomllib.loads(text)
-    except RecursionError:
-        raise FileFormatError(f"{where}: nested too deeply (at most {MAX_NESTING} levels)") from None
-    check_nesting(obj, where)
-    return obj
+    out: dict[str, Any] = _parse(tomllib.loads, text, where)
+    return out
 
 
 def check_nesting(obj: object, where: str, max_depth: int = MAX_NESTING) -> None:
