@@ -230,3 +230,13 @@ def test_json_output_is_valid_unicode_for_a_file_name_that_is_not_utf8(capsys, t
     data = json.loads(out)
     assert "\ufffd" in json.dumps(data, ensure_ascii=False) or "\\ufffd" in out
     assert os.path.exists(os.fsencode(name))  # the file itself keeps its real name
+
+
+def test_reproduce_into_an_existing_file_is_a_usage_error(capsys, tmp_path):
+    """Issue 16 item 8: `reproduce --out FILE` was a FileExistsError (internal error)."""
+    f = tmp_path / "existing.txt"
+    f.write_text("x")
+    code = main(["reproduce", "table-3.2", "--out", str(f), "--cell", "20"])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and "is a file" in err
+    assert f.read_text() == "x"

@@ -731,6 +731,8 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 
     entry = get(args.name)
     out = Path(args.out) if args.out else Path("out") / args.name
+    if out.exists() and not out.is_dir():
+        raise ParameterError(f"--out {out} is a file; reproduce writes a folder of results there")
     prog = Progress(args.name, not args.quiet)
     options = {"trials": args.trials, "time_limit_s": args.time_limit, "store": args.store,
                "executor": args.executor, "workers": args.workers,
