@@ -69,3 +69,6 @@ OPTION_RANGES: dict[str, tuple[float, float]] = {
 }
 #: Range of a number option not in OPTION_RANGES.
 DEFAULT_OPTION_RANGE = (0.0, 1e9)
+#: Most customers of an OPTW benchmark file: the pre-solve and solvers hold several n x n
+#: float matrices (1.9 GB peak measured at 6000 customers, about 53 bytes per vertex pair).
+MAX_OPTW_CUSTOMERS = 10_000

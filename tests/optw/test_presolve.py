@@ -41,3 +41,31 @@ def test_completion_times_equal_floyd_warshall(seed):
 def test_column_count_equals_the_built_model(kind, seed):
     inst = random_small_instance(5 + 2 * seed, seed, n_finish=1 + seed % 3)
     assert column_count(inst, kind) == build_model(inst, kind).lp.n_cols
+
+
+def _rs_file(n, window=lambda i: (0, 100)):
+    lines = [f"4 10 {n} 1", "0 200", "  0 50.00 50.00 0.00 0.00 0 0 0 1236"]
+    for i in range(1, n + 1):
+        o, c = window(i)
+        lines.append(f"  {i} {i % 97}.00 {i % 89}.00 10.00 5.00 1 1 1 {o} {c}")
+    return "\n".join(lines) + "\n"
+
+
+def test_an_instance_too_large_for_memory_is_refused_from_its_header():
+    """Issue 16 item 5: 20 000 customers ended in a MemoryError."""
+    from aheadcover.errors import FileFormatError
+    from aheadcover.optw.io import parse_optw
+
+    header_only = "4 10 20000 1\n0 200\n  0 50.00 50.00 0.00 0.00 0 0 0 1236\n"
+    with pytest.raises(FileFormatError, match=r"20,000 customers, over the limit of 10,000"):
+        parse_optw(header_only, 1, "c999.txt")
+
+
+def test_negative_time_windows_are_refused():
+    from aheadcover.errors import FileFormatError
+    from aheadcover.optw.io import parse_optw
+
+    text = _rs_file(5, lambda i: (-20, 50) if i == 3 else (0, 100))
+    with pytest.raises(FileFormatError, match=r"c1.txt:6: vertex 3 has a negative time window"):
+        parse_optw(text, 1, "c1.txt")
+    assert parse_optw(_rs_file(5), 1, "c1.txt").n == 7

@@ -26,6 +26,7 @@ import numpy as np
 
 from aheadcover.errors import FileFormatError, InputError, ParameterError
 from aheadcover.io.inputs import read_input_text
+from aheadcover.limits import MAX_OPTW_CUSTOMERS
 from aheadcover.optw.instance import OPTWInstance
 from aheadcover.optw.solution import Solution
 
@@ -76,6 +77,10 @@ def parse_optw(text: str, decimals: int, name: str = "<string>") -> OPTWInstance
     if len(head) != 4 or not _is_whole(head[2]) or head[2] < 1:
         raise FileFormatError(f"{name}:{lines[0][0]}: first line must be 'k v N t' with N >= 1")
     n_cust = int(head[2])
+    if n_cust > MAX_OPTW_CUSTOMERS:
+        raise FileFormatError(f"{name}: {n_cust:,} customers, over the limit of "
+                              f"{MAX_OPTW_CUSTOMERS:,} (the solvers hold several n x n matrices: "
+                              f"about {53 * (n_cust + 2) ** 2 / 1024**3:,.0f} GiB here)")
     second = _numbers(lines[1][1], lines[1][0], name)
     if len(second) not in (1, 2):
         raise FileFormatError(f"{name}:{lines[1][0]}: second line must hold one or two numbers")
@@ -100,6 +105,11 @@ def parse_optw(text: str, decimals: int, name: str = "<string>") -> OPTWInstance
         raise FileFormatError(f"{name}:{extra[0][0]}: unexpected line after the N + 1 vertices")
     arr = np.array(rows, dtype=float)
     xy, d, score, o, c = arr[:, 0:2], arr[:, 2], arr[:, 3], arr[:, 4], arr[:, 5]
+    neg = np.flatnonzero((o < 0) | (c < 0))
+    if neg.size:  # times of this format count from 0
+        k = int(neg[0])
+        raise FileFormatError(f"{name}:{body[k][0]}: vertex {k} has a negative time window "
+                              f"[{o[k]:g}, {c[k]:g}]")
     t_max = float(c[0])
     scale = 10.0**decimals
     dist = np.linalg.norm(xy[:, None, :] - xy[None, :, :], axis=2)
