@@ -78,7 +78,9 @@ def test_sigterm_stops_a_long_command_like_ctrl_c(tmp_path, sig):
     proc = subprocess.Popen(
         [sys.executable, "-m", "aheadcover.cli", "min-speed", "--route", str(route), "--width",
          "400", "--footprint", "25", "--gv-speed", "5", "--cell", "1", "--planner", "trimmed",
-         "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+         "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        # a pytest-xdist worker ignores SIGINT, and a child inherits that: give it the default
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     time.sleep(4.0)  # well inside the run (it takes minutes)
     assert proc.poll() is None
     proc.send_signal(sig)
