@@ -61,11 +61,16 @@ def test_an_instance_too_large_for_memory_is_refused_from_its_header():
         parse_optw(header_only, 1, "c999.txt")
 
 
-def test_negative_time_windows_are_refused():
-    from aheadcover.errors import FileFormatError
+def test_windows_before_the_start_are_kept_and_never_served():
+    """A window that closes before the depot opens (negative times, as aheadcover's own export
+    of a selective graph writes for lines whose deadline passed before the start) is valid
+    input: the customer is dead after tightening and no solver serves it."""
     from aheadcover.optw.io import parse_optw
+    from aheadcover.optw.solve import solve
 
-    text = _rs_file(5, lambda i: (-20, 50) if i == 3 else (0, 100))
-    with pytest.raises(FileFormatError, match=r"c1.txt:6: vertex 3 has a negative time window"):
-        parse_optw(text, 1, "c1.txt")
-    assert parse_optw(_rs_file(5), 1, "c1.txt").n == 7
+    text = _rs_file(5, lambda i: (-20, -5) if i == 3 else (0, 100))
+    inst = parse_optw(text, 1, "c1.txt")
+    assert inst.n == 7
+    assert not inst.tightened_windows().alive[3]
+    sol = solve(inst, backend="highs", time_limit_s=20)
+    assert sol.status == "optimal" and 3 not in sol.route

@@ -105,11 +105,9 @@ def parse_optw(text: str, decimals: int, name: str = "<string>") -> OPTWInstance
         raise FileFormatError(f"{name}:{extra[0][0]}: unexpected line after the N + 1 vertices")
     arr = np.array(rows, dtype=float)
     xy, d, score, o, c = arr[:, 0:2], arr[:, 2], arr[:, 3], arr[:, 4], arr[:, 5]
-    neg = np.flatnonzero((o < 0) | (c < 0))
-    if neg.size:  # times of this format count from 0
-        k = int(neg[0])
-        raise FileFormatError(f"{name}:{body[k][0]}: vertex {k} has a negative time window "
-                              f"[{o[k]:g}, {c[k]:g}]")
+    # Windows before the depot opens (negative times included) are kept: such a customer can
+    # never be served, and the window tightening marks it dead. aheadcover's own export of a
+    # selective graph writes them (lines whose deadline passed before the start).
     t_max = float(c[0])
     scale = 10.0**decimals
     dist = np.linalg.norm(xy[:, None, :] - xy[None, :, :], axis=2)
