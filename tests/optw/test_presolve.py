@@ -74,3 +74,16 @@ def test_windows_before_the_start_are_kept_and_never_served():
     assert not inst.tightened_windows().alive[3]
     sol = solve(inst, backend="highs", time_limit_s=20)
     assert sol.status == "optimal" and 3 not in sol.route
+
+
+def test_tightened_windows_are_computed_once_and_read_only():
+    inst = random_small_instance(15, 4)
+    a = inst.tightened_windows()
+    assert inst.tightened_windows() is a  # every solver and model builder shares it
+    for arr in (a.open, a.close, a.alive):
+        with pytest.raises(ValueError, match="read-only"):
+            arr[0] = arr[0]
+    fresh = type(inst).from_dict(inst.to_dict()).tightened_windows()
+    np.testing.assert_array_equal(fresh.open, a.open)
+    np.testing.assert_array_equal(fresh.close, a.close)
+    np.testing.assert_array_equal(fresh.alive, a.alive)

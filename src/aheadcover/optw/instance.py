@@ -116,6 +116,8 @@ class OPTWInstance:
     t_max: float = math.nan
     start_time: float = 0.0
     name: str = ""
+    _tight_cache: dict[int, TightWindows] = field(default_factory=dict, init=False, repr=False,
+                                                 compare=False)
 
     def __post_init__(self) -> None:
         setv = object.__setattr__
@@ -310,6 +312,10 @@ class OPTWInstance:
     def tightened_windows(self, max_rounds: int = 50) -> TightWindows:
         """Tighten the windows by propagation; no feasible route is lost.
 
+        Computed once per instance and number of rounds (the instance's arrays are read-only,
+        so is the result): every solver and the model builders ask for it, and at thousands
+        of customers each computation is O(rounds · n²).
+
         Lower bounds: ``o'_j = max(o_j, min_i (o'_i + s_i + t_ij))`` over admissible
         predecessors ``i`` (the service at ``j`` cannot start before the earliest arrival).
         Upper bounds: ``c'_i = min(c_i, max_j (c'_j - s_i - t_ij))`` over admissible
@@ -319,6 +325,9 @@ class OPTWInstance:
         predecessor/successor) is dead. A finish's close is at most
         :meth:`finish_close` (``min(close[f], t_max)``).
         """
+        cached = self._tight_cache.get(max_rounds)
+        if cached is not None:
+            return cached
         n = self.n
         cust = self.customers
         fin = list(self.finish)
@@ -355,7 +364,11 @@ class OPTWInstance:
         dead_f = ~np.isfinite(o[fin_arr]) | (o[fin_arr] > c[fin_arr] + TIME_TOL)
         alive[fin_arr] = ~dead_f
         o[fin_arr[dead_f]] = np.minimum(self.open[fin_arr[dead_f]], c[fin_arr[dead_f]])
-        return TightWindows(open=o, close=c, alive=alive)
+        for a in (o, c, alive):
+            a.setflags(write=False)
+        tw = TightWindows(open=o, close=c, alive=alive)
+        self._tight_cache[max_rounds] = tw
+        return tw
 
     # ----------------------------------------------------------------------- JSON
     def to_dict(self) -> dict[str, Any]:
