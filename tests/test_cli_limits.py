@@ -240,3 +240,16 @@ def test_reproduce_into_an_existing_file_is_a_usage_error(capsys, tmp_path):
     err = capsys.readouterr().err
     assert code == 2 and err.count("\n") == 1 and "is a file" in err
     assert f.read_text() == "x"
+
+
+def test_help_states_the_range_of_number_options(capsys):
+    """Issue 16: ranges "documented in --help" — every number option's line names its range."""
+    from aheadcover.cli import build_parser
+    from aheadcover.limits import OPTION_RANGES
+
+    with pytest.raises(SystemExit):
+        build_parser().parse_args(["cover", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    lo, hi = OPTION_RANGES["width"]
+    assert f"corridor width w [m] [range {lo:g} to {hi:g}]" in text
+    assert "[range 0.001 to 10000]" in text  # --cell

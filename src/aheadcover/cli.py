@@ -111,6 +111,8 @@ def _number(name: str, strict: bool) -> Callable[[str], float]:
         return v
 
     conv.__name__ = name
+    low = f"{lo:g}" if lo > 0 else ("> 0" if strict else "0")
+    conv.range_text = f"range {low} to {hi:g}"  # type: ignore[attr-defined]  # in --help
     return conv
 
 
@@ -159,14 +161,18 @@ def _path_name(text: str) -> str:
     return text
 
 
-def _require_path_names(parser: argparse.ArgumentParser) -> None:
-    """Give every path option of ``parser`` and its subcommands the non-empty check."""
+def _finish_options(parser: argparse.ArgumentParser) -> None:
+    """For ``parser`` and its subcommands: the non-empty check on every path option, and the
+    range of every number option at the end of its ``--help`` line."""
     for action in parser._actions:
         if isinstance(action, argparse._SubParsersAction):
             for sub in action.choices.values():
-                _require_path_names(sub)
+                _finish_options(sub)
         elif action.type is None and PATH_OPTIONS.intersection(action.option_strings):
             action.type = _path_name
+        elif (span := getattr(action.type, "range_text", None)) and action.help is not None \
+                and action.help != argparse.SUPPRESS:
+            action.help = f"{action.help} [{span}]"
 
 
 def _fraction(text: str) -> float:
@@ -800,7 +806,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="spiral end radius [m]")
     r.add_argument("--max-curvature", type=_float_range("max-curvature", 1e-9, 1.0),
                    default=1 / 200,
-                   help="random route curvature bound [1/m] (default 1/200)")
+                   help="random route curvature bound [1/m], at most 1 (default 1/200)")
     r.add_argument("--seed", type=_int_range("seed", 0, MAX_SEED), default=0,
                    help="random seed, 0 to 2^32-1 (default 0)")
     r.add_argument("--name", default=None,
@@ -1053,7 +1059,7 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--json", action="store_true")
     d.add_argument("--quiet", action="store_true")
     d.set_defaults(func=cmd_demo)
-    _require_path_names(p)
+    _finish_options(p)
     return p
 
 
