@@ -472,15 +472,11 @@ def cmd_export(args: argparse.Namespace) -> int:
 
 
 def cmd_animate(args: argparse.Namespace) -> int:
-    from aheadcover.plotting.animation import animate_coverage
+    from aheadcover.plotting.animation import animate_coverage, animation_suffix
     from aheadcover.simulation.raster import rasterize
     from aheadcover.simulation.simulate import simulate
 
-    suffix = Path(args.out).suffix.lower()
-    if suffix not in (".gif", ".mp4"):  # before any work
-        what = suffix or "a file without a suffix"
-        raise ParameterError(f"cannot write an animation as {what} ({args.out}); "
-                             "use .gif or .mp4")
+    animation_suffix(args.out)  # before any work
     corridor = _load_corridor(args)
     if args.uavs != 1:
         raise ParameterError("animate shows one UAV; use --uavs 1")

@@ -62,6 +62,16 @@ def _write_mp4(images: list[Image.Image], path: Path, fps: float) -> None:
     replace_from_temp(path, encode, suffix=".mp4")
 
 
+def animation_suffix(path: str | Path) -> str:
+    """``.gif`` or ``.mp4`` from ``path``; anything else is a :class:`ParameterError` (checked
+    by the CLI before any planning, and here before any drawing)."""
+    suffix = Path(path).suffix.lower()
+    if suffix not in (".gif", ".mp4"):
+        raise ParameterError(f"cannot write an animation as {suffix or 'a file without a suffix'} "
+                             f"({path}); use .gif or .mp4")
+    return suffix
+
+
 def animate_coverage(result: CoverageResult, path: str | Path, frames: int = 80,
                      fps: float = 12.0, dpi: int = 80, width_in: float = 7.0) -> int:
     """Write a GIF (or an MP4 when ``path`` ends in .mp4 and ffmpeg is installed) of the run.
@@ -72,10 +82,7 @@ def animate_coverage(result: CoverageResult, path: str | Path, frames: int = 80,
     if not 1 <= n <= MAX_FRAMES:
         raise ParameterError(f"frames must be a whole number in 1..{MAX_FRAMES}, got {frames!r}")
     check_positive("fps", fps)
-    suffix = Path(path).suffix.lower()
-    if suffix not in (".gif", ".mp4"):
-        raise ParameterError(f"cannot write an animation as {suffix or 'a file without a suffix'} "
-                             f"({path}); use .gif or .mp4")
+    suffix = animation_suffix(path)
     mp4 = suffix == ".mp4"
     if mp4 and shutil.which("ffmpeg") is None:
         raise ParameterError("writing MP4 needs ffmpeg on the PATH; write a .gif instead")
