@@ -31,6 +31,7 @@ from aheadcover.limits import (
     MIN_TOLERANCE_MPS,
     OPTION_RANGES,
 )
+from aheadcover.resources import memory_limit
 
 PLANNERS = ("conformal", "trimmed", "refined", "lawnmower")
 
@@ -164,6 +165,12 @@ def _path_name(text: str) -> str:
 def _finish_options(parser: argparse.ArgumentParser) -> None:
     """For ``parser`` and its subcommands: the non-empty check on every path option, and the
     range of every number option at the end of its ``--help`` line."""
+    subs = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+    if not subs and parser.prog != "aheadcover":  # a command: the memory limit is one of its options
+        parser.add_argument("--max-memory", type=_memory_size, default=None, metavar="SIZE",
+                            help="refuse, before allocating, a run that would need more memory "
+                                 "(e.g. 4G, 800M; default 80 %% of the memory available, or "
+                                 "$AHEADCOVER_MAX_MEMORY)")
     for action in parser._actions:
         if isinstance(action, argparse._SubParsersAction):
             for sub in action.choices.values():
@@ -173,6 +180,15 @@ def _finish_options(parser: argparse.ArgumentParser) -> None:
         elif (span := getattr(action.type, "range_text", None)) and action.help is not None \
                 and action.help != argparse.SUPPRESS:
             action.help = f"{action.help} [{span}]"
+
+
+def _memory_size(text: str) -> int:
+    from aheadcover.resources import parse_size
+
+    try:
+        return parse_size(text)
+    except ParameterError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def _fraction(text: str) -> float:
@@ -1095,7 +1111,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     warnings.showwarning = _one_line_warnings
     previous = _terminate_like_ctrl_c()
     try:
-        return int(args.func(args))
+        with memory_limit(getattr(args, "max_memory", None)):
+            return int(args.func(args))
     except AheadcoverError as exc:
         sys.stderr.write(f"aheadcover: error: {_one_line(exc)}\n")
         return exc.exit_code

@@ -58,7 +58,7 @@ def test_a_billion_cell_raster_is_refused_before_allocating(straight_corridor):
     import tracemalloc
 
     tracemalloc.start()
-    with pytest.raises(ParameterError, match=r"needs about [\d,]+ MiB .* over the budget"):
+    with pytest.raises(ParameterError, match=r"needs about [\d.,]+ (MiB|GiB) .* over the memory limit"):
         rasterize(straight_corridor, 0.028)  # 2000 m × 400 m at 2.8 cm: ~1.0e9 cells
     _, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()

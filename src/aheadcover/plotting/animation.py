@@ -23,6 +23,7 @@ from aheadcover.errors import ParameterError, check_positive
 from aheadcover.io.atomic import replace_from_temp, write_bytes_atomic
 from aheadcover.plans.plan import Plan
 from aheadcover.plotting.coverage import COVERED, EXPIRED, PLAN, ROUTE
+from aheadcover.plotting.style import block_max
 from aheadcover.simulation.simulate import CoverageResult
 
 #: Most frames an animation may have (each is held in memory until the file is written).
@@ -97,10 +98,11 @@ def animate_coverage(result: CoverageResult, path: str | Path, frames: int = 80,
     aspect = (g.ny / max(g.nx, 1))
     fig, ax = plt.subplots(figsize=(width_in, float(np.clip(width_in * aspect, 3, 9)) + 0.5),
                            dpi=dpi, constrained_layout=True)
-    extent = (g.x0, g.x0 + g.nx * g.cell_m, g.y0, g.y0 + g.ny * g.cell_m)
     img = np.full(g.size, -1, dtype=np.int8)
     img[ras.flat] = 2
-    im = ax.imshow(np.ma.masked_less(img.reshape(g.ny, g.nx), 0), origin="lower", extent=extent,
+    small, k = block_max(img.reshape(g.ny, g.nx))
+    extent = (g.x0, g.x0 + small.shape[1] * k * g.cell_m, g.y0, g.y0 + small.shape[0] * k * g.cell_m)
+    im = ax.imshow(np.ma.masked_less(small, 0), origin="lower", extent=extent,
                    cmap=ListedColormap([COVERED, EXPIRED, PENDING]), vmin=0, vmax=2,
                    interpolation="nearest")
     route_pts = corridor.route.sample(max(1.0, corridor.length_m / 2000))
@@ -125,7 +127,7 @@ def animate_coverage(result: CoverageResult, path: str | Path, frames: int = 80,
     images = []
     for t in times:
         img[ras.flat] = frame_states(result, float(t))
-        im.set_data(np.ma.masked_less(img.reshape(g.ny, g.nx), 0))
+        im.set_data(np.ma.masked_less(block_max(img.reshape(g.ny, g.nx))[0], 0))
         k = np.searchsorted(rows[:, 0], t, side="right")
         trail.set_data(rows[:k, 1], rows[:k, 2])
         d = corridor.deadline(float(t))

@@ -21,6 +21,7 @@ from matplotlib.patches import Patch
 from aheadcover.errors import ParameterError
 from aheadcover.io.atomic import write_bytes_atomic
 from aheadcover.plans.plan import Plan, TeamPlan
+from aheadcover.plotting.style import MAX_IMAGE_SIDE, block_max
 from aheadcover.simulation.simulate import CoverageResult
 
 #: Colour-blind-safe palette (Okabe–Ito) plus the thesis's greys.
@@ -76,13 +77,17 @@ def uav_colour(k: int, n: int) -> str:
     return PLAN if n == 1 else UAV_COLOURS[k % len(UAV_COLOURS)]
 
 
-def coverage_image(result: CoverageResult) -> np.ma.MaskedArray:
-    """Grid image of codes: 0 covered in time, 1 expired (seen late), 2 never seen; masked outside."""
+def coverage_image(result: CoverageResult, max_side: int = MAX_IMAGE_SIDE
+                   ) -> tuple[np.ma.MaskedArray, int]:
+    """Grid image of codes: 0 covered in time, 1 expired (seen late), 2 never seen; masked
+    outside; reduced to at most ``max_side`` pixels a side (each pixel the worst code of its
+    k×k cells), and ``k``."""
     ras = result.raster
     img = np.full(ras.grid.size, -1, dtype=np.int8)
     code = np.where(result.covered, 0, np.where(result.expired, 1, 2)).astype(np.int8)
     img[ras.flat] = code
-    return np.ma.masked_less(img.reshape(ras.grid.ny, ras.grid.nx), 0)
+    small, k = block_max(img.reshape(ras.grid.ny, ras.grid.nx), max_side)
+    return np.ma.masked_less(small, 0), k
 
 
 def plot_coverage(result: CoverageResult, ax: Any = None, path: str | Path | None = None,
@@ -101,8 +106,8 @@ def plot_coverage(result: CoverageResult, ax: Any = None, path: str | Path | Non
                                constrained_layout=True)
     else:
         fig = ax.figure
-    img = coverage_image(result)
-    extent = (g.x0, g.x0 + g.nx * g.cell_m, g.y0, g.y0 + g.ny * g.cell_m)
+    img, k = coverage_image(result)
+    extent = (g.x0, g.x0 + img.shape[1] * k * g.cell_m, g.y0, g.y0 + img.shape[0] * k * g.cell_m)
     ax.imshow(img, origin="lower", extent=extent, cmap=ListedColormap([COVERED, EXPIRED, UNSEEN]),
               vmin=0, vmax=2, interpolation="nearest")
     route = ras.corridor.route

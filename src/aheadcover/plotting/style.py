@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
@@ -19,3 +20,26 @@ def new_figure(width_in: float, height_in: float) -> Figure:
     fig = Figure(figsize=(width_in, height_in), layout="constrained")
     FigureCanvasAgg(fig)
     return fig
+
+
+#: Largest side of a raster image handed to matplotlib [pixels]: a figure shows at most a few
+#: thousand pixels, and matplotlib's resampling holds about 90 bytes per image pixel (a 20 km
+#: corridor at 1 m cells doubled the peak memory of `cover --plot`).
+MAX_IMAGE_SIDE = 2048
+
+
+def block_max(codes: np.ndarray, max_side: int = MAX_IMAGE_SIDE) -> tuple[np.ndarray, int]:
+    """``codes`` (ny, nx) reduced to at most ``max_side`` pixels a side by the largest code of
+    each k×k block, and ``k`` (1: unchanged).
+
+    With codes ordered by concern (outside < seen in time < expired < never seen), a reduced
+    pixel shows the worst cell it holds: a single missed cell stays visible.
+    """
+    ny, nx = codes.shape
+    k = max(1, -(-max(ny, nx) // max_side))
+    if k == 1:
+        return codes, 1
+    py, px = -(-ny // k) * k, -(-nx // k) * k
+    pad = np.full((py, px), codes.min(initial=0), dtype=codes.dtype)
+    pad[:ny, :nx] = codes
+    return pad.reshape(py // k, k, px // k, k).max(axis=(1, 3)), k

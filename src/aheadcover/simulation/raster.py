@@ -6,11 +6,13 @@ sweep parameter ``s*``, lateral offset and expiry time ``t_exp``.
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
+from aheadcover import resources
 from aheadcover.errors import ParameterError, check_positive
 from aheadcover.geometry.corridor import Corridor, _reduce_first
 from aheadcover.geometry.grid import Grid
@@ -18,12 +20,26 @@ from aheadcover.geometry.sweep import RASTER_MAX_TURN_RAD, solve_deadline_sweep,
 
 FloatArray = NDArray[np.float64]
 
-#: Default memory budget for a raster [bytes]; see :func:`estimate_raster_bytes`.
-DEFAULT_MEMORY_BUDGET = 4 * 1024**3
-#: Bytes per corridor cell held by the raster and a simulation of it.
-BYTES_PER_CELL = 8 * 8
-#: Bytes per grid cell (the lookup table from grid to corridor cell).
-BYTES_PER_GRID_CELL = 4
+# Memory model of a raster and its simulation, measured (BENCHMARKS.md, "Memory estimates"):
+# the peak is the largest of three moments, each of arrays that live together.
+#: While batches are scanned: the sweep parameter and lateral offset of every grid cell
+#: (float64 each), per grid cell [bytes].
+LOOP_BYTES_PER_GRID_CELL = 16
+#: Per candidate (sweep piece, grid cell) pair of one batch: the polygon scan, the cell
+#: centres and the deadline-sweep solve's temporaries [bytes], measured 260-270.
+BYTES_PER_CANDIDATE = 270
+#: When the cells are gathered: both float grids and the int32 lookup, per grid cell.
+END_BYTES_PER_GRID_CELL = 20
+#: ... and per corridor cell: flat index, centre, s*, lateral offset, expiry and one temporary.
+END_BYTES_PER_CELL = 52
+#: While a plan is simulated: the lookup per grid cell, and per corridor cell the raster's six
+#: arrays, the first-contact times and the summary's temporaries (3 × 8).
+SIM_BYTES_PER_GRID_CELL = 4
+SIM_BYTES_PER_CELL = 48 + 24
+#: Small arrays of every moment (pieces, polygons, plan) [bytes].
+FIXED_BYTES = 16 * 1024**2
+#: Candidate pairs per rasterising batch (about 130 MB at BYTES_PER_CANDIDATE).
+CHUNK_CANDIDATES = 500_000
 
 
 @dataclass(frozen=True, eq=False)
@@ -72,46 +88,78 @@ class CorridorRaster:
         return self.grid.cell_m**2
 
 
-def estimate_raster_bytes(corridor: Corridor, cell_m: float) -> tuple[int, Grid]:
-    """Memory a raster of ``corridor`` at ``cell_m`` would take, before allocating it."""
+def _split_length(corridor: Corridor, cell_m: float) -> float:
+    """Longest sweep piece rasterised at once: the corridor's width, shorter where one piece
+    would hold more than CHUNK_CANDIDATES candidates (wide corridors on fine cells)."""
+    w = corridor.width_m
+    per_metre = (w / cell_m + 2.0) / cell_m  # candidates per metre of piece
+    return max(cell_m, min(max(w, 10.0), CHUNK_CANDIDATES / per_metre))
+
+
+def estimate_raster_bytes(corridor: Corridor, cell_m: float) -> tuple[int, Grid, str]:
+    """Extra memory the peak of rasterising ``corridor`` at ``cell_m`` and simulating a plan over
+    it holds [bytes], before allocating anything; with the grid and the sizes behind it.
+
+    The largest of: scanning a batch (both float grids and at most CHUNK_CANDIDATES candidates,
+    or one piece's), gathering the cells (the grids, the lookup and the cells' arrays), and
+    simulating (the lookup, the cells, their first-contact times, and the compiled kernel the
+    first time). Within 25 % of the measured peak RSS (BENCHMARKS.md, "Memory estimates").
+    """
     bounds = corridor.route.path.bounds(pad_m=0.5 * corridor.width_m + cell_m)
     grid = Grid.covering(bounds, cell_m)
-    n_corr = corridor.length_m * corridor.width_m / cell_m**2 * 1.05 + grid.nx + grid.ny
-    return int(grid.size * BYTES_PER_GRID_CELL + n_corr * BYTES_PER_CELL), grid
+    n_corr = corridor.length_m * corridor.width_m / cell_m**2 * 1.02 + grid.nx + grid.ny
+    n_corr = min(n_corr, float(grid.size))
+    piece = min(_split_length(corridor, cell_m), corridor.length_m)
+    batch = max(CHUNK_CANDIDATES, (corridor.width_m / cell_m + 2) * (piece / cell_m + 2))
+    g = float(grid.size)
+    need = FIXED_BYTES + max(
+        LOOP_BYTES_PER_GRID_CELL * g + BYTES_PER_CANDIDATE * batch,
+        END_BYTES_PER_GRID_CELL * g + END_BYTES_PER_CELL * n_corr,
+        SIM_BYTES_PER_GRID_CELL * g + SIM_BYTES_PER_CELL * n_corr + resources.JIT_BYTES)
+    driver = f"a {grid.nx:,}×{grid.ny:,} grid, about {n_corr:,.0f} corridor cells"
+    return int(need), grid, driver
 
 
 def rasterize(corridor: Corridor, cell_m: float = 1.0,
-              memory_budget_bytes: int = DEFAULT_MEMORY_BUDGET) -> CorridorRaster:
+              memory_limit_bytes: int | None = None) -> CorridorRaster:
     """Cells of ``corridor`` of side ``cell_m`` [m] with their expiry times.
 
     Raises
     ------
-    ParameterError
-        If the estimated memory exceeds ``memory_budget_bytes`` (checked before
-        any large allocation).
+    ResourceLimitError
+        If the estimated memory (:func:`estimate_raster_bytes`) exceeds the limit
+        (``memory_limit_bytes``, else :func:`aheadcover.resources.current_memory_limit`),
+        checked before any large allocation.
     """
     cell_m = check_positive("cell size", cell_m)
-    need, grid = estimate_raster_bytes(corridor, cell_m)
-    if need > memory_budget_bytes:
-        raise ParameterError(
-            f"a {cell_m:g} m raster of this corridor needs about {need / 1024**2:,.0f} MiB "
-            f"({grid.nx}×{grid.ny} grid), over the budget of "
-            f"{memory_budget_bytes / 1024**2:,.0f} MiB; use a larger cell size")
+    need, grid, driver = estimate_raster_bytes(corridor, cell_m)
+    limit = resources.current_memory_limit() if memory_limit_bytes is None else memory_limit_bytes
+    room = limit - resources.process_rss_bytes() - FIXED_BYTES
+    # the need scales with 1/cell²: the cell at which it would fit
+    fit = cell_m * float(np.sqrt(need / room)) * 1.05 if room > 0 else float("inf")
+    advice = (f"use a cell of at least {fit:.3g} m or raise --max-memory" if np.isfinite(fit)
+              else "raise --max-memory")
+    resources.check_memory(f"a {cell_m:g} m raster of this corridor", need, driver, advice,
+                           limit)
     hw = 0.5 * corridor.width_m
-    path = corridor.route.path.split_for_raster(RASTER_MAX_TURN_RAD, max(corridor.width_m, 10.0))
+    path = corridor.route.path.split_for_raster(RASTER_MAX_TURN_RAD,
+                                                _split_length(corridor, cell_m))
     polys = sweep_polygons(path, hw)
     s_grid = np.full(grid.size, np.inf)
     l_grid = np.full(grid.size, np.nan)
-    # process pieces in chunks to bound the candidate arrays' memory (~3M candidates)
-    per_piece = (corridor.width_m / cell_m + 2) * (float(np.mean(path.length)) / cell_m + 2)
-    chunk = max(1, int(3e6 / per_piece))
-    for a in range(0, path.n_pieces, chunk):
-        pid, flat = grid.cells_in_polygons(polys[a:a + chunk])
+    # batches of pieces of about CHUNK_CANDIDATES candidates each bound the candidates' memory
+    per_piece = (corridor.width_m / cell_m + 2) * (path.length / cell_m + 2)
+    cum = np.cumsum(per_piece)
+    cuts = np.searchsorted(cum, np.arange(CHUNK_CANDIDATES, cum[-1], CHUNK_CANDIDATES), "right")
+    edges = np.unique(np.concatenate([[0], np.maximum(cuts, 1), [path.n_pieces]]))
+    for a, b in itertools.pairwise(edges):
+        pid, flat = grid.cells_in_polygons(polys[a:b])
         pid = pid + a
         cx, cy = grid.centres(flat)
         s, lat = solve_deadline_sweep(cx, cy, path, pid, hw)
         ok = np.isfinite(s)
         _reduce_first(s_grid, l_grid, flat[ok], s[ok], lat[ok])
+        del pid, flat, cx, cy, s, lat, ok
     flat = np.flatnonzero(np.isfinite(s_grid))
     if flat.size == 0:  # an empty problem is an error, never a 100 % result
         raise ParameterError(

@@ -202,11 +202,15 @@ def simulate(
         vectorised reference path; ``'auto'``: numba when it is installed.
     """
     if isinstance(plan, TeamPlan):  # several UAVs: a cell is seen when the first one sees it
-        parts = [simulate(p, raster, footprint_m, orientation, None, engine) for p in plan.plans]
-        cover = np.minimum.reduce([r.cover_time_s for r in parts])
+        # one first-contact array at a time, folded in (memory independent of the team's size)
+        first = simulate(plan.plans[0], raster, footprint_m, orientation, None, engine)
+        cover = first.cover_time_s
+        for p in plan.plans[1:]:
+            np.minimum(cover, simulate(p, raster, footprint_m, orientation, None,
+                                       engine).cover_time_s, out=cover)
         if progress is not None:
             progress(1.0)
-        return CoverageResult(raster, plan, parts[0].footprint_m, orientation, cover)
+        return CoverageResult(raster, plan, first.footprint_m, orientation, cover)
     f = check_positive("footprint", footprint_m if footprint_m is not None
                        else raster.corridor.footprint_m)
     check_choice("footprint orientation", orientation, ORIENTATIONS)
