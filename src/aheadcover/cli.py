@@ -12,6 +12,7 @@ import json
 import math
 import signal
 import sys
+import time
 import warnings
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -697,7 +698,7 @@ def cmd_optw(args: argparse.Namespace) -> int:
 
     t0 = _time.perf_counter()
     sol = solve(inst, backend=args.backend, formulation=args.method, time_limit_s=args.time_limit,
-                seed=args.seed, threads=args.threads,
+                seed=args.seed, threads=args.threads, deadline=args.started + args.time_limit,
                 progress=lambda _event: prog((_time.perf_counter() - t0) / args.time_limit))
     prog.done()
     data = benchmark_record(inst, sol) if fmt == "righini-salani" else {
@@ -1110,6 +1111,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(exc.code or 0)
     warnings.showwarning = _one_line_warnings
     previous = _terminate_like_ctrl_c()
+    args.started = time.monotonic()  # a time limit covers the whole command
     try:
         with memory_limit(getattr(args, "max_memory", None)):
             return int(args.func(args))

@@ -87,3 +87,73 @@ def test_tightened_windows_are_computed_once_and_read_only():
     np.testing.assert_array_equal(fresh.open, a.open)
     np.testing.assert_array_equal(fresh.close, a.close)
     np.testing.assert_array_equal(fresh.alive, a.alive)
+
+
+# ------------------------------------ the time limit covers the whole solve (issue 16, item 5)
+def _big(n):
+    from aheadcover.optw.io import parse_optw
+
+    # windows spread over the horizon so that the customers are alive and the arcs many
+    return parse_optw(_rs_file(n, window=lambda i: (i % 600, i % 600 + 400)), 2, f"big{n}")
+
+
+def test_a_presolve_longer_than_the_time_limit_is_refused_before_it_starts():
+    import time
+
+    from aheadcover.errors import ParameterError
+    from aheadcover.optw.solve import solve
+
+    inst = _big(3000)
+    t0 = time.monotonic()
+    with pytest.raises(ParameterError, match=r"pre-solving .* takes about [\d.]+ s, more than"):
+        solve(inst, backend="heuristic", time_limit_s=0.5)
+    assert time.monotonic() - t0 < 0.5
+
+
+def test_a_milp_that_cannot_be_built_in_time_is_skipped_for_the_warm_start():
+    import time
+
+    from aheadcover.optw.feasibility import evaluate_route
+    from aheadcover.optw.formulation import column_count
+    from aheadcover.optw.solve import MILP_COST_PER_COLUMN, solve
+
+    inst = _big(1500)
+    build_s = column_count(inst, "strong") * MILP_COST_PER_COLUMN["highs"][1]
+    assert build_s > 2.0  # the premise: building would not end within the limit
+    t0 = time.monotonic()
+    sol = solve(inst, backend="highs", time_limit_s=2.0)
+    assert time.monotonic() - t0 < 3.5
+    assert sol.status == "feasible-time-limit" and "not built" in sol.message
+    assert sol.route and evaluate_route(inst, sol.route).feasible
+
+
+def test_a_deadline_earlier_than_the_time_limit_ends_the_solve():
+    import time
+
+    from aheadcover.optw.solve import solve
+
+    inst = _big(300)
+    t0 = time.monotonic()
+    sol = solve(inst, backend="heuristic", time_limit_s=60.0, deadline=time.monotonic() + 1.5)
+    assert time.monotonic() - t0 < 3.0 and sol.route
+
+
+def test_a_milp_over_the_memory_limit_is_refused_naming_the_heuristic():
+    from aheadcover.optw.solve import solve
+    from aheadcover.resources import ResourceLimitError, memory_limit, process_rss_bytes
+
+    inst = _big(1500)
+    with memory_limit(process_rss_bytes() + 200 * 1024**2), \
+            pytest.raises(ResourceLimitError, match=r"highs model .* --backend heuristic"):
+        solve(inst, backend="highs", time_limit_s=60.0)
+
+
+def test_the_greedy_construction_stops_at_its_end_with_a_feasible_route():
+    from aheadcover.optw.solvers.heuristic import _Search
+
+    inst = _big(300)
+    srch = _Search(inst)
+    f = inst.finish[0]
+    assert srch.insert_all([0, f], end=0.0) == [0, f]
+    full = srch.insert_all([0, f])
+    assert len(full) > 2 and srch.feasible(full)

@@ -43,7 +43,6 @@ bound).
 
 from __future__ import annotations
 
-import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -189,42 +188,75 @@ def reward_objective(inst: OPTWInstance) -> RewardObjective:
 
 
 class _Builder:
-    """Accumulates sparse rows."""
+    """Accumulates sparse rows as numpy blocks (no per-entry Python objects)."""
 
     def __init__(self) -> None:
-        self.rows: list[int] = []
-        self.cols: list[int] = []
-        self.vals: list[float] = []
-        self.lb: list[float] = []
-        self.ub: list[float] = []
+        self.n_rows = 0
+        self._rows: list[NDArray[np.int64]] = []
+        self._cols: list[NDArray[np.int64]] = []
+        self._vals: list[NDArray[np.float64]] = []
+        self._lb: list[NDArray[np.float64]] = []
+        self._ub: list[NDArray[np.float64]] = []
         self.tag: list[str] = []
 
     def add(self, cols: Sequence[int] | NDArray[Any], vals: Sequence[float] | NDArray[Any], lb: float,
             ub: float, tag: str) -> None:
-        r = len(self.lb)
         cols = np.asarray(cols, dtype=np.int64)
-        self.rows.extend([r] * len(cols))
-        self.cols.extend(cols.tolist())
-        self.vals.extend(np.asarray(vals, dtype=float).tolist())
-        self.lb.append(lb)
-        self.ub.append(ub)
-        self.tag.append(tag)
+        self.add_many(np.zeros(len(cols), dtype=np.int64), cols, vals, np.array([lb]),
+                      np.array([ub]), tag)
 
     def add_many(self, rows: NDArray[Any], cols: NDArray[Any], vals: NDArray[Any], lb: NDArray[Any],
                  ub: NDArray[Any],
                  tag: str) -> None:
         """Add ``len(lb)`` rows given in COO form with row indices local to this batch."""
-        r0 = len(self.lb)
-        self.rows.extend((np.asarray(rows) + r0).tolist())
-        self.cols.extend(np.asarray(cols).tolist())
-        self.vals.extend(np.asarray(vals, dtype=float).tolist())
-        self.lb.extend(np.asarray(lb, dtype=float).tolist())
-        self.ub.extend(np.asarray(ub, dtype=float).tolist())
+        self._rows.append(np.asarray(rows, dtype=np.int64) + self.n_rows)
+        self._cols.append(np.asarray(cols, dtype=np.int64))
+        self._vals.append(np.asarray(vals, dtype=float))
+        self._lb.append(np.asarray(lb, dtype=float))
+        self._ub.append(np.asarray(ub, dtype=float))
+        self.n_rows += len(lb)
         self.tag.extend([tag] * len(lb))
 
-    def matrix(self, n_cols: int) -> sp.csr_matrix:
-        return sp.csr_matrix((self.vals, (self.rows, self.cols)), shape=(len(self.lb), n_cols))
+    @property
+    def lb(self) -> NDArray[np.float64]:
+        return np.concatenate(self._lb) if self._lb else np.zeros(0)
 
+    @property
+    def ub(self) -> NDArray[np.float64]:
+        return np.concatenate(self._ub) if self._ub else np.zeros(0)
+
+    def matrix(self, n_cols: int) -> sp.csr_matrix:
+        return sp.csr_matrix((_cat(self._vals, float), (_cat(self._rows, np.int64),
+                                                          _cat(self._cols, np.int64))),
+                             shape=(self.n_rows, n_cols))
+
+
+def _cat(blocks: list[NDArray[Any]], dtype: Any) -> NDArray[Any]:
+    return np.concatenate(blocks) if blocks else np.zeros(0, dtype=dtype)
+
+
+def _grouped_rows(b: _Builder, keys: NDArray[Any], arc_sel: NDArray[np.intp], arc_key: NDArray[Any],
+                  arc_cols: NDArray[Any], arc_vals: NDArray[Any], key_cols: NDArray[Any],
+                  key_val: float, lb: NDArray[Any], ub: NDArray[Any], tag: str,
+                  skip_empty: bool = False) -> None:
+    """One row per key ``k`` of ``keys`` (in that order): ``key_val`` × column ``key_cols[k]``
+    plus ``arc_vals`` × the columns of the selected arcs whose ``arc_key`` is ``k``; rows of
+    keys without arcs are left out when ``skip_empty``."""
+    pos = np.full(int(max(keys.max(initial=-1), arc_key.max(initial=-1))) + 1, -1, dtype=np.int64)
+    pos[keys] = np.arange(len(keys))
+    kk = arc_key[arc_sel]
+    r_arc = pos[kk]
+    on = r_arc >= 0
+    arc_sel, r_arc = arc_sel[on], r_arc[on]
+    keep = np.ones(len(keys), dtype=bool)
+    if skip_empty:
+        keep = np.bincount(r_arc, minlength=len(keys)) > 0
+    new_id = np.cumsum(keep) - 1
+    kept = np.flatnonzero(keep)
+    rows = np.concatenate([new_id[kept], new_id[r_arc]])
+    cols = np.concatenate([key_cols[keys[kept]], arc_cols[arc_sel]])
+    vals = np.concatenate([np.full(len(kept), key_val), np.asarray(arc_vals)[arc_sel]])
+    b.add_many(rows, cols, vals, np.asarray(lb)[kept], np.asarray(ub)[kept], tag)
 
 
 def _structure(inst: OPTWInstance, kind: str) -> tuple[NDArray[np.float64], NDArray[np.float64],
@@ -295,7 +327,7 @@ class OPTWModel:
         self.col_u[u_vertices] = nv + nz + na + np.arange(len(u_vertices))
         n_cols = nv + nz + na + len(u_vertices)
         self.customers = cust
-        self._arc_index = {(int(a), int(b)): k for k, (a, b) in enumerate(zip(tail, head, strict=False))}
+        self._arc_keys = tail.astype(np.int64) * n + head  # ascending (np.nonzero's order)
 
         lb = np.zeros(n_cols)
         ub = np.ones(n_cols)
@@ -326,12 +358,18 @@ class OPTWModel:
             into = cx[head == f]
             b.add(np.concatenate([into, [self.col_z[f]]]),
                   np.concatenate([np.ones(len(into)), [-1.0]]), 0.0, 0.0, "5.12")
-        # (5.5): in-degree = out-degree = v_k
-        for k in cust:
-            for sel in (head == k, tail == k):
-                arcs = cx[sel]
-                b.add(np.concatenate([arcs, [self.col_v[k]]]),
-                      np.concatenate([np.ones(len(arcs)), [-1.0]]), 0.0, 0.0, "5.5")
+        # (5.5): in-degree = out-degree = v_k, rows (k in, k out) in customer order
+        nc = len(cust)
+        pos = np.full(inst.n, -1, dtype=np.int64)
+        pos[cust] = np.arange(nc)
+        arcs = np.arange(len(tail))
+        r_in, r_out = pos[head], pos[tail]
+        a_in, a_out = arcs[r_in >= 0], arcs[r_out >= 0]
+        rows = np.concatenate([2 * r_in[a_in], 2 * r_out[a_out] + 1,
+                               2 * np.arange(nc), 2 * np.arange(nc) + 1])
+        cols = np.concatenate([cx[a_in], cx[a_out], self.col_v[cust], self.col_v[cust]])
+        vals = np.concatenate([np.ones(len(a_in) + len(a_out)), -np.ones(2 * nc)])
+        b.add_many(rows, cols, vals, np.zeros(2 * nc), np.zeros(2 * nc), "5.5")
         # (5.6): one vertex per line
         pc = inst.pair[cust]
         for p in np.unique(pc[pc >= 0]):
@@ -355,7 +393,7 @@ class OPTWModel:
         if self.kind == "strong":
             self._valid_inequalities(b, inst, st)
         self.lp = LinearModel(lb=lb, ub=ub, integer=integer, A=b.matrix(n_cols),
-                              row_lb=np.array(b.lb), row_ub=np.array(b.ub),
+                              row_lb=b.lb, row_ub=b.ub,
                               row_tag=tuple(b.tag))
 
     def _valid_inequalities(self, b: _Builder, inst: OPTWInstance, st: NDArray[Any]) -> None:
@@ -366,29 +404,38 @@ class OPTWModel:
         cz = self.col_z[fin]
         b.add(np.concatenate([cx, cz]), np.concatenate([st, -(c[fin] - inst.start_time)]),
               -np.inf, 0.0, "VI-budget")
-        # 2-cycle cuts between customers
+        # 2-cycle cuts between customers: x_ij + x_ji <= v_w for w = i, j (rows in arc order)
         cust_mask = self.col_v >= 0
-        both = cust_mask[tail] & cust_mask[head] & (tail < head)
-        for a in np.flatnonzero(both):
-            i, j = int(tail[a]), int(head[a])
-            back = self._arc_index.get((j, i))
-            if back is not None:
-                for w in (i, j):
-                    b.add([cx[a], cx[back], self.col_v[w]], [1.0, 1.0, -1.0], -np.inf, 0.0,
-                          "VI-2cycle")
+        both = np.flatnonzero(cust_mask[tail] & cust_mask[head] & (tail < head))
+        back = self._arcs(head[both], tail[both])
+        two = both[back >= 0]
+        back = back[back >= 0]
+        m = len(two)
+        if m:
+            rr = np.repeat(np.arange(2 * m), 3)
+            w = np.column_stack([tail[two], head[two]]).ravel()  # w = i then j per arc
+            cc = np.column_stack([np.repeat(cx[two], 2), np.repeat(cx[back], 2),
+                                  self.col_v[w]]).ravel()
+            vv = np.tile([1.0, 1.0, -1.0], 2 * m)
+            b.add_many(rr, cc, vv, np.full(2 * m, -np.inf), np.zeros(2 * m), "VI-2cycle")
         # lifted window rows
         lift_lo = np.maximum(0.0, o[tail] + st - o[head])
         lift_hi = np.maximum(0.0, c[tail] + st - c[head])
-        for j in np.concatenate([self.customers, fin]):
-            sel = np.flatnonzero((head == j) & (lift_lo > 1e-9))
-            if sel.size:
-                b.add(np.concatenate([[self.col_u[j]], cx[sel]]),
-                      np.concatenate([[1.0], -lift_lo[sel]]), o[j], np.inf, "VI-window-lo")
-        for i in self.customers:
-            sel = np.flatnonzero((tail == i) & (lift_hi > 1e-9))
-            if sel.size:
-                b.add(np.concatenate([[self.col_u[i]], cx[sel]]),
-                      np.concatenate([[1.0], lift_hi[sel]]), -np.inf, c[i], "VI-window-hi")
+        keys = np.concatenate([self.customers, fin])
+        _grouped_rows(b, keys, np.flatnonzero(lift_lo > 1e-9), head, cx, -lift_lo, self.col_u,
+                      1.0, o[keys], np.full(len(keys), np.inf), "VI-window-lo", skip_empty=True)
+        keys = self.customers
+        _grouped_rows(b, keys, np.flatnonzero(lift_hi > 1e-9), tail, cx, lift_hi, self.col_u,
+                      1.0, np.full(len(keys), -np.inf), c[keys], "VI-window-hi", skip_empty=True)
+
+    def _arcs(self, tails: NDArray[Any], heads: NDArray[Any]) -> NDArray[np.int64]:
+        """Index of each arc ``(tails[k], heads[k])``, -1 where the model has none."""
+        key = np.asarray(tails, dtype=np.int64) * self.instance.n + np.asarray(heads, dtype=np.int64)
+        at = np.searchsorted(self._arc_keys, key)
+        at_c = np.minimum(at, max(len(self._arc_keys) - 1, 0))
+        found = (at < len(self._arc_keys)) & (self._arc_keys[at_c] == key) if len(self._arc_keys) \
+            else np.zeros(len(key), dtype=bool)
+        return np.where(found, at_c, -1)
 
     # ----------------------------------------------------------------- phases
     def phase(self, name: str) -> Phase:
@@ -429,11 +476,11 @@ class OPTWModel:
         route uses an arc or vertex the model does not have."""
         x = np.where(self.lp.integer, 0.0, self.lp.lb)  # unvisited: u at its window open
         r = [int(v) for v in route]
-        for a, bb in itertools.pairwise(r):
-            k = self._arc_index.get((a, bb))
-            if k is None:
+        if len(r) > 1:
+            ks = self._arcs(np.array(r[:-1]), np.array(r[1:]))
+            if np.any(ks < 0):
                 return None
-            x[self.col_x[k]] = 1.0
+            x[self.col_x[ks]] = 1.0
         for v, tv in zip(r, start_times, strict=False):
             if self.col_u[v] < 0:
                 return None

@@ -81,6 +81,11 @@ def parse_optw(text: str, decimals: int, name: str = "<string>") -> OPTWInstance
         raise FileFormatError(f"{name}: {n_cust:,} customers, over the limit of "
                               f"{MAX_OPTW_CUSTOMERS:,} (the solvers hold several n x n matrices: "
                               f"about {53 * (n_cust + 2) ** 2 / 1024**3:,.0f} GiB here)")
+    from aheadcover import resources
+
+    resources.check_memory(f"reading {name}", 16.0 * (n_cust + 2) ** 2,
+                           f"{n_cust:,} customers: two {n_cust + 2:,}² distance matrices",
+                           "use a smaller instance or raise --max-memory")
     second = _numbers(lines[1][1], lines[1][0], name)
     if len(second) not in (1, 2):
         raise FileFormatError(f"{name}:{lines[1][0]}: second line must hold one or two numbers")
@@ -110,13 +115,25 @@ def parse_optw(text: str, decimals: int, name: str = "<string>") -> OPTWInstance
     # selective graph writes them (lines whose deadline passed before the start).
     t_max = float(c[0])
     scale = 10.0**decimals
-    dist = np.linalg.norm(xy[:, None, :] - xy[None, :, :], axis=2)
-    dist = np.floor(dist * scale + 1e-9) / scale
     n = n_cust + 2
+    m = n_cust + 1
+    # Euclidean distances truncated to `decimals`, in place in the travel matrix (two n x n
+    # arrays at the peak; an (n, n, 2) difference array held 5 before)
     travel = np.zeros((n, n))
-    travel[: n_cust + 1, : n_cust + 1] = dist
-    travel[: n_cust + 1, n_cust + 1] = dist[:, 0]
-    travel[n_cust + 1, : n_cust + 1] = dist[0, :]
+    dist = travel[:m, :m]
+    np.subtract.outer(xy[:, 0], xy[:, 0], out=dist)
+    np.square(dist, out=dist)
+    dy = np.subtract.outer(xy[:, 1], xy[:, 1])
+    np.square(dy, out=dy)
+    dist += dy
+    del dy
+    np.sqrt(dist, out=dist)
+    dist *= scale
+    dist += 1e-9
+    np.floor(dist, out=dist)
+    dist /= scale
+    travel[:m, m] = dist[:, 0]
+    travel[m, :m] = dist[0, :]
     open_ = np.concatenate([[o[0]], o[1:], [0.0]])
     close = np.concatenate([[c[0]], c[1:], [t_max]])
     service = np.concatenate([[0.0], d[1:], [0.0]])

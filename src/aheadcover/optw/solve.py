@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from aheadcover import resources
 from aheadcover.errors import ParameterError, SolverError, check_choice, check_positive
 from aheadcover.optw.feasibility import evaluate_route
 from aheadcover.optw.formulation import PHASES
@@ -18,6 +19,17 @@ from aheadcover.optw.solvers.base import ProgressFn, SolveRequest
 from aheadcover.optw.solvers.registry import BACKENDS, load_backend
 
 __all__ = ["solve"]
+
+# Cost model of a solve, measured on random instances of 300-4000 customers (BENCHMARKS.md,
+# "Memory estimates"; docs/quality.md, "Limits"): the pre-solve (tightened windows, completion
+# times, the heuristic's matrices) per vertex pair, a MILP per column (one per arc).
+#: Bytes per vertex pair of the pre-solve and the heuristic (22-42 measured).
+PRESOLVE_BYTES_PER_PAIR = 48
+#: Seconds per vertex pair of the pre-solve (0.19-0.39 µs measured).
+PRESOLVE_SECONDS_PER_PAIR = 0.3e-6
+#: Per MILP column of each backend: (bytes, seconds to build and load) — HiGHS 450-510 B and
+#: 1.0-1.4 µs to build plus about 1 µs to load; CP-SAT 920 B and 32 µs.
+MILP_COST_PER_COLUMN = {"highs": (520, 2.5e-6), "gurobi": (520, 2.5e-6), "cpsat": (1000, 35e-6)}
 
 
 def _check_phases(phases: Sequence[str]) -> tuple[str, ...]:
@@ -32,7 +44,7 @@ def _check_phases(phases: Sequence[str]) -> tuple[str, ...]:
 def solve(instance: OPTWInstance, backend: str = "highs", formulation: str | None = None,
           time_limit_s: float = 60.0, phases: Sequence[str] = PHASES, seed: int = 0,
           threads: int = 2, warm_start: bool = True, progress: ProgressFn | None = None,
-          **options: Any) -> Solution:
+          deadline: float | None = None, **options: Any) -> Solution:
     """Solve an OPTW instance and return a checked :class:`Solution`.
 
     Parameters
@@ -45,7 +57,10 @@ def solve(instance: OPTWInstance, backend: str = "highs", formulation: str | Non
         CP-SAT, ``"dssr"`` (default) or ``"hybrid"`` for the DP, ``"lns"`` (default) or
         ``"ils"`` for the heuristic.
     time_limit_s : float
-        Wall-clock limit of the whole solve, phases and warm start included [s].
+        Wall-clock limit of the whole solve, pre-solve, model building, phases and warm start
+        included [s]. A pre-solve estimated to take longer is refused before it starts; a MILP
+        whose building would not end in time is not built (the warm-start route is returned,
+        ``feasible-time-limit``).
     phases : sequence of str
         Hierarchical phases of 5.3.3, a prefix-free ordered subset of
         ``("reward", "length", "idle")`` starting with ``"reward"``.
@@ -55,6 +70,9 @@ def solve(instance: OPTWInstance, backend: str = "highs", formulation: str | Non
         Threads / workers the backend may use (CP-SAT uses at least 2).
     warm_start : bool
         Run the ILS heuristic first and give its route to the backend as a start.
+    deadline : float, optional
+        A :func:`time.monotonic` time by which the whole solve ends, when earlier than
+        ``time_limit_s`` from now (the CLI's time limit counts from the command's start).
     progress : callable, optional
         Receives one dict per event (phase start/end, incumbents).
     **options
@@ -80,19 +98,30 @@ def solve(instance: OPTWInstance, backend: str = "highs", formulation: str | Non
     module = load_backend(backend)
     formulation = formulation or module.DEFAULT_FORMULATION
     check_choice(f"formulation for backend {backend!r}", formulation, module.FORMULATIONS)
-    deadline = t0 + time_limit_s
+    deadline = t0 + time_limit_s if deadline is None else min(float(deadline), t0 + time_limit_s)
+    _check_presolve(instance, deadline - time.monotonic())
     warm = None
     if warm_start and backend != "heuristic":
         from aheadcover.optw.solvers.heuristic import iterated_local_search
 
         ils_s = float(options.get("ils_time_s", min(2.0, 0.1 * time_limit_s)))
         warm = iterated_local_search(instance, time_limit_s=ils_s, seed=seed,
+                                     hard_deadline=deadline,
                                      max_no_improve=int(options.get("max_no_improve", 150)))
         if warm is not None and not evaluate_route(instance, warm).feasible:
             warm = None  # pragma: no cover - the heuristic only builds feasible routes
         if warm is not None and progress is not None:
             progress({"event": "warm-start", "reward": evaluate_route(instance, warm).reward,
                       "runtime_s": time.monotonic() - t0})
+    if backend in MILP_COST_PER_COLUMN:
+        skip = _check_milp(instance, backend, formulation, deadline - time.monotonic())
+        if skip:
+            ev = evaluate_route(instance, warm) if warm is not None else None
+            return Solution.from_evaluation(
+                ev, status="feasible-time-limit" if ev is not None else "error", bound=math.inf,
+                runtime_s=time.monotonic() - t0, backend=backend, method=formulation,
+                message=skip + ("; returned the warm-start route" if ev is not None else ""),
+                info=_whole_graph_info(instance))
     req = SolveRequest(formulation=formulation, time_limit_s=time_limit_s, phases=ph,
                        seed=int(seed), threads=int(threads), deadline=deadline,
                        warm_route=warm, progress=progress, options=dict(options))
@@ -123,6 +152,38 @@ def solve(instance: OPTWInstance, backend: str = "highs", formulation: str | Non
     return Solution.from_evaluation(ev, status=status, bound=bound, runtime_s=runtime_s,
                                     backend=backend, method=out.method, phases=out.phases,
                                     message=message, info=_whole_graph_info(instance))
+
+
+def _check_presolve(instance: OPTWInstance, seconds_left: float) -> None:
+    """Refuse, before it starts, a pre-solve that would not fit the memory or the time left."""
+    n = instance.n
+    pairs = float(n) ** 2
+    resources.check_memory("pre-solving this OPTW instance", PRESOLVE_BYTES_PER_PAIR * pairs,
+                           f"{n:,} vertices, {pairs:,.0f} pairs",
+                           "use a smaller instance or raise --max-memory")
+    need_s = PRESOLVE_SECONDS_PER_PAIR * pairs
+    if need_s > seconds_left:
+        raise ParameterError(
+            f"pre-solving this OPTW instance ({n:,} vertices) takes about {need_s:.3g} s, more "
+            f"than the {max(0.0, seconds_left):.3g} s the time limit leaves; raise the time limit")
+
+
+def _check_milp(instance: OPTWInstance, backend: str, formulation: str,
+                seconds_left: float) -> str:
+    """Refuse a MILP that would not fit the memory; the reason to skip it when building it
+    would not end in time, else ''."""
+    from aheadcover.optw.formulation import FORMULATIONS, column_count
+
+    cols = column_count(instance, formulation if formulation in FORMULATIONS else "strong")
+    per_byte, per_s = MILP_COST_PER_COLUMN[backend]
+    resources.check_memory(f"the {backend} model of this OPTW instance", per_byte * cols,
+                           f"{cols:,} columns for {instance.n:,} vertices",
+                           "use --backend heuristic, a smaller instance or raise --max-memory")
+    build_s = per_s * cols
+    if build_s > seconds_left:
+        return (f"the {backend} model ({cols:,} columns) takes about {build_s:.3g} s to build, "
+                f"more than the {max(0.0, seconds_left):.3g} s left: not built")
+    return ""
 
 
 def _whole_graph_info(instance: OPTWInstance) -> dict[str, Any]:

@@ -132,10 +132,8 @@ def labelling_heuristic(inst: OPTWInstance, deadline: float, noise: float = 0.0,
         return -1
 
     heap = [(inst.start_time, 0)]
-    count = 0
     while heap:
-        count += 1
-        if count % 256 == 0 and time.monotonic() > deadline:
+        if time.monotonic() > deadline:  # every pop: one can take milliseconds on large graphs
             break
         tau, g = heapq.heappop(heap)
         if not L_alive[g]:
@@ -334,7 +332,8 @@ def hybrid_search(inst: OPTWInstance, deadline: float, seed: int = 0,
     if lab is not None:
         pool.append(lab)
     left = deadline - time.monotonic()
-    ils = iterated_local_search(inst, time_limit_s=min(2.0, 0.1 * max(0.0, left)), seed=seed)
+    ils = iterated_local_search(inst, time_limit_s=min(2.0, 0.1 * max(0.0, left)), seed=seed,
+                                hard_deadline=deadline)
     if ils is not None:
         pool.append(ils)
     if not pool:
@@ -394,7 +393,7 @@ def hybrid_search(inst: OPTWInstance, deadline: float, seed: int = 0,
                 p = int(rng.integers(1, n_c + 1))
                 drop = {1 + (p - 1 + k) % n_c for k in range(min(size, n_c))}
                 base = [v for k, v in enumerate(base) if k not in drop]
-            refilled = srch.insert_all(base, rng.uniform(0.7, 1.3, inst.n))
+            refilled = srch.insert_all(base, rng.uniform(0.7, 1.3, inst.n), deadline)
             if route_objective(inst, refilled) > -math.inf:
                 cur = tuple(refilled)
                 cur_val = route_objective(inst, cur)

@@ -17,6 +17,7 @@ exact backends, and inside the default ``"lns"`` heuristic of :mod:`.dplns`.
 from __future__ import annotations
 
 import itertools
+import math
 import time
 from typing import Any
 
@@ -96,9 +97,11 @@ class _Search:
         ok &= shift <= (wait[1:] + ms[1:])[:, None] + TIME_TOL
         return ok, shift
 
-    def insert_all(self, route: list[int], noise: NDArray[Any] | None = None) -> list[int]:
-        """Insertion step repeated until no customer fits (a local optimum)."""
-        while True:
+    def insert_all(self, route: list[int], noise: NDArray[Any] | None = None,
+                   end: float = math.inf) -> list[int]:
+        """Insertion step repeated until no customer fits (a local optimum) or the
+        :func:`time.monotonic` time ``end`` (every step keeps the route feasible)."""
+        while time.monotonic() < end:
             cand = self.candidates(route)
             if cand.size == 0:
                 return route
@@ -109,15 +112,19 @@ class _Search:
             ratio = np.where(ok, gain[None, :] / np.maximum(shift, 1e-9), -np.inf)
             p, j = np.unravel_index(int(np.argmax(ratio)), ratio.shape)
             route = [*route[: p + 1], int(cand[j]), *route[p + 1:]]
+        return route
 
-    def swap_improve(self, route: list[int]) -> list[int]:
+    def swap_improve(self, route: list[int], end: float = math.inf) -> list[int]:
         """Replace one visited customer by an unvisited one of larger reward while
-        possible (best gain first), re-inserting greedily after each replacement."""
+        possible (best gain first), re-inserting greedily after each replacement; stops at
+        the :func:`time.monotonic` time ``end`` (with the best route so far)."""
         improved = True
-        while improved:
+        while improved and time.monotonic() < end:
             improved = False
             best: tuple[float, list[int] | None] = (0.0, None)
             for i in range(1, len(route) - 1):
+                if time.monotonic() >= end:
+                    break
                 k = route[i]
                 rest = route[:i] + route[i + 1:]
                 cand = self.candidates(rest, ignore_line=int(self.pair[k]))
@@ -134,7 +141,7 @@ class _Search:
                     p = int(np.argmin(np.where(ok[:, j], shift[:, j], np.inf)))
                     best = (float(gains[j]), [*rest[: p + 1], int(cand[j]), *rest[p + 1:]])
             if best[1] is not None:
-                route = self.insert_all(best[1])
+                route = self.insert_all(best[1], end=end)
                 improved = True
         return route
 
@@ -146,8 +153,8 @@ class _Search:
 
 
 def iterated_local_search(inst: OPTWInstance, time_limit_s: float = 1.0, seed: int = 0,
-                          max_no_improve: int = 150,
-                          deadline: float | None = None) -> tuple[int, ...] | None:
+                          max_no_improve: int = 150, deadline: float | None = None,
+                          hard_deadline: float | None = None) -> tuple[int, ...] | None:
     """Best route found by ILS within the time limit, or None if no route is feasible.
 
     Parameters
@@ -161,8 +168,13 @@ def iterated_local_search(inst: OPTWInstance, time_limit_s: float = 1.0, seed: i
         Stop after this many shakes without improvement (150 in Vansteenwegen et al.).
     deadline : float, optional
         Absolute :func:`time.monotonic` deadline overriding ``time_limit_s``.
+    hard_deadline : float, optional
+        When the greedy construction and the swap search stop, even unfinished (default: the
+        deadline; a warm start gives the whole solve's, so that its short shaking budget does
+        not cut the first route short).
     """
     end = deadline if deadline is not None else time.monotonic() + time_limit_s
+    hard = end if hard_deadline is None else max(end, hard_deadline)
     srch = _Search(inst)
     rng = np.random.default_rng(seed)
     best: list[int] | None = None
@@ -170,13 +182,13 @@ def iterated_local_search(inst: OPTWInstance, time_limit_s: float = 1.0, seed: i
     for idx, f in enumerate(finishes):
         share = (end - time.monotonic()) / (len(finishes) - idx)
         f_end = time.monotonic() + max(0.0, share)
-        cur = srch.swap_improve(srch.insert_all([0, f]))
+        cur = srch.swap_improve(srch.insert_all([0, f], end=hard), hard)
         local_best = cur
         size, pos, no_imp = 1, 1, 0
         while no_imp < max_no_improve and time.monotonic() < f_end:
             n_cust = len(cur) - 2
             if n_cust == 0:
-                cur = srch.insert_all(cur, rng.uniform(0.5, 1.5, inst.n))
+                cur = srch.insert_all(cur, rng.uniform(0.5, 1.5, inst.n), f_end)
                 no_imp += 1
                 continue
             # shake: remove `size` consecutive customers starting at `pos` (wrapping)
@@ -189,16 +201,16 @@ def iterated_local_search(inst: OPTWInstance, time_limit_s: float = 1.0, seed: i
             if size > max(2, (len(srch.cand) + 2) // 3):
                 size = 1
             noise = rng.uniform(0.7, 1.3, inst.n) if rng.random() < 0.3 else None
-            cur = srch.insert_all(cur, noise)
+            cur = srch.insert_all(cur, noise, f_end)
             if no_imp % 10 == 9:
-                cur = srch.swap_improve(cur)
+                cur = srch.swap_improve(cur, hard)
             if srch.key(cur) > srch.key(local_best):
                 local_best, size, no_imp = cur, 1, 0
             else:
                 no_imp += 1
             if no_imp % 50 == 49:
                 cur = local_best  # restart the shakes from the best route
-        local_best = srch.swap_improve(local_best)
+        local_best = srch.swap_improve(local_best, hard)
         if best is None or srch.key(local_best) > srch.key(best):
             best = local_best
     return None if best is None else tuple(best)

@@ -364,10 +364,8 @@ class DssrEngine:
                 gid = L_par[gid]
             return out[::-1]
 
-        count = 0
         while heap:
-            count += 1
-            if count % 256 == 0 and time.monotonic() > deadline:
+            if time.monotonic() > deadline:  # every pop: one can take milliseconds
                 if maximize:  # every better route extends a label still in the heap
                     best_val = max(best_val, self._open_bound(heap, L_v, L_tau, L_rho,
                                                               L_alive))
