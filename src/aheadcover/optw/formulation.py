@@ -202,7 +202,8 @@ class _Builder:
     def add(self, cols: Sequence[int] | NDArray[Any], vals: Sequence[float] | NDArray[Any], lb: float,
             ub: float, tag: str) -> None:
         cols = np.asarray(cols, dtype=np.int64)
-        self.add_many(np.zeros(len(cols), dtype=np.int64), cols, vals, np.array([lb]),
+        self.add_many(np.zeros(len(cols), dtype=np.int64), cols, np.asarray(vals, dtype=float),
+                      np.array([lb]),
                       np.array([ub]), tag)
 
     def add_many(self, rows: NDArray[Any], cols: NDArray[Any], vals: NDArray[Any], lb: NDArray[Any],
