@@ -618,6 +618,7 @@ def _selective_on_world(args: argparse.Namespace, world: str) -> int:
 
         data = plan_command(world, graph=args.graph, method=args.method,
                             backend=args.backend, time_limit_s=args.time_limit,
+                            deadline=args.started + args.time_limit,
                             turn_radius_m=args.turn_radius, seed=args.seed, plot=args.plot,
                             animate=args.animate, frames=args.frames,
                             plan_out=args.plan_out, progress=prog.stage, cell=args.cell,
@@ -939,7 +940,8 @@ def build_parser() -> argparse.ArgumentParser:
                     choices=("optimal", "exact-dnc", "dnc30", "dnc50"),
                     help="plan: OPTW method (default optimal)")
     sl.add_argument("--time-limit", type=_positive("time-limit"), default=1000.0,
-                    help="plan: solver time budget [s] (default 1000, as the thesis)")
+                    help="plan: time limit of the whole command [s]; the solver gets what "
+                         "building the graph leaves (default 1000, the thesis's solver budget)")
     sl.add_argument("--backend", default="highs",
                     help="plan: OPTW backend: highs (default), cpsat, dp, gurobi (if installed), heuristic")
     sl.add_argument("--animate", metavar="GIF", help="plan: write a GIF of the flight")
@@ -970,7 +972,8 @@ def build_parser() -> argparse.ArgumentParser:
                          "circuit for CP-SAT, dssr (default) or hybrid for dp, lns (default) "
                          "or ils for the heuristic")
     ow.add_argument("--time-limit", type=_positive("time-limit"), default=60.0, metavar="S",
-                    help="wall-clock limit [s] (default 60)")
+                    help="wall-clock limit of the whole command, reading and pre-solve included [s] "
+                         "(default 60)")
     ow.add_argument("--threads", type=_int_range("threads", 1, MAX_WORKERS), default=2,
                     help=f"solver threads, 1-{MAX_WORKERS} (default 2)")
     ow.add_argument("--seed", type=_int_range("seed", 0, MAX_SEED), default=0,

@@ -20,16 +20,25 @@ from aheadcover.optw.solvers.registry import BACKENDS, load_backend
 
 __all__ = ["solve"]
 
-# Cost model of a solve, measured on random instances of 300-4000 customers (BENCHMARKS.md,
-# "Memory estimates"; docs/quality.md, "Limits"): the pre-solve (tightened windows, completion
-# times, the heuristic's matrices) per vertex pair, a MILP per column (one per arc).
-#: Bytes per vertex pair of the pre-solve and the heuristic (22-42 measured).
+# Cost model of a solve, measured with benchmarks/resources/bench_memory.py on random instances
+# of 300-4000 customers (BENCHMARKS.md, "Memory estimates"; docs/quality.md, "Limits").
+#: Bytes per vertex pair of the pre-solve and the ILS warm start of the MILP backends:
+#: tightened windows, completion times, the travel matrices (about 48 measured).
 PRESOLVE_BYTES_PER_PAIR = 48
+#: ... and of the labelling backends (heuristic, dp), with their successor lists and time
+#: grids (124-135 measured).
+LABELLING_BYTES_PER_PAIR = 135
+#: Fixed bytes of a solve beyond the modules already loaded (the heuristics' modules, scipy's
+#: graph routines).
+SOLVE_FIXED_BYTES = 24 * 1024**2
 #: Seconds per vertex pair of the pre-solve (0.19-0.39 µs measured).
 PRESOLVE_SECONDS_PER_PAIR = 0.3e-6
-#: Per MILP column of each backend: (bytes, seconds to build and load) — HiGHS 450-510 B and
-#: 1.0-1.4 µs to build plus about 1 µs to load; CP-SAT 920 B and 32 µs.
-MILP_COST_PER_COLUMN = {"highs": (520, 2.5e-6), "gurobi": (520, 2.5e-6), "cpsat": (1000, 35e-6)}
+#: Per MILP column of each backend: (bytes, seconds to build and load); HiGHS 960 B (the model,
+#: its presolved copy, the LP and the search), 1.0-1.4 µs to build plus about 1 µs to load;
+#: CP-SAT about 2 KB (one model copy per worker) and 32 µs.
+MILP_COST_PER_COLUMN = {"highs": (1000, 2.5e-6), "gurobi": (1000, 2.5e-6), "cpsat": (2000, 35e-6)}
+#: Fixed bytes of each MILP backend's solver (HiGHS 120 MB, CP-SAT's workers 420 MB measured).
+MILP_FIXED_BYTES = {"highs": 128 * 1024**2, "gurobi": 128 * 1024**2, "cpsat": 448 * 1024**2}
 
 
 def _check_phases(phases: Sequence[str]) -> tuple[str, ...]:
@@ -99,7 +108,7 @@ def solve(instance: OPTWInstance, backend: str = "highs", formulation: str | Non
     formulation = formulation or module.DEFAULT_FORMULATION
     check_choice(f"formulation for backend {backend!r}", formulation, module.FORMULATIONS)
     deadline = t0 + time_limit_s if deadline is None else min(float(deadline), t0 + time_limit_s)
-    _check_presolve(instance, deadline - time.monotonic())
+    _check_presolve(instance, backend, deadline - time.monotonic())
     warm = None
     if warm_start and backend != "heuristic":
         from aheadcover.optw.solvers.heuristic import iterated_local_search
@@ -154,11 +163,13 @@ def solve(instance: OPTWInstance, backend: str = "highs", formulation: str | Non
                                     message=message, info=_whole_graph_info(instance))
 
 
-def _check_presolve(instance: OPTWInstance, seconds_left: float) -> None:
+def _check_presolve(instance: OPTWInstance, backend: str, seconds_left: float) -> None:
     """Refuse, before it starts, a pre-solve that would not fit the memory or the time left."""
     n = instance.n
     pairs = float(n) ** 2
-    resources.check_memory("pre-solving this OPTW instance", PRESOLVE_BYTES_PER_PAIR * pairs,
+    per_pair = PRESOLVE_BYTES_PER_PAIR if backend in MILP_COST_PER_COLUMN \
+        else LABELLING_BYTES_PER_PAIR
+    resources.check_memory("pre-solving this OPTW instance", SOLVE_FIXED_BYTES + per_pair * pairs,
                            f"{n:,} vertices, {pairs:,.0f} pairs",
                            "use a smaller instance or raise --max-memory")
     need_s = PRESOLVE_SECONDS_PER_PAIR * pairs
@@ -176,13 +187,16 @@ def _check_milp(instance: OPTWInstance, backend: str, formulation: str,
 
     cols = column_count(instance, formulation if formulation in FORMULATIONS else "strong")
     per_byte, per_s = MILP_COST_PER_COLUMN[backend]
-    resources.check_memory(f"the {backend} model of this OPTW instance", per_byte * cols,
-                           f"{cols:,} columns for {instance.n:,} vertices",
-                           "use --backend heuristic, a smaller instance or raise --max-memory")
     build_s = per_s * cols
     if build_s > seconds_left:
         return (f"the {backend} model ({cols:,} columns) takes about {build_s:.3g} s to build, "
                 f"more than the {max(0.0, seconds_left):.3g} s left: not built")
+    pairs = float(instance.n) ** 2
+    resources.check_memory(f"the {backend} model of this OPTW instance",
+                           SOLVE_FIXED_BYTES + PRESOLVE_BYTES_PER_PAIR * pairs
+                           + MILP_FIXED_BYTES[backend] + per_byte * cols,
+                           f"{cols:,} columns for {instance.n:,} vertices",
+                           "use --backend heuristic, a smaller instance or raise --max-memory")
     return ""
 
 

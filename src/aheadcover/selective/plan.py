@@ -275,7 +275,8 @@ def plan_command(world: str | Path, *, graph: str | Path | None = None,
                  turn_radius_m: float = 1.0, seed: int = 0,
                  plot: str | Path | None = None, animate: str | Path | None = None,
                  frames: int = 60, plan_out: str | Path | None = None,
-                 progress: ProgressHook | None = None, **graph_kw: Any) -> dict[str, Any]:
+                 progress: ProgressHook | None = None, deadline: float | None = None,
+                 **graph_kw: Any) -> dict[str, Any]:
     """``aheadcover selective plan --world world.geojson [--graph graph.json] --method …``.
 
     Builds the pipeline on the world (with ``graph_kw`` as for
@@ -286,7 +287,10 @@ def plan_command(world: str | Path, *, graph: str | Path | None = None,
     (:func:`plan_selective`), optionally writes the figure, the GIF and the plan CSV, and
     returns :meth:`SelectivePlanResult.summary` plus the file names. ``turn_radius_m`` is
     both the flown transits' radius and (unless given in ``graph_kw``) the graph's.
+    ``deadline`` (a :func:`time.monotonic` time) ends the whole command: the solver gets
+    ``time_limit_s`` or what building the graph leaves, whichever is less.
     """
+    import time
     from dataclasses import replace
 
     from aheadcover.errors import ParameterError
@@ -319,6 +323,13 @@ def plan_command(world: str | Path, *, graph: str | Path | None = None,
                 and bool(np.allclose(rebuilt.entry_m, loaded.entry_m)))
         res = replace(res, graph=loaded)
         extra = {"graph": str(graph), "graph_matches_world": same}
+    if deadline is not None:
+        left = deadline - time.monotonic()
+        if left < 0.05:
+            raise ParameterError(
+                f"building the graph took the whole time limit and {max(0.0, -left):.3g} s more; "
+                "raise --time-limit")
+        time_limit_s = min(time_limit_s, left)
     out = plan_selective(res, method, backend=backend, time_limit_s=time_limit_s,
                          turn_radius_m=turn_radius_m, seed=seed, progress=progress)
     summary = out.summary()

@@ -110,7 +110,10 @@ def estimate_raster_bytes(corridor: Corridor, cell_m: float) -> tuple[int, Grid,
     n_corr = corridor.length_m * corridor.width_m / cell_m**2 * 1.02 + grid.nx + grid.ny
     n_corr = min(n_corr, float(grid.size))
     piece = min(_split_length(corridor, cell_m), corridor.length_m)
-    batch = max(CHUNK_CANDIDATES, (corridor.width_m / cell_m + 2) * (piece / cell_m + 2))
+    one_piece = (corridor.width_m / cell_m + 2) * (piece / cell_m + 2)
+    # a batch holds CHUNK_CANDIDATES (or one piece's), never more than all the candidates
+    total = (corridor.width_m / cell_m + 2) * (corridor.length_m / cell_m) * 1.1 + one_piece
+    batch = min(max(CHUNK_CANDIDATES, one_piece), total)
     g = float(grid.size)
     need = FIXED_BYTES + max(
         LOOP_BYTES_PER_GRID_CELL * g + BYTES_PER_CANDIDATE * batch,
