@@ -290,6 +290,10 @@ def test_dask_worker_killed_mid_sweep_still_completes(tmp_path, cluster):
     with ResultStore(path, create=False) as st:
         workers = {r.worker for r in st.records()}
     assert any(w.endswith(f":{victim}") for w in workers)  # it was working when it died
+    with ResultStore(path, create=False) as st:
+        attempts = [r.attempts for r in st.records()]
+    # the trials Dask re-ran after the death say so (issue 16, item 11); the others ran once
+    assert max(attempts) >= 2 and sorted(attempts)[len(attempts) // 2] == 1
     client.wait_for_workers(2, timeout=60)  # the nanny brought it back
 
 

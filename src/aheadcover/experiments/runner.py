@@ -562,13 +562,19 @@ class _DaskBackend(_Backend):
                         batch.append(done_q.get_nowait())
                 except queue.Empty:
                     pass
+                reruns = self._reruns([f.key for f in batch if f.status == "finished"
+                                       and f.key in inflight])
                 for fut in batch:
                     entry = inflight.pop(fut.key, None)
                     if entry is None:  # abandoned (hard limit) or duplicate callback
                         continue
                     _, spec, _t = entry
                     if fut.status == "finished":
-                        yield TrialRecord.from_dict(fut.result())
+                        out = fut.result()
+                        if reruns.get(fut.key):  # Dask re-ran it after a worker died
+                            out = {**out, "attempts": int(out.get("attempts", 1))
+                                   + int(reruns[fut.key])}
+                        yield TrialRecord.from_dict(out)
                         continue
                     exc = fut.exception() if fut.status == "error" else None
                     if isinstance(exc, KilledWorker):
@@ -587,6 +593,16 @@ class _DaskBackend(_Backend):
         finally:
             if inflight:
                 self.client.cancel([f for f, _, _ in inflight.values()])
+
+    def _reruns(self, keys: list[str]) -> dict[str, int]:
+        """How often the scheduler re-ran each of ``keys`` because a worker running it died
+        (its ``suspicious`` count); {} if the scheduler cannot say."""
+        if not keys:
+            return {}
+        try:
+            return dict(self.client.run_on_scheduler(_suspicious_counts, keys))
+        except Exception:  # pragma: no cover - an old or unreachable scheduler: count 0
+            return {}
 
     def _hard_limits(self, inflight: dict[str, tuple[Any, dict[str, Any], float]]
                      ) -> Iterator[TrialRecord]:
@@ -964,3 +980,9 @@ def format_results(data: Mapping[str, Any]) -> str:
         for f in e["failures"]:
             lines.append(f"    {f['status']:>7} seed {f['seed']}: {f['error']}")
     return "\n".join(lines)
+
+
+def _suspicious_counts(keys: list[str], dask_scheduler: Any = None) -> dict[str, int]:
+    """Run on the Dask scheduler: times each task was on a worker that died."""
+    tasks = dask_scheduler.tasks if dask_scheduler is not None else {}
+    return {k: int(getattr(tasks.get(k), "suspicious", 0) or 0) for k in keys}
