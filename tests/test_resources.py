@@ -131,3 +131,13 @@ def test_block_max_keeps_the_worst_cell_visible():
     assert small.min() == -1
     same, k1 = block_max(codes[:100, :100], 2048)
     assert k1 == 1 and same is not None and np.array_equal(same, codes[:100, :100])
+
+
+def test_an_address_space_cap_bounds_the_default_limit():
+    """Under ``ulimit -v`` (RLIMIT_AS) the default limit stays below the cap: without this a
+    run the estimate let through ended in a MemoryError (exit 1) instead of a refusal."""
+    code = ("import resource; resource.setrlimit(resource.RLIMIT_AS, (2 * 1024**3,) * 2); "
+            "from aheadcover import resources as r; print(r.default_memory_limit())")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=60, check=True).stdout
+    assert int(out) < 2 * 1024**3

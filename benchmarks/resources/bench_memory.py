@@ -77,7 +77,7 @@ def main() -> int:
         *[(f"min-speed, {c} m cells", [*mins, "--cell", c]) for c in ("2", "1", "0.5")],
         *[(f"selective plan, {c} m cells", [*sel, "--cell", c]) for c in ("5", "2", "1")],
         *[(f"optw solve {b}, {n} customers", ["optw", "solve", str(tmp / f"r{n}.txt"),
-                                              "--backend", b, "--time-limit", "8"])
+                                              "--backend", b, "--time-limit", "20"])
           for n in (300, 1000, 2000) for b in ("heuristic", "highs")],
     ]
     if quick:

@@ -10,7 +10,8 @@ names the input driving the need and what would fit.
 The limit is ``--max-memory`` on the command line (or :func:`memory_limit` in the library, or
 the environment variable ``AHEADCOVER_MAX_MEMORY``); by default :data:`DEFAULT_FRACTION` of what
 the machine has available when the first check runs (the kernel's ``MemAvailable``, capped by a
-cgroup limit), plus what the process already holds.
+cgroup limit and by the address space an ``RLIMIT_AS``/``RLIMIT_DATA`` leaves), plus what the
+process already holds.
 
 Setting ``AHEADCOVER_RESOURCE_LOG=FILE`` appends one JSON line per check (the benchmark compares
 them with the measured peak).
@@ -128,7 +129,29 @@ def available_memory_bytes() -> int:
     cg = _cgroup_limit_bytes()
     if cg is not None:
         avail = min(avail, max(0, cg - process_rss_bytes()))
+    room = _address_space_room_bytes()
+    if room is not None:
+        avail = min(avail, room)
     return int(avail)
+
+
+def _address_space_room_bytes() -> int | None:
+    """Address space left under ``RLIMIT_AS`` / ``RLIMIT_DATA`` (``ulimit -v``, batch systems),
+    None without such a limit: every new array takes as much of it as of resident memory."""
+    rooms = []
+    for lim in (resource.RLIMIT_AS, getattr(resource, "RLIMIT_DATA", None)):
+        if lim is None:
+            continue
+        soft = resource.getrlimit(lim)[0]
+        if soft == resource.RLIM_INFINITY or soft <= 0:
+            continue
+        try:
+            with open("/proc/self/statm", encoding="ascii") as f:
+                vms = int(f.read().split()[0]) * os.sysconf("SC_PAGE_SIZE")
+        except (OSError, ValueError, IndexError):
+            vms = process_rss_bytes()
+        rooms.append(max(0, soft - vms))
+    return min(rooms) if rooms else None
 
 
 def default_memory_limit() -> int:

@@ -145,7 +145,7 @@ def test_a_milp_over_the_memory_limit_is_refused_naming_the_heuristic():
     inst = _big(1500)
     with memory_limit(process_rss_bytes() + 200 * 1024**2), \
             pytest.raises(ResourceLimitError, match=r"highs model .* --backend heuristic"):
-        solve(inst, backend="highs", time_limit_s=60.0)
+        solve(inst, backend="highs", time_limit_s=1e4)  # time enough: refused for memory
 
 
 def test_the_greedy_construction_stops_at_its_end_with_a_feasible_route():

@@ -33,10 +33,12 @@ LABELLING_BYTES_PER_PAIR = 135
 SOLVE_FIXED_BYTES = 24 * 1024**2
 #: Seconds per vertex pair of the pre-solve (0.19-0.39 µs measured).
 PRESOLVE_SECONDS_PER_PAIR = 0.3e-6
-#: Per MILP column of each backend: (bytes, seconds to build and load); HiGHS 960 B (the model,
-#: its presolved copy, the LP and the search), 1.0-1.4 µs to build plus about 1 µs to load;
-#: CP-SAT about 2 KB (one model copy per worker) and 32 µs.
-MILP_COST_PER_COLUMN = {"highs": (1000, 2.5e-6), "gurobi": (1000, 2.5e-6), "cpsat": (2000, 35e-6)}
+#: Per MILP column of each backend: (bytes, seconds before the search starts); HiGHS 960 B (the
+#: model, its presolved copy, the LP and the search) and 75 µs: 1.0-1.4 µs to build, about 1 µs
+#: to load, and a presolve that does not stop at the time limit (3.9 s for 51 000 columns,
+#: 16 s for 202 000, 28 s for 558 000 at a limit of 14 s); CP-SAT about 2 KB (one model copy per
+#: worker) and 35 µs to build. Gurobi (not installed here): HiGHS's figures.
+MILP_COST_PER_COLUMN = {"highs": (1000, 75e-6), "gurobi": (1000, 75e-6), "cpsat": (2000, 35e-6)}
 #: Fixed bytes of each MILP backend's solver (HiGHS 120 MB, CP-SAT's workers 420 MB measured).
 MILP_FIXED_BYTES = {"highs": 128 * 1024**2, "gurobi": 128 * 1024**2, "cpsat": 448 * 1024**2}
 
@@ -189,8 +191,8 @@ def _check_milp(instance: OPTWInstance, backend: str, formulation: str,
     per_byte, per_s = MILP_COST_PER_COLUMN[backend]
     build_s = per_s * cols
     if build_s > seconds_left:
-        return (f"the {backend} model ({cols:,} columns) takes about {build_s:.3g} s to build, "
-                f"more than the {max(0.0, seconds_left):.3g} s left: not built")
+        return (f"the {backend} model ({cols:,} columns) takes about {build_s:.3g} s to build "
+                f"and pre-solve, more than the {max(0.0, seconds_left):.3g} s left: not built")
     pairs = float(instance.n) ** 2
     resources.check_memory(f"the {backend} model of this OPTW instance",
                            SOLVE_FIXED_BYTES + PRESOLVE_BYTES_PER_PAIR * pairs

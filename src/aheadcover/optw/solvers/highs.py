@@ -7,7 +7,9 @@ import math
 import os
 import sys
 import threading
+import time
 from collections.abc import Sequence
+from typing import Any
 
 import highspy
 import numpy as np
@@ -105,6 +107,12 @@ class HighsEngine:
                            for b in lp.integer]
         h.passModel(hl)
         self.h = h
+        # HiGHS checks its time_limit only now and then (a 1000-customer model ran 34 s at a
+        # limit of 16 s): the interrupt callbacks stop it at the deadline of the running phase
+        self._stop_at = math.inf
+        h.cbSimplexInterrupt += self._interrupt
+        h.cbIpmInterrupt += self._interrupt
+        h.cbMipInterrupt += self._interrupt
         self._phases: dict[str, object] = {}
         self._hint: np.ndarray | None = None
 
@@ -115,7 +123,12 @@ class HighsEngine:
             return
         self._hint = x  # applied in run(): any model change discards a stored solution
 
+    def _interrupt(self, event: Any) -> None:
+        if time.monotonic() > self._stop_at:
+            event.interrupt()
+
     def run(self, phase: str, time_limit_s: float) -> EngineResult:
+        self._stop_at = time.monotonic() + max(1e-3, float(time_limit_s))
         ph = self.model.phase(phase)
         self._phases[phase] = ph
         h = self.h
