@@ -141,3 +141,14 @@ def test_an_address_space_cap_bounds_the_default_limit():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          timeout=60, check=True).stdout
     assert int(out) < 2 * 1024**3
+
+
+def test_an_animation_whose_frames_cannot_fit_is_refused_before_drawing(tmp_path):
+    from aheadcover.plotting.animation import animate_coverage
+
+    c = Corridor(g.straight(300.0), 100.0, 5.0, 50.0)
+    res = simulate(ConformalPlanner().plan(c, 30.0), rasterize(c, 5.0))
+    with memory_limit(resources.process_rss_bytes() + 100 * 1024**2), \
+            pytest.raises(ResourceLimitError, match=r"animation of 10,000 frames .* fewer --frames"):
+        animate_coverage(res, tmp_path / "a.gif", frames=10_000, dpi=150)
+    assert not (tmp_path / "a.gif").exists()

@@ -842,7 +842,8 @@ def build_parser() -> argparse.ArgumentParser:
                                     "cells turning seen (dark) or expired (light).")
     _add_corridor_args(an, uav_speed=True)
     an.add_argument("--out", required=True, metavar="GIF", help="output .gif")
-    an.add_argument("--frames", type=_positive("frames"), default=80, help="frames (default 80)")
+    an.add_argument("--frames", type=_int_range("frames", 1, MAX_FRAMES), default=80,
+                    help=f"frames, 1-{MAX_FRAMES} (default 80)")
     an.add_argument("--fps", type=_positive("fps"), default=12.0, help="frames per second")
     an.set_defaults(func=cmd_animate, cell=4.0)
 

@@ -21,13 +21,11 @@ from PIL import Image
 
 from aheadcover.errors import ParameterError, check_positive
 from aheadcover.io.atomic import replace_from_temp, write_bytes_atomic
+from aheadcover.limits import MAX_FRAMES
 from aheadcover.plans.plan import Plan
 from aheadcover.plotting.coverage import COVERED, EXPIRED, PLAN, ROUTE
 from aheadcover.plotting.style import block_max
 from aheadcover.simulation.simulate import CoverageResult
-
-#: Most frames an animation may have (each is held in memory until the file is written).
-MAX_FRAMES = 5000
 
 PENDING = "#eeeeee"
 GV = "#009E73"
@@ -73,6 +71,17 @@ def animation_suffix(path: str | Path) -> str:
     return suffix
 
 
+def check_frames_memory(frames: int, pixels: float, bytes_per_pixel: int) -> None:
+    """Refuse an animation whose frames, all held until written, would not fit the memory
+    limit (a GIF frame holds 1 byte a pixel, an MP4 frame 3)."""
+    from aheadcover.resources import check_memory
+
+    per = pixels * bytes_per_pixel + 4096
+    check_memory(f"an animation of {frames:,} frames", frames * per,
+                 f"{frames:,} frames of {pixels:,.0f} pixels",
+                 "use fewer --frames or raise --max-memory")
+
+
 def animate_coverage(result: CoverageResult, path: str | Path, frames: int = 80,
                      fps: float = 12.0, dpi: int = 80, width_in: float = 7.0) -> int:
     """Write a GIF (or an MP4 when ``path`` ends in .mp4 and ffmpeg is installed) of the run.
@@ -96,8 +105,9 @@ def animate_coverage(result: CoverageResult, path: str | Path, frames: int = 80,
     t_end = max(corridor.end_time_s, min(plan.end_time_s, 2 * corridor.end_time_s))
     times = np.linspace(0.0, t_end, n)
     aspect = (g.ny / max(g.nx, 1))
-    fig, ax = plt.subplots(figsize=(width_in, float(np.clip(width_in * aspect, 3, 9)) + 0.5),
-                           dpi=dpi, constrained_layout=True)
+    height_in = float(np.clip(width_in * aspect, 3, 9)) + 0.5
+    check_frames_memory(n, width_in * dpi * height_in * dpi, 3 if mp4 else 1)
+    fig, ax = plt.subplots(figsize=(width_in, height_in), dpi=dpi, constrained_layout=True)
     img = np.full(g.size, -1, dtype=np.int8)
     img[ras.flat] = 2
     small, k = block_max(img.reshape(g.ny, g.nx))

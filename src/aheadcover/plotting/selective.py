@@ -284,6 +284,9 @@ def animate_selective_plan(result: object, plan_result: object, path: str | Path
                        Patch(color=ORANGE, label="deadline"), Patch(color=GREEN, label="vehicle"),
                        Patch(color="black", label="UAV path, footprint")],
               loc="lower left", fontsize=7, framealpha=0.9)
+    from aheadcover.plotting.animation import check_frames_memory
+
+    check_frames_memory(n, (7.0 * dpi) ** 2, 1)
     images = []
     for t in np.linspace(0.0, t_end, n):
         img = base.copy()
