@@ -110,7 +110,7 @@ def test_a_presolve_longer_than_the_time_limit_is_refused_before_it_starts():
     assert time.monotonic() - t0 < 0.5
 
 
-def test_a_milp_that_cannot_be_built_in_time_is_skipped_for_the_warm_start():
+def test_a_milp_that_cannot_be_built_in_time_is_skipped_for_the_heuristic():
     import time
 
     from aheadcover.optw.feasibility import evaluate_route
@@ -123,8 +123,9 @@ def test_a_milp_that_cannot_be_built_in_time_is_skipped_for_the_warm_start():
     t0 = time.monotonic()
     sol = solve(inst, backend="highs", time_limit_s=2.0)
     assert time.monotonic() - t0 < 3.5
-    assert sol.status == "feasible-time-limit" and "not built" in sol.message
-    assert sol.route and evaluate_route(inst, sol.route).feasible
+    assert sol.status == "feasible" and "not built" in sol.message and "heuristic" in sol.message
+    assert sol.backend == "heuristic" and sol.route and evaluate_route(inst, sol.route).feasible
+    assert time.monotonic() - t0 > 1.0  # the time the MILP could not use was searched
 
 
 def test_a_deadline_earlier_than_the_time_limit_ends_the_solve():

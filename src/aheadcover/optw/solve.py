@@ -70,8 +70,9 @@ def solve(instance: OPTWInstance, backend: str = "highs", formulation: str | Non
     time_limit_s : float
         Wall-clock limit of the whole solve, pre-solve, model building, phases and warm start
         included [s]. A pre-solve estimated to take longer is refused before it starts; a MILP
-        whose building would not end in time is not built (the warm-start route is returned,
-        ``feasible-time-limit``).
+        whose building and pre-solve would not end in time is not built, and the heuristic
+        (``lns``) searches the time left instead (``backend`` then says ``heuristic`` and
+        ``message`` why).
     phases : sequence of str
         Hierarchical phases of 5.3.3, a prefix-free ordered subset of
         ``("reward", "length", "idle")`` starting with ``"reward"``.
@@ -126,12 +127,20 @@ def solve(instance: OPTWInstance, backend: str = "highs", formulation: str | Non
                       "runtime_s": time.monotonic() - t0})
     if backend in MILP_COST_PER_COLUMN:
         skip = _check_milp(instance, backend, formulation, deadline - time.monotonic())
-        if skip:
-            ev = evaluate_route(instance, warm) if warm is not None else None
+        if skip:  # the heuristic searches the time the MILP could not use
+            from aheadcover.optw.solvers import heuristic
+
+            hreq = SolveRequest(formulation="lns", time_limit_s=time_limit_s, phases=ph,
+                                seed=int(seed), threads=int(threads), deadline=deadline,
+                                warm_route=warm, progress=progress, options={})
+            found = heuristic.solve(instance, hreq).route or warm
+            ev = evaluate_route(instance, found) if found is not None else None
+            if ev is not None and not ev.feasible:  # pragma: no cover - heuristics stay feasible
+                ev = None
             return Solution.from_evaluation(
-                ev, status="feasible-time-limit" if ev is not None else "error", bound=math.inf,
-                runtime_s=time.monotonic() - t0, backend=backend, method=formulation,
-                message=skip + ("; returned the warm-start route" if ev is not None else ""),
+                ev, status="feasible" if ev is not None else "error", bound=math.inf,
+                runtime_s=time.monotonic() - t0, backend="heuristic", method="lns",
+                message=skip + "; the heuristic searched the time left instead",
                 info=_whole_graph_info(instance))
     req = SolveRequest(formulation=formulation, time_limit_s=time_limit_s, phases=ph,
                        seed=int(seed), threads=int(threads), deadline=deadline,
