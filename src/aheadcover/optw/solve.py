@@ -39,8 +39,9 @@ PRESOLVE_SECONDS_PER_PAIR = 0.3e-6
 #: 16 s for 202 000, 28 s for 558 000 at a limit of 14 s); CP-SAT about 2 KB (one model copy per
 #: worker) and 35 µs to build. Gurobi (not installed here): HiGHS's figures.
 MILP_COST_PER_COLUMN = {"highs": (1000, 75e-6), "gurobi": (1000, 75e-6), "cpsat": (2000, 35e-6)}
-#: Fixed bytes of each MILP backend's solver (HiGHS 120 MB, CP-SAT's workers 420 MB measured).
-MILP_FIXED_BYTES = {"highs": 128 * 1024**2, "gurobi": 128 * 1024**2, "cpsat": 448 * 1024**2}
+#: Fixed bytes of each MILP backend's solver: HiGHS 120 MB at the start, growing with its search
+#: tree to about 230 MB in 20 s; CP-SAT's workers 420 MB.
+MILP_FIXED_BYTES = {"highs": 192 * 1024**2, "gurobi": 192 * 1024**2, "cpsat": 448 * 1024**2}
 
 
 def _check_phases(phases: Sequence[str]) -> tuple[str, ...]:
@@ -129,6 +130,8 @@ def solve(instance: OPTWInstance, backend: str = "highs", formulation: str | Non
         skip = _check_milp(instance, backend, formulation, deadline - time.monotonic())
         if skip:  # the heuristic searches the time the MILP could not use
             from aheadcover.optw.solvers import heuristic
+
+            _check_presolve(instance, "heuristic", math.inf)  # its memory, not its time
 
             hreq = SolveRequest(formulation="lns", time_limit_s=time_limit_s, phases=ph,
                                 seed=int(seed), threads=int(threads), deadline=deadline,
