@@ -32,9 +32,10 @@ from aheadcover.limits import (
     MIN_TOLERANCE_MPS,
     OPTION_RANGES,
 )
+from aheadcover.plans.registry import PLANNERS as _PLANNER_NAMES
 from aheadcover.resources import memory_limit
 
-PLANNERS = ("conformal", "trimmed", "refined", "lawnmower")
+PLANNERS = tuple(_PLANNER_NAMES)  # the CLI's choices: aheadcover.plans.registry
 
 
 # ---------------------------------------------------------------------- plumbing
@@ -372,37 +373,12 @@ def _load_corridor(args: argparse.Namespace) -> Any:
 
 
 def _make_planner(args: argparse.Namespace) -> Any:
-    planner = _base_planner(args)
-    if getattr(args, "turn_radius", None) is not None:
-        if getattr(args, "uavs", 1) != 1:
-            raise ParameterError("--turn-radius works with one UAV (--uavs 1)")
-        from aheadcover.plans.turns import TurnAwarePlanner
+    from aheadcover.plans.registry import make_planner
 
-        return TurnAwarePlanner(planner, args.turn_radius)
-    return planner
-
-
-def _base_planner(args: argparse.Namespace) -> Any:
-    from aheadcover.plans.conformal import ConformalPlanner
-    from aheadcover.plans.lawnmower import LawnmowerPlanner
-
-    if getattr(args, "uavs", 1) != 1:
-        if args.planner != "conformal" or args.uavs < 1:
-            raise ParameterError("--uavs K needs K >= 1 and --planner conformal")
-        from aheadcover.plans.conformal import TeamPlanner
-
-        return TeamPlanner(args.uavs, start_side=args.start_side, lookahead_m=args.lookahead)
-    if args.planner == "conformal":
-        return ConformalPlanner(start_side=args.start_side, lookahead_m=args.lookahead)
-    if args.planner == "trimmed":
-        from aheadcover.plans.trimmed import TrimmedPlanner
-
-        return TrimmedPlanner(start_side=args.start_side, lookahead_m=args.lookahead)
-    if args.planner == "refined":
-        from aheadcover.plans.refined import RefinedPlanner
-
-        return RefinedPlanner(start_side=args.start_side, lookahead_m=args.lookahead)
-    return LawnmowerPlanner(start_side=args.start_side)
+    return make_planner(args.planner, uavs=getattr(args, "uavs", 1),
+                        turn_radius_m=getattr(args, "turn_radius", None),
+                        start_side=args.start_side,
+                        lookahead_m=getattr(args, "lookahead", None))
 
 
 # ---------------------------------------------------------------------- commands
