@@ -36,6 +36,9 @@ from aheadcover.plans.registry import PLANNERS as _PLANNER_NAMES
 from aheadcover.resources import memory_limit
 
 PLANNERS = tuple(_PLANNER_NAMES)  # the CLI's choices: aheadcover.plans.registry
+#: optw solve --format (aheadcover.optw.io.FORMATS; importing the optw package here would cost
+#: every command a second of start-up, tests/plans/test_registry.py checks they agree)
+OPTW_FORMATS = ("auto", "righini-salani", "json")
 
 
 # ---------------------------------------------------------------------- plumbing
@@ -644,32 +647,12 @@ def cmd_init(args: argparse.Namespace) -> int:
 
 
 def cmd_optw(args: argparse.Namespace) -> int:
-
-    from aheadcover.errors import FileFormatError
-    from aheadcover.optw.io import benchmark_record, read_optw
+    from aheadcover.optw.io import benchmark_record, instance_format, load_instance
     from aheadcover.optw.solve import solve
 
     path = Path(args.file)
-    fmt = args.format
-    if fmt == "auto":
-        fmt = "righini-salani" if path.suffix.lower() != ".json" else "json"
-    if fmt == "righini-salani":
-        inst = read_optw(path)
-    else:
-        from aheadcover.io.inputs import parse_json, read_input_text
-
-        try:
-            keys = set(parse_json(read_input_text(path, "OPTW"), str(path)))
-        except (ValueError, TypeError) as exc:
-            raise FileFormatError(f"{path}: not readable JSON ({exc})") from None
-        if "entry_m" in keys:  # a selective graph (aheadcover selective graph --out)
-            from aheadcover.selective.graph import SelectiveGraph
-
-            inst = SelectiveGraph.load_json(path).to_optw_instance()
-        else:
-            from aheadcover.optw.instance import OPTWInstance
-
-            inst = OPTWInstance.load_json(path)
+    fmt = instance_format(path, args.format)
+    inst = load_instance(path, fmt)
     prog = Progress("solving", not args.quiet)
     import time as _time
 
@@ -940,7 +923,7 @@ def build_parser() -> argparse.ArgumentParser:
                                     "graph written by 'selective graph --out'.")
     ow.add_argument("action", choices=("solve",))
     ow.add_argument("file", metavar="FILE")
-    ow.add_argument("--format", choices=("auto", "righini-salani", "json"), default="auto",
+    ow.add_argument("--format", choices=OPTW_FORMATS, default="auto",
                     help="default: JSON for .json, else the benchmark text format")
     ow.add_argument("--backend", choices=("highs", "cpsat", "gurobi", "heuristic", "dp"),
                     default="highs", help="solver (default HiGHS; dp: labelling DP)")

@@ -117,7 +117,7 @@ def test_route_files_of_any_size(rows, cap):
 
 def _optw_file(n: int, body: int) -> Path:
     """A benchmark file whose header says ``n`` customers and that holds ``body`` of them."""
-    p = D / f"optw_{n}_{body}.txt"
+    p = D / f"r{n}_{body}.txt"  # "r": a Solomon-style name, 1 decimal (optw.io.distance_decimals)
     if not p.exists():
         rng = np.random.default_rng(n)
         lines = [f"4 10 {n} 1", "0 200", "  0 50.00 50.00 0.00 0.00 0 0 0 1000"]

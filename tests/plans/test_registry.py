@@ -44,3 +44,10 @@ def test_the_cli_offers_exactly_the_registry():
     sub = next(a for a in build_parser()._actions if a.dest == "command")
     planner = next(a for a in sub.choices["cover"]._actions if a.dest == "planner")
     assert tuple(planner.choices) == tuple(PLANNERS)
+
+
+def test_the_cli_offers_exactly_the_optw_formats():
+    from aheadcover.cli import OPTW_FORMATS
+    from aheadcover.optw.io import FORMATS
+
+    assert OPTW_FORMATS == FORMATS

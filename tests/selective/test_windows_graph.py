@@ -240,3 +240,25 @@ def test_empty_graph_when_nothing_is_hidden() -> None:
     assert inst.n == 2
     assert line_windows(res.sweeps, res.hidden).n_lines == 0
     assert small_world().n_obstacles == 5
+
+
+def test_load_instance_reads_every_optw_file_kind(tmp_path) -> None:
+    """optw.io.load_instance (what `optw solve FILE` reads): a benchmark text file, an
+    OPTWInstance JSON, a selective graph JSON — the same instance each way."""
+    from aheadcover.errors import ParameterError
+    from aheadcover.optw.io import load_instance
+
+    g = _point_graph()
+    ref = g.to_optw_instance()
+    g.save_json(tmp_path / "graph.json")
+    ref.save_json(tmp_path / "inst.json")
+    (tmp_path / "pr99.txt").write_text(g.to_righini_salani())  # pr: Cordeau, 2 decimals
+    for path in ("graph.json", "inst.json"):
+        got = load_instance(tmp_path / path)
+        assert got.n == ref.n and np.allclose(got.travel, ref.travel)
+        assert np.allclose(got.reward, ref.reward) and np.allclose(got.close, ref.close)
+    txt = load_instance(tmp_path / "pr99.txt")  # one vertex per line (points), 2 decimals
+    assert txt.n == g.n_lines + 2 and txt.name == "pr99"
+    assert load_instance(tmp_path / "pr99.txt", "righini-salani", decimals=1).n == txt.n
+    with pytest.raises(ParameterError, match="not a valid OPTW file format"):
+        load_instance(tmp_path / "pr99.txt", "xml")

@@ -30,7 +30,11 @@ from aheadcover.limits import MAX_OPTW_CUSTOMERS
 from aheadcover.optw.instance import OPTWInstance
 from aheadcover.optw.solution import Solution
 
-__all__ = ["benchmark_record", "distance_decimals", "parse_optw", "read_optw"]
+__all__ = ["FORMATS", "benchmark_record", "distance_decimals", "load_instance", "parse_optw",
+           "read_optw"]
+
+#: File formats :func:`load_instance` reads.
+FORMATS = ("auto", "righini-salani", "json")
 
 
 def distance_decimals(name: str) -> int:
@@ -167,3 +171,44 @@ def benchmark_record(inst: OPTWInstance, sol: Solution) -> dict[str, Any]:
         "route": route, "arrival_times": list(sol.arrival_times),
         "backend": sol.backend, "method": sol.method,
     }
+
+
+def instance_format(path: str | Path, fmt: str = "auto") -> str:
+    """``fmt``, or for ``"auto"`` the format of ``path`` by its suffix: JSON for ``.json``, else
+    the benchmark text format."""
+    from aheadcover.errors import check_choice
+
+    check_choice("OPTW file format", fmt, FORMATS)
+    if fmt != "auto":
+        return fmt
+    return "json" if Path(path).suffix.lower() == ".json" else "righini-salani"
+
+
+def load_instance(path: str | Path, fmt: str = "auto", decimals: int | None = None
+                  ) -> OPTWInstance:
+    """The OPTW instance in ``path``: a Righini–Salani / Cordeau benchmark file, an
+    :class:`OPTWInstance` JSON, or a selective graph JSON (``aheadcover selective graph --out``,
+    recognised by its ``entry_m`` field) turned into its instance.
+
+    Parameters
+    ----------
+    path : str or Path
+    fmt : {'auto', 'righini-salani', 'json'}
+        ``'auto'``: by the suffix (:func:`instance_format`).
+    decimals : int, optional
+        Distance decimals of a benchmark file (default: from its name, :func:`read_optw`).
+    """
+    if instance_format(path, fmt) == "righini-salani":
+        return read_optw(path, decimals)
+    from aheadcover.io.inputs import parse_json
+
+    try:
+        keys = set(parse_json(read_input_text(path, "OPTW"), str(path)))
+    except (ValueError, TypeError) as exc:
+        raise FileFormatError(f"{path}: not readable JSON ({exc})") from None
+    if "entry_m" in keys:  # a selective graph: the one reader above this package (lazy import)
+        from aheadcover.selective.graph import SelectiveGraph
+
+        inst: OPTWInstance = SelectiveGraph.load_json(path).to_optw_instance()
+        return inst
+    return OPTWInstance.load_json(path)
