@@ -40,8 +40,9 @@ PRESOLVE_SECONDS_PER_PAIR = 0.3e-6
 #: worker) and 35 µs to build. Gurobi (not installed here): HiGHS's figures.
 MILP_COST_PER_COLUMN = {"highs": (1000, 75e-6), "gurobi": (1000, 75e-6), "cpsat": (2000, 35e-6)}
 #: Fixed bytes of each MILP backend's solver: HiGHS 120 MB at the start, growing with its search
-#: tree to about 230 MB in 20 s; CP-SAT's workers 420 MB.
-MILP_FIXED_BYTES = {"highs": 192 * 1024**2, "gurobi": 192 * 1024**2, "cpsat": 448 * 1024**2}
+#: tree to 140-250 MB in 20 s (the peak of a 300-customer run was 257-386 MB over five runs,
+#: depending on how far the search got); CP-SAT's workers 420 MB.
+MILP_FIXED_BYTES = {"highs": 176 * 1024**2, "gurobi": 176 * 1024**2, "cpsat": 448 * 1024**2}
 
 
 def _check_phases(phases: Sequence[str]) -> tuple[str, ...]:
