@@ -132,8 +132,11 @@ def labelling_heuristic(inst: OPTWInstance, deadline: float, noise: float = 0.0,
         return -1
 
     heap = [(inst.start_time, 0)]
+    stride = 1 if inst.n > 300 else 256  # a pop can take milliseconds on large graphs
+    count = 0
     while heap:
-        if time.monotonic() > deadline:  # every pop: one can take milliseconds on large graphs
+        count += 1
+        if count % stride == 0 and time.monotonic() > deadline:
             break
         tau, g = heapq.heappop(heap)
         if not L_alive[g]:

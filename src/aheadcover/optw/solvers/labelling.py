@@ -364,8 +364,11 @@ class DssrEngine:
                 gid = L_par[gid]
             return out[::-1]
 
+        stride = 1 if inst.n > 300 else 256  # a pop can take milliseconds on large graphs
+        count = 0
         while heap:
-            if time.monotonic() > deadline:  # every pop: one can take milliseconds
+            count += 1
+            if count % stride == 0 and time.monotonic() > deadline:
                 if maximize:  # every better route extends a label still in the heap
                     best_val = max(best_val, self._open_bound(heap, L_v, L_tau, L_rho,
                                                               L_alive))
