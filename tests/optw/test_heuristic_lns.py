@@ -74,18 +74,15 @@ def test_ils_reaches_99_percent_of_best_known_on_pr01():
 
 def test_lns_backend_reaches_99_percent_of_best_known_on_pr02():
     """pr02 (m = 1, 96 customers, best known 404, proven by our DP): the default heuristic
-    backend (labelling heuristics + segment LNS) gets >= 99 % in 12 s, labelled feasible.
-
-    6 s suffice on an idle machine (402); CI runs this under coverage tracing beside another
-    worker, where the code of 2026-12-20 and of today both reached only 385 in 6 s."""
+    backend (labelling heuristics + segment LNS) gets >= 99 % in 6 s, labelled feasible."""
     pr02 = read_optw(PR_DATA / "pr02.txt")
-    sol = solve(pr02, backend="heuristic", time_limit_s=12.0, phases=("reward",), seed=0)
+    sol = solve(pr02, backend="heuristic", time_limit_s=6.0, phases=("reward",), seed=0)
     assert sol.status == "feasible" and sol.method == "lns"
     assert evaluate_route(pr02, sol.route).feasible
     assert sol.reward >= 0.99 * BEST_KNOWN["pr02"]
     assert sol.reward <= BEST_KNOWN["pr02"]
     assert sol.bound >= sol.reward
-    assert sol.runtime_s < 16.0
+    assert sol.runtime_s < 10.0
 
 
 def test_hybrid_search_respects_the_deadline_and_a_start_route():
