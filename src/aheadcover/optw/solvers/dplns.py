@@ -132,11 +132,8 @@ def labelling_heuristic(inst: OPTWInstance, deadline: float, noise: float = 0.0,
         return -1
 
     heap = [(inst.start_time, 0)]
-    stride = 1 if inst.n > 300 else 256  # a pop can take milliseconds on large graphs
-    count = 0
     while heap:
-        count += 1
-        if count % stride == 0 and time.monotonic() > deadline:
+        if time.monotonic() > deadline:  # ~50 ns, against the ~30 us of a pop
             break
         tau, g = heapq.heappop(heap)
         if not L_alive[g]:
@@ -283,15 +280,15 @@ def segment_improve(inst: OPTWInstance, route: Sequence[int], i: int, j: int,
     if j - i < 1 or time_limit_s <= 0:
         return route, False
     sub, keep, warm = segs.subinstance(route, i, j)
+    deadline = time.monotonic() + time_limit_s
     req = SolveRequest(formulation="dssr", time_limit_s=time_limit_s, phases=("reward",),
-                       seed=0, threads=1, deadline=time.monotonic() + time_limit_s,
-                       warm_route=warm)
+                       seed=0, threads=1, deadline=deadline, warm_route=warm)
     try:
         eng = DssrEngine(sub, req)
     except Exception:  # pragma: no cover - degenerate sub-instance: keep the route
         return route, False
     eng.hint(warm)
-    res = eng.run("reward", time_limit_s)
+    res = eng.run("reward", max(0.0, deadline - time.monotonic()))  # the bounds took some
     if res.route is None:
         return route, False
     new = (*route[:i], *(keep[q] for q in res.route), *route[j + 1:])

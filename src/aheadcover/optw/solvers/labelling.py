@@ -364,11 +364,8 @@ class DssrEngine:
                 gid = L_par[gid]
             return out[::-1]
 
-        stride = 1 if inst.n > 300 else 256  # a pop can take milliseconds on large graphs
-        count = 0
         while heap:
-            count += 1
-            if count % stride == 0 and time.monotonic() > deadline:
+            if time.monotonic() > deadline:  # ~50 ns, against the ~30 us of a pop
                 if maximize:  # every better route extends a label still in the heap
                     best_val = max(best_val, self._open_bound(heap, L_v, L_tau, L_rho,
                                                               L_alive))
