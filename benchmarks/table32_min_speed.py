@@ -11,13 +11,13 @@ import json
 import sys
 import time
 
+from aheadcover.coverage import min_uav_speed
 from aheadcover.geometry.corridor import Corridor
 from aheadcover.plans.conformal import ConformalPlanner
 from aheadcover.plans.lawnmower import LawnmowerPlanner
 from aheadcover.routes.generators import THESIS_ROUTES, thesis_route
 from aheadcover.simulation.raster import rasterize
 from aheadcover.simulation.simulate import simulate
-from aheadcover.simulation.speed import min_uav_speed
 
 #: Table 3.2 of the thesis [m/s].
 THESIS = {"straight": 21, "r200": 29, "r400": 25, "r600": 25, "r800": 23, "r1000": 23,

@@ -3,12 +3,12 @@
     .venv/bin/python examples/1_straight_corridor.py
 """
 
+from aheadcover.coverage import min_uav_speed
 from aheadcover.geometry.corridor import Corridor
 from aheadcover.plans.conformal import ConformalPlanner
 from aheadcover.routes.generators import straight
 from aheadcover.simulation.raster import rasterize
 from aheadcover.simulation.simulate import simulate
-from aheadcover.simulation.speed import min_uav_speed
 from aheadcover.theory.bounds import known_route_speeds
 
 corridor = Corridor(straight(2000.0), width_m=400.0, gv_speed_mps=5.0, footprint_m=100.0)

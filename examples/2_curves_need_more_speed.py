@@ -3,12 +3,12 @@
     .venv/bin/python examples/2_curves_need_more_speed.py
 """
 
+from aheadcover.coverage import min_uav_speed
 from aheadcover.geometry.corridor import Corridor
 from aheadcover.plans.conformal import ConformalPlanner
 from aheadcover.plans.lawnmower import LawnmowerPlanner
 from aheadcover.routes.generators import thesis_route
 from aheadcover.simulation.raster import rasterize
-from aheadcover.simulation.speed import min_uav_speed
 
 for name in ("straight", "r1000", "r400", "r200"):
     corridor = Corridor(thesis_route(name), 400.0, 5.0, 100.0)

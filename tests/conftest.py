@@ -49,9 +49,9 @@ def small_random_route(seed: int, width_m: float = 400.0, length_m: float = 900.
 def assert_fully_covered_at_own_minimum_speed(planner, route: Route, cell_m: float = 4.0) -> None:
     """Issue 3 target (c): every cell seen in time at 2w/f·v_gv and at the planner's own minimum
     speed for ``required_fraction = 1`` (no late and no never-seen cell)."""
+    from aheadcover.coverage import min_uav_speed
     from aheadcover.simulation.raster import rasterize
     from aheadcover.simulation.simulate import simulate
-    from aheadcover.simulation.speed import min_uav_speed
 
     c = Corridor(route, **THESIS)
     ras = rasterize(c, cell_m)

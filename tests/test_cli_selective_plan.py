@@ -72,7 +72,7 @@ def test_plan_animation(world, tmp_path, capsys) -> None:  # type: ignore[no-unt
 
 @pytest.mark.parametrize("args, match", [
     (["--method", "dnc40"], "invalid choice"),
-    (["--backend", "nosuch"], "not a valid backend"),
+    (["--backend", "nosuch"], "invalid choice: 'nosuch' (choose from 'highs'"),
     (["--time-limit", "-1"], "time-limit"),
 ])
 def test_bad_input_exits_2_with_one_line(world, capsys, args, match) -> None:  # type: ignore[no-untyped-def]

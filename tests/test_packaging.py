@@ -56,7 +56,7 @@ def test_wheel_installs_into_a_clean_environment_and_runs_the_demo(tmp_path):
     (wheel,) = dist.glob("aheadcover-*.whl")
     (sdist,) = dist.glob("aheadcover-*.tar.gz")
     names = zipfile.ZipFile(wheel).namelist()
-    assert "aheadcover/py.typed" in names and "aheadcover/cli.py" in names
+    assert "aheadcover/py.typed" in names and "aheadcover/cli/main.py" in names
     assert any(n.endswith(".dist-info/licenses/LICENSE") for n in names)
     assert not any(n.startswith(("tests/", "benchmarks/")) for n in names)
     with tarfile.open(sdist) as tar:

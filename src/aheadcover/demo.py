@@ -13,6 +13,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from aheadcover.coverage import cover, min_uav_speed
 from aheadcover.geometry.corridor import Corridor
 from aheadcover.io.atomic import write_text_atomic
 from aheadcover.io.plans import write_plan_csv
@@ -22,7 +23,6 @@ from aheadcover.plans.lawnmower import LawnmowerPlanner
 from aheadcover.routes.generators import thesis_route
 from aheadcover.simulation.raster import rasterize
 from aheadcover.simulation.simulate import simulate
-from aheadcover.simulation.speed import min_uav_speed
 
 ROUTE = "r200"
 WIDTH_M, FOOTPRINT_M, GV_SPEED_MPS = 400.0, 100.0, 5.0
@@ -59,7 +59,7 @@ def run_demo(out: Path, cell_m: float = 2.0,
                 progress(done / steps)
     ms = min_uav_speed(ConformalPlanner(), corridor, raster, required_fraction=0.995,
                        tolerance_mps=0.1)
-    curve = [(float(v), simulate(ConformalPlanner().plan(corridor, float(v)), raster)
+    curve = [(float(v), cover(corridor, ConformalPlanner(), float(v), raster=raster)
               .coverage_fraction) for v in range(15, 46)]
     plot_speed_curve(curve, ms.lower_bound_mps, ms.upper_bound_mps,
                      path=out / "speed_curve_conformal.png",

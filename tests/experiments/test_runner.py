@@ -18,6 +18,7 @@ from pathlib import Path
 
 import pytest
 
+from aheadcover.cli import experiments as cli_experiments
 from aheadcover.errors import FileFormatError, ParameterError
 from aheadcover.experiments import runner
 from aheadcover.experiments.runner import run_sweep, wall_clock_limit
@@ -187,7 +188,7 @@ def test_failing_trials_are_recorded_and_retried_on_request(tmp_path):
     assert run_sweep("noop", path, trials=12, overrides=ov)["ran"] == 0  # failures are finished
     again = run_sweep("noop", path, trials=12, overrides=ov, retry_failed=True, executor="inline")
     assert again["ran"] == 2 and again["totals"]["error"] == 2
-    text = runner.format_sweep(r)
+    text = cli_experiments.format_sweep(r)
     assert "error 2" in text and "--retry-failed" in text
 
 
@@ -369,35 +370,35 @@ def test_wall_clock_limit_is_not_armed_in_a_traced_thread():
     assert not th.is_alive() and out == {"r": "finished"}
 
 
-# ---------------------------------------------------------------------- CLI-facing functions
+# ------------------------------------------------ the CLI's functions (aheadcover.cli.experiments)
 def test_sweep_command_results_show_and_export(tmp_path):
     store = tmp_path / "r.sqlite"
-    d = runner.sweep_command("noop", trials=5, store=store, set_params=["fail_seeds=[4]"],
+    d = cli_experiments.sweep_command("noop", trials=5, store=store, set_params=["fail_seeds=[4]"],
                              executor="inline")
     json.dumps(d)
     assert d["totals"]["ok"] == 4 and d["totals"]["error"] == 1
-    s = runner.results_show(store, rows=2)
+    s = cli_experiments.results_show(store, rows=2)
     (e,) = s["experiments"]
     assert (e["experiment"], e["trials"], e["ok"], e["error"]) == ("noop", 5, 4, 1)
     assert e["failures"][0]["seed"] == 4 and len(e["rows"]) == 2 and not e["mixed_code_versions"]
-    assert "noop: 5 trials" in runner.format_results(s)
-    x = runner.results_export(store, tmp_path / "out.csv", status="ok")
+    assert "noop: 5 trials" in cli_experiments.format_results(s)
+    x = cli_experiments.results_export(store, tmp_path / "out.csv", status="ok")
     assert (x["rows"], x["format"]) == (4, "csv")
     assert (tmp_path / "out.csv").read_text().count("\n") == 5
     if pytest.importorskip("pyarrow"):
-        p = runner.results_export(store, tmp_path / "out.parquet", experiment="noop")
+        p = cli_experiments.results_export(store, tmp_path / "out.parquet", experiment="noop")
         assert (p["rows"], p["format"]) == (5, "parquet")
     with pytest.raises(ParameterError):
-        runner.results_show(store, experiment="nope")
+        cli_experiments.results_show(store, experiment="nope")
     with pytest.raises(FileFormatError):
-        runner.results_show(tmp_path / "missing.sqlite")
+        cli_experiments.results_show(tmp_path / "missing.sqlite")
     with pytest.raises(ParameterError):
-        runner.sweep_command("noop", store=store, executor="dask")   # no scheduler
+        cli_experiments.sweep_command("noop", store=store, executor="dask")   # no scheduler
     with pytest.raises(ParameterError):
-        runner.sweep_command("noop", store=store, tls_ca_file="ca.pem")
+        cli_experiments.sweep_command("noop", store=store, tls_ca_file="ca.pem")
     with pytest.raises(ParameterError):
-        runner.sweep_command("noop", store=store, set_params=["oops"])
-    assert runner.parse_overrides(["a=1", "b=[1, 2]", "c=text"]) == {"a": 1, "b": [1, 2],
+        cli_experiments.sweep_command("noop", store=store, set_params=["oops"])
+    assert cli_experiments.parse_overrides(["a=1", "b=[1, 2]", "c=text"]) == {"a": 1, "b": [1, 2],
                                                                      "c": "text"}
 
 

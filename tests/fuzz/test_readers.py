@@ -309,7 +309,7 @@ SQL_VALUES = st.one_of(st.sampled_from(["x", "", "{", "[1]", "null", "1e400", "N
 
 
 def _read_store(path: Path) -> None:
-    from aheadcover.experiments import runner
+    from aheadcover.cli.experiments import results_show
     from aheadcover.experiments.store import ResultStore
 
     with ResultStore(path, create=False) as s:
@@ -317,7 +317,7 @@ def _read_store(path: Path) -> None:
         s.summary("e")
         s.table()
         s.export_csv(path.with_suffix(".csv"))
-    runner.results_show(str(path), None)
+    results_show(str(path), None)
 
 
 @examples(40)

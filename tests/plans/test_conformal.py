@@ -148,10 +148,10 @@ def test_literal_spacing_reading_leaves_outer_gaps():
 
 def test_lanes_cover_the_corridor_and_a_team_needs_less_speed():
     """6.2.1: k UAVs on k equal lanes; each lane is Algorithm 1 on a narrower corridor."""
+    from aheadcover.coverage import min_uav_speed
     from aheadcover.plans.conformal import TeamPlanner, lane_planners
     from aheadcover.simulation.raster import rasterize
     from aheadcover.simulation.simulate import simulate
-    from aheadcover.simulation.speed import min_uav_speed
 
     planners = lane_planners(W, 2)
     assert [p.band for p in planners] == [(-200.0, 0.0), (0.0, 200.0)]

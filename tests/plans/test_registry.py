@@ -51,3 +51,15 @@ def test_the_cli_offers_exactly_the_optw_formats():
     from aheadcover.optw.io import FORMATS
 
     assert OPTW_FORMATS == FORMATS
+
+
+def test_the_cli_offers_exactly_the_optw_backends():
+    from aheadcover.cli import build_parser
+    from aheadcover.cli.selective import OPTW_BACKENDS
+    from aheadcover.optw.solvers import BACKENDS
+
+    assert set(OPTW_BACKENDS) == set(BACKENDS)
+    sub = next(a for a in build_parser()._actions if a.dest == "command")
+    for command in ("optw", "selective"):
+        backend = next(a for a in sub.choices[command]._actions if a.dest == "backend")
+        assert set(backend.choices) == set(BACKENDS), command

@@ -5,6 +5,7 @@ import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
+from aheadcover.coverage import min_uav_speed
 from aheadcover.errors import ParameterError, SolverError
 from aheadcover.geometry.corridor import Corridor
 from aheadcover.geometry.route import Route
@@ -15,7 +16,6 @@ from aheadcover.plans.trimmed import TrimmedPlanner
 from aheadcover.routes.generators import s_curve, spiral
 from aheadcover.simulation.raster import rasterize
 from aheadcover.simulation.simulate import simulate
-from aheadcover.simulation.speed import min_uav_speed
 from conftest import assert_fully_covered_at_own_minimum_speed, small_random_route
 
 W, F, V = 400.0, 100.0, 5.0

@@ -3,13 +3,13 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from aheadcover.coverage import min_uav_speed
 from aheadcover.geometry.corridor import Corridor
 from aheadcover.kinematics.dubins import dubins_arcpath, dubins_lengths
 from aheadcover.plans.conformal import ConformalPlanner
 from aheadcover.plans.turns import TurnAwarePlanner, with_dubins_transits
 from aheadcover.routes.generators import thesis_route
 from aheadcover.simulation.raster import rasterize
-from aheadcover.simulation.speed import min_uav_speed
 
 pose = st.tuples(st.floats(-80, 80), st.floats(-80, 80), st.floats(-np.pi, np.pi))
 

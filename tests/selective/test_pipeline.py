@@ -9,6 +9,7 @@ import sys
 import numpy as np
 import pytest
 
+from aheadcover.cli.selective import graph_command, world_command
 from aheadcover.errors import InputError, ParameterError
 from aheadcover.selective.environment import Environment, random_environment
 from aheadcover.selective.graph import SelectiveGraph
@@ -16,8 +17,7 @@ from aheadcover.selective.pipeline import (
     STAGES,
     SelectiveParams,
     build_selective_graph,
-    graph_command,
-    world_command,
+    params_of_graph,
 )
 
 
@@ -47,21 +47,24 @@ def test_world_and_graph_commands(tmp_path) -> None:  # type: ignore[no-untyped-
     env = Environment.load(w)
     assert env.route is not None and env.seed == 3002
     g = tmp_path / "graph.json"
-    s = graph_command(w, g, cell=5.0, width=200, d=300, footprint=25, gv_speed=1, uav_speed=5)
+    params = SelectiveParams(cell_m=5.0, width_m=200, d_m=300, footprint_m=25, gv_speed_mps=1,
+                             uav_speed_mps=5)
+    s = graph_command(w, params, g)
     for key in ("hidden_cells", "hidden_area_m2", "polygons", "sweep_lines", "vertices",
                 "edges"):
         assert key in s
     json.dumps(s)
     graph = SelectiveGraph.load_json(g)
     assert graph.n_vertices == s["vertices"] and graph.n_edges == s["edges"]
+    assert params_of_graph(graph) == params  # the graph records what it was built with
     # the saved route is reused: same graph again
-    again = graph_command(w, None, plot=tmp_path / "g.png")
+    again = graph_command(w, None, plot=tmp_path / "g.png")  # None: the thesis defaults
     assert again["edges"] == s["edges"]
     assert (tmp_path / "g.png").read_bytes()[:4] == b"\x89PNG"
-    with pytest.raises(ParameterError, match="unknown graph parameter"):
-        graph_command(w, None, colour="red")
     with pytest.raises(InputError):
-        graph_command(w, None, cell=-1.0)
+        SelectiveParams(cell_m=-1.0)
+    with pytest.raises(ParameterError, match="selective world needs --out"):
+        world_command(3, 0, "")
 
 
 def test_core_modules_do_not_import_matplotlib() -> None:

@@ -243,10 +243,10 @@ def test_empty_graph_when_nothing_is_hidden() -> None:
 
 
 def test_load_instance_reads_every_optw_file_kind(tmp_path) -> None:
-    """optw.io.load_instance (what `optw solve FILE` reads): a benchmark text file, an
+    """selective.graph.load_instance (what `optw solve FILE` reads): a benchmark text file, an
     OPTWInstance JSON, a selective graph JSON — the same instance each way."""
     from aheadcover.errors import ParameterError
-    from aheadcover.optw.io import load_instance
+    from aheadcover.selective.graph import load_instance
 
     g = _point_graph()
     ref = g.to_optw_instance()

@@ -60,7 +60,7 @@ def test_radius_outside_P_is_refused():
 
 
 def test_6_1_1_effective_footprint_and_its_cost_in_speed():
-    from aheadcover.simulation.speed import min_uav_speed
+    from aheadcover.coverage import min_uav_speed
 
     assert b.effective_footprint(100.0, 10.0) == pytest.approx(90.0)
     with pytest.raises(ParameterError, match="tracking error"):

@@ -13,13 +13,13 @@ from typing import Any
 
 import numpy as np
 
+from aheadcover.coverage import min_uav_speed
 from aheadcover.geometry.corridor import Corridor
 from aheadcover.io.tables import write_rows_csv
 from aheadcover.plans.conformal import ConformalPlanner
 from aheadcover.routes.generators import THESIS_ROUTES, thesis_route
 from aheadcover.simulation.raster import rasterize
 from aheadcover.simulation.simulate import simulate
-from aheadcover.simulation.speed import min_uav_speed
 
 WIDTH_M, FOOTPRINT_M, GV_SPEED_MPS = 400.0, 100.0, 5.0
 #: Table 3.2 of the thesis: minimum speed [m/s] and % coverage at it.

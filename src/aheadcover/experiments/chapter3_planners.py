@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from aheadcover.coverage import min_uav_speed
 from aheadcover.errors import ParameterError
 from aheadcover.experiments.chapter3 import FOOTPRINT_M, GV_SPEED_MPS, WIDTH_M, _corridor
 from aheadcover.geometry.corridor import Corridor
@@ -36,7 +37,6 @@ from aheadcover.plans.trimmed import TrimmedPlanner
 from aheadcover.routes.generators import LEAD_IN_M, THESIS_LENGTH_M, THESIS_ROUTES
 from aheadcover.simulation.raster import rasterize
 from aheadcover.simulation.simulate import simulate
-from aheadcover.simulation.speed import min_uav_speed
 
 Progress = Callable[[float], None] | None
 

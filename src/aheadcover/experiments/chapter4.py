@@ -29,6 +29,7 @@ from typing import Any
 
 import numpy as np
 
+from aheadcover.coverage import bisect_speed
 from aheadcover.errors import ParameterError, check_positive
 from aheadcover.geometry.corridor import Corridor
 from aheadcover.geometry.grid import Grid
@@ -284,14 +285,7 @@ def min_success_speed(planner: Planner, corridor: Corridor, raster: CorridorRast
         return None, evals
     if ok(lo_mps):
         return lo_mps, evals
-    lo, hi = lo_mps, hi_mps
-    while hi - lo > tolerance_mps:
-        mid = 0.5 * (lo + hi)
-        if ok(mid):
-            hi = mid
-        else:
-            lo = mid
-    return hi, evals
+    return bisect_speed(ok, lo_mps, hi_mps, tolerance_mps), evals
 
 
 def arc_speed_table(out: Path | None = None, cell_m: float = 10.0, progress: Progress = None,

@@ -691,7 +691,8 @@ def _spec(sweep: Sweep, t: Trial, task_id: int, time_limit_s: float | None) -> d
             "solver_time_limit_s": t.params.get(key) if key else None}
 
 
-def _brief_failure(r: TrialRecord) -> dict[str, Any]:
+def failure_summary(r: TrialRecord) -> dict[str, Any]:
+    """A failed trial in brief: seed, parameters, status, the first line of its error."""
     return {"seed": r.seed, "param_hash": r.param_hash, "params": r.params, "status": r.status,
             "error": (r.error or "").splitlines()[0] if r.error else None,
             "worker": r.worker, "wall_time_s": r.wall_time_s}
@@ -831,155 +832,11 @@ def run_sweep(
         "experiment": sw.name, "store": str(store), **info,
         "trials": n_total, "already_done": n_total - len(todo), "ran": sum(counts.values()),
         "this_run": counts, "totals": totals, "complete": len(finished) == n_total,
-        "failures_total": len(failed), "failures": [_brief_failure(r) for r in failed[:50]],
+        "failures_total": len(failed), "failures": [failure_summary(r) for r in failed[:50]],
         "retry_failed_hint": bool(failed) and not retry_failed,
         "wall_time_s": wall, "trial_time_s": trial_time, "time_limit_s": limit,
         "code_version": code_version(), "table": table,
     }
-
-
-# ---------------------------------------------------------------------- CLI-facing functions
-def parse_overrides(items: Sequence[str] | None) -> dict[str, Any]:
-    """``["key=value", …]`` to a dict; a value is JSON if it parses as JSON, else text.
-
-    >>> parse_overrides(["cell_m=16", 'route=["straight","r200"]', "name=abc"])
-    {'cell_m': 16, 'route': ['straight', 'r200'], 'name': 'abc'}
-    """
-    import json
-
-    out: dict[str, Any] = {}
-    for item in items or ():
-        key, sep, text = item.partition("=")
-        if not sep or not key.strip():
-            raise ParameterError(f"--set needs KEY=VALUE, got {item!r}")
-        try:
-            out[key.strip()] = json.loads(text)
-        except json.JSONDecodeError:
-            out[key.strip()] = text
-    return out
-
-
-def sweep_command(experiment: str, trials: int | None = None, store: str | Path = "results.sqlite",
-                  executor: str = "local", workers: int | None = None,
-                  scheduler: str | None = None, retry_failed: bool = False,
-                  time_limit_s: float | None = None, no_time_limit: bool = False,
-                  solver_time_limit_s: float | None = None, set_params: Sequence[str] | None = None,
-                  first_seed: int = 0, out: str | Path | None = None,
-                  tls_ca_file: str | None = None, tls_cert: str | None = None,
-                  tls_key: str | None = None, progress: Progress = None) -> dict[str, Any]:
-    """``aheadcover sweep EXPERIMENT …``: :func:`run_sweep` with command-line arguments.
-
-    ``time_limit_s=None`` keeps the sweep's default limit; ``no_time_limit`` removes it.
-    The three TLS paths go together (:func:`dask_security`).
-    """
-    tls = (tls_ca_file, tls_cert, tls_key)
-    security = None
-    if any(tls):
-        if not all(tls):
-            raise ParameterError("TLS needs --tls-ca-file, --tls-cert and --tls-key together")
-        security = dask_security(tls_ca_file, tls_cert, tls_key)  # type: ignore[arg-type]
-    limit: Any = None if no_time_limit else (_UNSET if time_limit_s is None else time_limit_s)
-    return run_sweep(experiment, store, trials=trials, overrides=parse_overrides(set_params),
-                     first_seed=first_seed, executor=executor, workers=workers,
-                     scheduler=scheduler, security=security, retry_failed=retry_failed,
-                     time_limit_s=limit, solver_time_limit_s=solver_time_limit_s, out=out,
-                     progress=progress)
-
-
-def results_show(store: str | Path, experiment: str | None = None, failures: int = 20,
-                 rows: int = 0) -> dict[str, Any]:
-    """``aheadcover results show``: per experiment, counts per status, wall time, versions.
-
-    Parameters
-    ----------
-    store : path
-        An existing result store.
-    experiment : str, optional
-        Only this experiment.
-    failures : int
-        How many failed trials to list per experiment.
-    rows : int
-        How many stored rows (all statuses) to include per experiment.
-    """
-    with ResultStore(store, create=False) as st:
-        names = st.experiments() if experiment is None else [experiment]
-        if experiment is not None and experiment not in st.experiments():
-            raise ParameterError(f"no trials of {experiment!r} in {store} (it has: "
-                                 + (", ".join(st.experiments()) or "none") + ")")
-        out = []
-        for name in names:
-            d = st.summary(name).to_dict()
-            failed = st.records(name, FAILED_STATUSES, limit=failures) if failures else []
-            d["failures"] = [_brief_failure(r) for r in failed]
-            if rows:
-                d["rows"] = [r.to_dict() for r in st.records(name, limit=rows)]
-            out.append(d)
-    return {"store": str(store), "experiments": out}
-
-
-def results_export(store: str | Path, out: str | Path, experiment: str | None = None,
-                   fmt: str | None = None, status: str | None = None) -> dict[str, Any]:
-    """``aheadcover results export``: write the rows as CSV or Parquet.
-
-    Parameters
-    ----------
-    store : path
-        An existing result store.
-    out : path
-        Output file; ``fmt`` defaults from its extension (``.parquet``/``.pq`` or CSV).
-    experiment : str, optional
-        Only this experiment (else every experiment, in one table).
-    fmt : {"csv", "parquet"}, optional
-    status : str, optional
-        Only rows of this status (e.g. ``ok``).
-    """
-    out = Path(out)
-    fmt = fmt or ("parquet" if out.suffix.lower() in (".parquet", ".pq") else "csv")
-    check_choice("export format", fmt, ("csv", "parquet"))
-    statuses = None if status is None else [check_choice("status", status, STATUSES)]
-    with ResultStore(store, create=False) as st:
-        if experiment is not None and experiment not in st.experiments():
-            raise ParameterError(f"no trials of {experiment!r} in {store}")
-        n = (st.export_parquet if fmt == "parquet" else st.export_csv)(out, experiment, statuses)
-    return {"store": str(store), "out": str(out), "format": fmt, "rows": n,
-            "experiment": experiment}
-
-
-def format_sweep(data: Mapping[str, Any]) -> str:
-    """Plain-text summary of :func:`run_sweep`'s result for the terminal."""
-    t, r = data["totals"], data["this_run"]
-    lines = [f"{data['experiment']}: {data['trials']} trials, {data['already_done']} already in "
-             f"{data['store']}, ran {data['ran']} on {data['executor']}"
-             + (f" ({data['workers']} workers)" if data.get("workers") else "")
-             + f" in {data['wall_time_s']:.1f} s",
-             "  this run: " + ", ".join(f"{k} {r[k]}" for k in STATUSES if r[k] or k == "ok"),
-             "  stored:   " + ", ".join(f"{k} {t[k]}" for k in STATUSES if t[k] or k == "ok")
-             + ("" if data["complete"] else "  (incomplete)")]
-    for f in data["failures"][:10]:
-        lines.append(f"  {f['status']:>7} seed {f['seed']} {canonical_json(f['params'])[:60]}: "
-                     f"{f['error']}")
-    if data["failures_total"] > 10:
-        lines.append(f"  … {data['failures_total'] - 10} more failures (aheadcover results show)")
-    if data.get("retry_failed_hint"):
-        lines.append("  re-run with --retry-failed to run the failed trials again")
-    table = data.get("table") or {}
-    for k, v in table.items():
-        if k != "rows" and not isinstance(v, list):
-            lines.append(f"  {k}: {v}")
-    return "\n".join(lines)
-
-
-def format_results(data: Mapping[str, Any]) -> str:
-    """Plain-text form of :func:`results_show`."""
-    lines = [f"{data['store']}:"]
-    for e in data["experiments"]:
-        lines.append(f"  {e['experiment']}: {e['trials']} trials (ok {e['ok']}, error "
-                     f"{e['error']}, timeout {e['timeout']}, crashed {e['crashed']}), "
-                     f"{e['wall_time_s']:.1f} s of trial time, code "
-                     + ", ".join(e["code_versions"]))
-        for f in e["failures"]:
-            lines.append(f"    {f['status']:>7} seed {f['seed']}: {f['error']}")
-    return "\n".join(lines)
 
 
 def _suspicious_counts(keys: list[str], dask_scheduler: Any = None) -> dict[str, int]:

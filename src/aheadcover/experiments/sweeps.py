@@ -256,11 +256,11 @@ register(Sweep(
 # ---------------------------------------------------------------------- min-speed-random
 def _min_speed_random_trial(p: Mapping[str, Any], seed: int) -> dict[str, Any]:
     """Minimum Conformal speed on ``random_route(seed, 2/w, length)`` (Table 3.2 extension)."""
+    from aheadcover.coverage import min_uav_speed
     from aheadcover.geometry.corridor import Corridor
     from aheadcover.plans.conformal import ConformalPlanner
     from aheadcover.routes.generators import random_route
     from aheadcover.simulation.raster import rasterize
-    from aheadcover.simulation.speed import min_uav_speed
 
     w = float(p["width_m"])
     kmax = p["max_curvature_per_m"] if p["max_curvature_per_m"] is not None else 2.0 / w

@@ -5,7 +5,7 @@ Two sweeps matter in this project:
 * the **deadline sweep** of a route: the normal segment of half-width ``w/2`` at
   every route point; a point's sweep parameter is the first ``s`` whose normal
   segment contains it (thesis ch. 3.2, the corridor A and expiry time t_exp);
-* the **footprint sweep** of a UAV segment (see :mod:`aheadcover.simulation.footprint`).
+* the **footprint sweep** of a UAV segment (see :mod:`aheadcover.geometry.footprint`).
 
 For scan conversion each (short) piece gets an enclosing polygon of 6 vertices;
 the exact membership test is done per candidate point in closed form.

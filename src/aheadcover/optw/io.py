@@ -30,10 +30,11 @@ from aheadcover.limits import MAX_OPTW_CUSTOMERS
 from aheadcover.optw.instance import OPTWInstance
 from aheadcover.optw.solution import Solution
 
-__all__ = ["FORMATS", "benchmark_record", "distance_decimals", "load_instance", "parse_optw",
+__all__ = ["FORMATS", "benchmark_record", "distance_decimals", "parse_optw",
            "read_optw"]
 
-#: File formats :func:`load_instance` reads.
+#: OPTW file formats (:func:`instance_format`; the selective layer's
+#: :func:`~aheadcover.selective.graph.load_instance` also reads its graph JSON).
 FORMATS = ("auto", "righini-salani", "json")
 
 
@@ -182,33 +183,3 @@ def instance_format(path: str | Path, fmt: str = "auto") -> str:
     if fmt != "auto":
         return fmt
     return "json" if Path(path).suffix.lower() == ".json" else "righini-salani"
-
-
-def load_instance(path: str | Path, fmt: str = "auto", decimals: int | None = None
-                  ) -> OPTWInstance:
-    """The OPTW instance in ``path``: a Righini–Salani / Cordeau benchmark file, an
-    :class:`OPTWInstance` JSON, or a selective graph JSON (``aheadcover selective graph --out``,
-    recognised by its ``entry_m`` field) turned into its instance.
-
-    Parameters
-    ----------
-    path : str or Path
-    fmt : {'auto', 'righini-salani', 'json'}
-        ``'auto'``: by the suffix (:func:`instance_format`).
-    decimals : int, optional
-        Distance decimals of a benchmark file (default: from its name, :func:`read_optw`).
-    """
-    if instance_format(path, fmt) == "righini-salani":
-        return read_optw(path, decimals)
-    from aheadcover.io.inputs import parse_json
-
-    try:
-        keys = set(parse_json(read_input_text(path, "OPTW"), str(path)))
-    except (ValueError, TypeError) as exc:
-        raise FileFormatError(f"{path}: not readable JSON ({exc})") from None
-    if "entry_m" in keys:  # a selective graph: the one reader above this package (lazy import)
-        from aheadcover.selective.graph import SelectiveGraph
-
-        inst: OPTWInstance = SelectiveGraph.load_json(path).to_optw_instance()
-        return inst
-    return OPTWInstance.load_json(path)

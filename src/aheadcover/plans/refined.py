@@ -16,7 +16,7 @@ inside it), decides *at that moment* whether it can turn earlier:
   connection and shortened teeth, or by a known segment (before ``A``, or after ``B`` up
   to ``J``) — and a turn deeper down does not look cheaper with what is known at ``t``.
   Going on is always safe: the trimmed plan's own tip is valid.
-* *Seen in time* is the simulator's footprint test (:func:`~aheadcover.simulation.footprint.first_contact`)
+* *Seen in time* is the simulator's footprint test (:func:`~aheadcover.geometry.footprint.first_contact`)
   on a grid of ``sample_m`` spacing, with margins: a point counts as needing cover
   when the old geometry's footprint *widened* by ``m = sample_m/√2`` reached it, and as
   covered only when a footprint *narrowed* by ``m`` does, by ``time_margin_s`` before its
@@ -49,11 +49,11 @@ from numpy.typing import NDArray
 
 from aheadcover.errors import check_nonnegative, check_positive
 from aheadcover.geometry.corridor import Corridor
+from aheadcover.geometry.footprint import first_contact
 from aheadcover.geometry.path import ArcPath
 from aheadcover.plans.base import Commitment, info_time_s, timed_plan
 from aheadcover.plans.plan import Plan
 from aheadcover.plans.trimmed import TrimmedPlanner
-from aheadcover.simulation.footprint import first_contact
 
 FloatArray = NDArray[np.float64]
 #: per sample point: needs cover; seen in time by segments before A; by known ones after B

@@ -24,7 +24,7 @@ import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -40,7 +40,10 @@ from aheadcover.io.atomic import write_text_atomic
 from aheadcover.io.inputs import parse_json, read_input_text
 from aheadcover.selective.windows import SweepLines
 
-__all__ = ["GRAPH_FORMAT", "TRAVEL_MODELS", "SelectiveGraph", "build_graph"]
+if TYPE_CHECKING:
+    from aheadcover.optw.instance import OPTWInstance
+
+__all__ = ["GRAPH_FORMAT", "TRAVEL_MODELS", "SelectiveGraph", "build_graph", "load_instance"]
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -414,3 +417,33 @@ def build_graph(lines: SweepLines, start_m: ArrayLike, finish_m: ArrayLike, t_ma
                           gv_speed_mps=gv_speed_mps, d_m=d_m, footprint_m=footprint_m,
                           travel_model=travel, turn_radius_m=turn_radius_m, name=name,
                           info=dict(info or {}))
+
+
+def load_instance(path: str | Path, fmt: str = "auto", decimals: int | None = None
+                  ) -> OPTWInstance:
+    """The OPTW instance in ``path``: a Righini–Salani / Cordeau benchmark file, an
+    :class:`OPTWInstance` JSON, or a selective graph JSON (``aheadcover selective graph --out``,
+    recognised by its ``entry_m`` field) turned into its instance.
+
+    Parameters
+    ----------
+    path : str or Path
+    fmt : {'auto', 'righini-salani', 'json'}
+        ``'auto'``: by the suffix (:func:`~aheadcover.optw.io.instance_format`).
+    decimals : int, optional
+        Distance decimals of a benchmark file (default: from its name,
+        :func:`~aheadcover.optw.io.read_optw`).
+    """
+    from aheadcover.optw.instance import OPTWInstance
+    from aheadcover.optw.io import instance_format, read_optw
+
+    if instance_format(path, fmt) == "righini-salani":
+        return read_optw(path, decimals)
+    try:
+        keys = set(parse_json(read_input_text(path, "OPTW"), str(path)))
+    except (ValueError, TypeError) as exc:
+        raise FileFormatError(f"{path}: not readable JSON ({exc})") from None
+    if "entry_m" in keys:  # a selective graph
+        inst: OPTWInstance = SelectiveGraph.load_json(path).to_optw_instance()
+        return inst
+    return OPTWInstance.load_json(path)

@@ -3,8 +3,8 @@
 ``environment → RRT* route → visibility → hidden cells → hulls and sweep lines → merge →
 windows → OPTW graph``. :func:`build_selective_graph` runs every stage with one
 :class:`SelectiveParams` and returns a :class:`SelectiveResult` holding each stage's output
-and its wall time. :func:`world_command` and :func:`graph_command` are what
-``aheadcover selective world|graph`` call; they return JSON-ready dicts and never print.
+and its wall time. The commands ``aheadcover selective world|graph|plan`` are in
+:mod:`aheadcover.cli.selective`.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ import numpy as np
 
 from aheadcover.errors import ParameterError, check_choice, check_positive
 from aheadcover.routes.rrtstar import RRTStarOptions, RRTStarResult, plan_route
-from aheadcover.selective.environment import Environment, random_environment
+from aheadcover.selective.environment import Environment
 from aheadcover.selective.graph import TRAVEL_MODELS, SelectiveGraph, build_graph
 from aheadcover.selective.hidden import CUTOFFS, HiddenCells, compute_hidden
 from aheadcover.selective.sweeps import (
@@ -35,8 +35,8 @@ from aheadcover.selective.visibility import BACKENDS as VISIBILITY_BACKENDS
 from aheadcover.selective.visibility import VisibilitySamples, sample_visibility
 from aheadcover.selective.windows import WINDOW_MODES, SweepLines, line_windows
 
-__all__ = ["STAGES", "SelectiveParams", "SelectiveResult", "build_selective_graph",
-           "graph_command", "world_command"]
+__all__ = ["STAGES", "SelectiveParams", "SelectiveResult", "build_selective_graph", "load_result",
+           "params_of_graph"]
 
 #: Stage names, in order, as reported in :attr:`SelectiveResult.timings_s`.
 STAGES = ("rrtstar", "visibility", "hidden", "hulls", "sweeps", "merge", "graph")
@@ -265,69 +265,19 @@ def _jsonable(obj: Any) -> Any:
     return obj
 
 
-# ---------------------------------------------------------------------- CLI entry points
-def world_command(obstacles: int, seed: int, out: str | Path, *,
-                  plan: bool = True, rrt: RRTStarOptions | None = None) -> dict[str, Any]:
-    """``aheadcover selective world --obstacles N --seed S --out world.geojson``.
-
-    Generates a random world (ch. 5.5), plans the RRT* route (unless ``plan`` is False;
-    the RRT* seed defaults to ``seed``), writes the GeoJSON and returns a summary dict.
-    """
-    if out is None or not str(out):
-        raise ParameterError("selective world needs --out FILE (the world GeoJSON to write)")
-    env = random_environment(obstacles, seed)
-    info: dict[str, Any] = {}
-    if plan:
-        opts = rrt or RRTStarOptions(seed=seed)
-        res = plan_route(env, opts)
-        env = env.with_route(res.route)
-        info = {"route_length_m": res.route.length_m, "rrt_iterations": res.iterations,
-                "rrt_stopped_by": res.stopped_by,
-                "fillet_radius_m": res.fillet_radius_used_m,
-                "route_clearance_m": res.min_clearance_m}
-    env.save(out)
-    return {"out": str(out), "obstacles": env.n_obstacles, "seed": seed,
-            "bounds_m": list(env.bounds_m), "start_m": list(env.start_m),
-            "finish_m": list(env.finish_m),
-            "start_finish_distance_m": env.start_finish_distance_m, **info}
-
-
-def graph_command(world: str | Path, out: str | Path | None = None, *,
-                  cell: float = 5.0, width: float = 200.0, d: float = 300.0,
-                  footprint: float = 25.0, gv_speed: float = 1.0, uav_speed: float = 5.0,
-                  step: float = 5.0, seed: int = 0, replan: bool = False,
-                  plot: str | Path | None = None, progress: ProgressHook | None = None,
-                  **extra: Any) -> dict[str, Any]:
-    """``aheadcover selective graph --world world.geojson … --out graph.json``.
-
-    Reads the world (planning a route if it has none, with RRT* seed ``seed``), builds the
-    graph, writes it as JSON when ``out`` is given, and returns ``hidden_cells``,
-    ``hidden_area_m2``, ``polygons``, ``sweep_lines``, ``vertices``, ``edges`` (and more).
-    Extra keyword arguments are :class:`SelectiveParams` fields (``cutoff``, ``hull``,
-    ``windows``, ``travel``, ``turn_radius_m``, …). ``plot``: write the Fig. 5.5-style PNG
-    there (:func:`aheadcover.plotting.selective.plot_selective`; matplotlib is imported only
-    then).
-    """
-    env = Environment.load(world)
+def params_of_graph(graph: SelectiveGraph) -> SelectiveParams | None:
+    """The :class:`SelectiveParams` a saved graph was built with (``graph.info['params']``),
+    or None if it does not record them."""
+    raw = graph.info.get("params") if isinstance(graph.info, dict) else None
+    if not isinstance(raw, dict):
+        return None
     known = set(SelectiveParams.__dataclass_fields__)
-    unknown = set(extra) - known
-    if unknown:
-        raise ParameterError(f"unknown graph parameter(s): {', '.join(sorted(unknown))}")
-    params = SelectiveParams(cell_m=cell, width_m=width, d_m=d, footprint_m=footprint,
-                             gv_speed_mps=gv_speed, uav_speed_mps=uav_speed, step_m=step,
-                             rrt=RRTStarOptions(seed=seed), **extra)
-    res = build_selective_graph(env, params, progress=progress, replan=replan)
-    if out is not None:
-        res.graph.save_json(out)
-    if plot is not None:
-        from aheadcover.plotting.selective import plot_selective
-
-        plot_selective(res, plot)
-    summary = res.summary()
-    summary["plot"] = None if plot is None else str(plot)
-    summary["out"] = None if out is None else str(out)
-    summary["world"] = str(world)
-    return summary
+    kw = {k: v for k, v in raw.items() if k in known}
+    rrt = kw.pop("rrt", None)
+    if isinstance(rrt, dict):
+        kw["rrt"] = RRTStarOptions(**{k: v for k, v in rrt.items()
+                                      if k in RRTStarOptions.__dataclass_fields__})
+    return SelectiveParams(**kw)
 
 
 def load_result(world: str | Path, **kwargs: Any) -> SelectiveResult:

@@ -20,7 +20,6 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -34,7 +33,7 @@ from aheadcover.plans.selective import FlownTour, selective_plan
 from aheadcover.selective.pipeline import SelectiveResult
 from aheadcover.simulation.simulate import CoverageResult, simulate_cells
 
-__all__ = ["METHODS", "SelectivePlanResult", "plan_command", "plan_selective", "solve_graph"]
+__all__ = ["METHODS", "SelectivePlanResult", "plan_selective", "solve_graph"]
 
 #: Solution methods of 5.5, in the thesis's order.
 METHODS = ("optimal", "exact-dnc", "dnc30", "dnc50")
@@ -250,107 +249,3 @@ def plan_selective(result: SelectiveResult, method: str = "optimal", *, backend:
     return SelectivePlanResult(method=method, solution=sol, flight=flight, coverage=cov,
                                hidden_cells=hidden.n_hidden, turn_radius_m=rho,
                                hidden_open_s=hidden.t_open_s[np.sort(idx)])
-
-
-# ---------------------------------------------------------------------- CLI entry point
-def _params_from_graph(graph: Any) -> Any:
-    """The :class:`SelectiveParams` a graph was built with (``graph.info['params']``), or None."""
-    from aheadcover.routes.rrtstar import RRTStarOptions
-    from aheadcover.selective.pipeline import SelectiveParams
-
-    raw = graph.info.get("params") if isinstance(graph.info, dict) else None
-    if not isinstance(raw, dict):
-        return None
-    known = set(SelectiveParams.__dataclass_fields__)
-    kw = {k: v for k, v in raw.items() if k in known}
-    rrt = kw.pop("rrt", None)
-    if isinstance(rrt, dict):
-        kw["rrt"] = RRTStarOptions(**{k: v for k, v in rrt.items()
-                                      if k in RRTStarOptions.__dataclass_fields__})
-    return SelectiveParams(**kw)
-
-
-def plan_command(world: str | Path, *, graph: str | Path | None = None,
-                 method: str = "optimal", backend: str = "highs", time_limit_s: float = 1000.0,
-                 turn_radius_m: float = 1.0, seed: int = 0,
-                 plot: str | Path | None = None, animate: str | Path | None = None,
-                 frames: int = 60, plan_out: str | Path | None = None,
-                 progress: ProgressHook | None = None, deadline: float | None = None,
-                 **graph_kw: Any) -> dict[str, Any]:
-    """``aheadcover selective plan --world world.geojson [--graph graph.json] --method …``.
-
-    Builds the pipeline on the world (with ``graph_kw`` as for
-    :func:`~aheadcover.selective.pipeline.graph_command`: ``cell``, ``width``, ``d``,
-    ``footprint``, ``gv_speed``, ``uav_speed``, ``step`` and :class:`SelectiveParams`
-    fields), or — with ``graph`` — solves that saved graph, recomputing the hidden cells
-    from the world with the parameters stored in the graph. Solves, flies and simulates
-    (:func:`plan_selective`), optionally writes the figure, the GIF and the plan CSV, and
-    returns :meth:`SelectivePlanResult.summary` plus the file names. ``turn_radius_m`` is
-    both the flown transits' radius and (unless given in ``graph_kw``) the graph's.
-    ``deadline`` (a :func:`time.monotonic` time) ends the whole command: the solver gets
-    ``time_limit_s`` or what building the graph leaves, whichever is less.
-    """
-    import time
-    from dataclasses import replace
-
-    from aheadcover.errors import ParameterError
-    from aheadcover.optw.solvers.registry import BACKENDS
-    from aheadcover.routes.rrtstar import RRTStarOptions
-    from aheadcover.selective.environment import Environment
-    from aheadcover.selective.graph import SelectiveGraph
-    from aheadcover.selective.pipeline import SelectiveParams, build_selective_graph
-
-    check_choice("selective method", method, METHODS)
-    check_choice("backend", backend, tuple(BACKENDS))  # before the pipeline runs
-    env = Environment.load(world)
-    names = {"cell": "cell_m", "width": "width_m", "d": "d_m", "footprint": "footprint_m",
-             "gv_speed": "gv_speed_mps", "uav_speed": "uav_speed_mps", "step": "step_m"}
-    kw = {names.get(k, k): v for k, v in graph_kw.items()}
-    kw.setdefault("turn_radius_m", turn_radius_m)  # the graph's Dubins radius, if 'dubins'
-    unknown = set(kw) - set(SelectiveParams.__dataclass_fields__)
-    if unknown:
-        raise ParameterError(f"unknown graph parameter(s): {', '.join(sorted(unknown))}")
-    loaded = SelectiveGraph.load_json(graph) if graph is not None else None
-    params = _params_from_graph(loaded) if loaded is not None else None
-    if params is None:
-        params = SelectiveParams(rrt=RRTStarOptions(seed=seed), **kw)
-    res = build_selective_graph(env, params, progress=progress)
-    extra: dict[str, Any] = {}
-    if loaded is not None:
-        rebuilt = res.graph
-        same = (rebuilt.n_vertices == loaded.n_vertices
-                and bool(np.allclose(rebuilt.close_s, loaded.close_s))
-                and bool(np.allclose(rebuilt.entry_m, loaded.entry_m)))
-        res = replace(res, graph=loaded)
-        extra = {"graph": str(graph), "graph_matches_world": same}
-    if deadline is not None:
-        left = deadline - time.monotonic()
-        if left < 0.05:
-            raise ParameterError(
-                f"building the graph took the whole time limit and {max(0.0, -left):.3g} s more; "
-                "raise --time-limit")
-        time_limit_s = min(time_limit_s, left)
-    out = plan_selective(res, method, backend=backend, time_limit_s=time_limit_s,
-                         turn_radius_m=turn_radius_m, seed=seed, progress=progress)
-    summary = out.summary()
-    summary.update(extra)
-    summary["world"] = str(world)
-    summary["vertices"] = res.graph.n_vertices
-    summary["sweep_lines"] = res.graph.n_lines
-    summary["travel_model"] = res.graph.travel_model
-    if plan_out is not None:
-        from aheadcover.io.plans import write_plan_csv
-
-        summary["plan_rows"] = write_plan_csv(out.plan, plan_out)
-    if plot is not None:
-        from aheadcover.plotting.selective import plot_selective_plan
-
-        plot_selective_plan(res, out, plot)
-    if animate is not None:
-        from aheadcover.plotting.selective import animate_selective_plan
-
-        summary["frames"] = animate_selective_plan(res, out, animate, frames=frames)
-    summary["plan_out"] = None if plan_out is None else str(plan_out)
-    summary["plot"] = None if plot is None else str(plot)
-    summary["animate"] = None if animate is None else str(animate)
-    return summary

@@ -1,7 +1,7 @@
 """Compiled (numba) kernel of the simulator: write first-contact times straight into the cover
 array, row by row, with no candidate arrays in between.
 
-The mathematics is that of :mod:`aheadcover.simulation.footprint` (the numpy reference
+The mathematics is that of :mod:`aheadcover.geometry.footprint` (the numpy reference
 path), written per cell; ``tests/simulation/test_kernels*.py`` check the two agree cell by
 cell. Numba is optional: :data:`AVAILABLE` is False when it cannot be imported, and the
 simulator then uses the numpy path.

@@ -1,7 +1,7 @@
 """Coverage simulation: which corridor cells the UAV sees before they expire.
 
 For every cell the simulator computes the first time the UAV's square footprint
-contains the cell's centre (:mod:`aheadcover.simulation.footprint`) and compares
+contains the cell's centre (:mod:`aheadcover.geometry.footprint`) and compares
 it with the cell's expiry time. It works per plan piece over the cells near that
 piece only (scan-converted enclosing polygons), never by stepping time over all
 cells.
@@ -18,11 +18,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from aheadcover.errors import ParameterError, check_choice, check_positive
+from aheadcover.geometry.footprint import ORIENTATIONS, first_contact
 from aheadcover.geometry.path import ArcPath, advance
 from aheadcover.geometry.sweep import RASTER_MAX_TURN_RAD, sweep_polygons
 from aheadcover.plans.plan import Plan, TeamPlan
 from aheadcover.simulation import kernels
-from aheadcover.simulation.footprint import ORIENTATIONS, first_contact
 from aheadcover.simulation.raster import CorridorRaster
 
 FloatArray = NDArray[np.float64]

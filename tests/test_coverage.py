@@ -1,10 +1,10 @@
 import pytest
 
+from aheadcover.coverage import min_uav_speed
 from aheadcover.errors import ParameterError
 from aheadcover.plans.conformal import ConformalPlanner
 from aheadcover.plans.lawnmower import LawnmowerPlanner
 from aheadcover.simulation.raster import rasterize
-from aheadcover.simulation.speed import min_uav_speed
 
 
 def test_straight_min_speed_matches_thesis(straight_corridor):
@@ -80,7 +80,7 @@ def test_the_bisection_ends_within_its_step_cap_at_the_finest_tolerance(
     within that tolerance above the threshold."""
     from types import SimpleNamespace
 
-    import aheadcover.simulation.speed as speed
+    import aheadcover.coverage as speed
     from aheadcover.limits import MAX_BISECTION_STEPS, MIN_TOLERANCE_MPS
 
     calls = []
@@ -95,3 +95,58 @@ def test_the_bisection_ends_within_its_step_cap_at_the_finest_tolerance(
                         tolerance_mps=MIN_TOLERANCE_MPS)
     assert threshold <= res.min_uav_speed_mps <= threshold + MIN_TOLERANCE_MPS
     assert len(calls) <= 2 + MAX_BISECTION_STEPS
+
+
+def test_cover_is_the_plan_simulated_on_the_corridor_raster(straight_corridor):
+    """The façade computes exactly what the two steps compute, and plans at the given speed."""
+    import numpy as np
+
+    from aheadcover.coverage import cover
+    from aheadcover.plans.trimmed import TrimmedPlanner
+    from aheadcover.simulation.simulate import simulate
+
+    for planner, speed in ((ConformalPlanner(), 24.0), (TrimmedPlanner(), 21.5)):
+        ras = rasterize(straight_corridor, 8.0)
+        want = simulate(planner.plan(straight_corridor, speed), ras)
+        got = cover(straight_corridor, planner, speed, cell_m=8.0)
+        np.testing.assert_array_equal(got.cover_time_s, want.cover_time_s)
+        assert got.plan.speed_mps == speed and got.summary() == want.summary()
+        again = cover(straight_corridor, planner, speed, raster=ras, orientation="north")
+        assert again.raster is ras and again.orientation == "north"
+
+
+@pytest.mark.parametrize("threshold", [3.0, 7.123456, 9.999])
+def test_bisect_speed_finds_a_monotone_threshold_to_its_tolerance(threshold):
+    from aheadcover.coverage import bisect_speed
+
+    calls = []
+
+    def ok(v):
+        calls.append(v)
+        return v >= threshold
+
+    v = bisect_speed(ok, 1.0, 10.0, 0.01)
+    assert threshold <= v <= threshold + 0.01 and ok(v)
+    assert len(calls) - 1 <= 10  # ceil(log2(9 / 0.01)) halvings
+
+
+def test_bisect_speed_always_ends():
+    """A tolerance of 0 ends at the step cap; without a cap in reach, once the bracket is one
+    floating-point step wide — with a speed that succeeded, just above the threshold."""
+    import math
+
+    from aheadcover.coverage import bisect_speed
+    from aheadcover.limits import MAX_BISECTION_STEPS
+
+    n = [0]
+
+    def ok(v):
+        n[0] += 1
+        return v >= math.pi
+
+    v = bisect_speed(ok, 1.0, 10.0, 0.0)
+    assert n[0] == MAX_BISECTION_STEPS and 0 <= v - math.pi <= 9.0 / 2**MAX_BISECTION_STEPS
+    n[0] = 0
+    v = bisect_speed(ok, 1.0, 10.0, 0.0, max_steps=10_000)
+    assert v == math.nextafter(math.pi, math.inf) or v == math.pi
+    assert n[0] < 60  # 9 / 2**k reaches the spacing of doubles near pi (4.4e-16) by k = 55

@@ -1,10 +1,14 @@
-"""Smallest UAV speed for full coverage, with the theory's bounds beside it (thesis ch. 3.4–3.5).
+"""The one-call façade over plans and simulation: :func:`cover` and :func:`min_uav_speed`.
 
-The corridor is rasterised once; every trial speed re-plans (online planners time
-their segments by speed) and re-simulates. The search brackets the threshold
-between a failing and a succeeding speed and bisects to a tolerance: it assumes
-success is monotone in speed, which holds for the planners here in every case we
-measured, and it records every evaluation so a user can see the curve.
+``route → corridor → planner → plan → simulator → result`` in one call each:
+
+* :func:`cover` — plan at one UAV speed and simulate it over the corridor's cells;
+* :func:`min_uav_speed` — the smallest UAV speed for full coverage, with the theory's bounds
+  beside it (thesis ch. 3.4–3.5). The corridor is rasterised once; every trial speed re-plans
+  (online planners time their segments by speed) and re-simulates. The search brackets the
+  threshold between a failing and a succeeding speed and bisects (:func:`bisect_speed`) to a
+  tolerance: it assumes success is monotone in speed, which holds for the planners here in
+  every case we measured, and it records every evaluation so a user can see the curve.
 """
 
 from __future__ import annotations
@@ -12,6 +16,8 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
+
+__all__ = ["MinSpeedResult", "bisect_speed", "cover", "coverage_at", "min_uav_speed"]
 
 from aheadcover.errors import ParameterError, check_positive
 from aheadcover.geometry.corridor import Corridor
@@ -52,10 +58,43 @@ class MinSpeedResult:
         }
 
 
+def cover(corridor: Corridor, planner: Planner, uav_speed_mps: float, *,
+          raster: CorridorRaster | None = None, cell_m: float = 1.0,
+          orientation: str = "heading",
+          progress: Callable[[float], None] | None = None) -> CoverageResult:
+    """Plan ``corridor`` with ``planner`` at ``uav_speed_mps`` and simulate which cells are
+    seen before their deadline passes (on ``raster``, else ``rasterize(corridor, cell_m)``)."""
+    ras = raster if raster is not None else rasterize(corridor, cell_m)
+    return simulate(planner.plan(corridor, uav_speed_mps), ras, orientation=orientation,
+                    progress=progress)
+
+
 def coverage_at(planner: Planner, corridor: Corridor, raster: CorridorRaster, speed_mps: float,
                 orientation: str = "heading") -> CoverageResult:
-    """Plan and simulate at one speed."""
-    return simulate(planner.plan(corridor, speed_mps), raster, orientation=orientation)
+    """Plan and simulate at one speed (:func:`cover` on a given raster)."""
+    return cover(corridor, planner, speed_mps, raster=raster, orientation=orientation)
+
+
+def bisect_speed(ok: Callable[[float], bool], lo_mps: float, hi_mps: float,
+                 tolerance_mps: float, max_steps: int = MAX_BISECTION_STEPS) -> float:
+    """Smallest succeeding speed of a bracket: ``ok(lo_mps)`` fails, ``ok(hi_mps)`` succeeds.
+
+    Halves the bracket until it is at most ``tolerance_mps`` wide, ``max_steps`` halvings
+    have been made, or it is one floating-point step wide — so it always ends — and returns
+    its upper end (a speed that succeeded). ``ok`` is assumed monotone in the speed.
+    """
+    lo, hi = lo_mps, hi_mps
+    for _ in range(max_steps):
+        if hi - lo <= tolerance_mps:
+            break
+        mid = 0.5 * (lo + hi)
+        if not lo < mid < hi:  # the bracket is one floating-point step wide
+            break
+        if ok(mid):
+            hi = mid
+        else:
+            lo = mid
+    return hi
 
 
 def min_uav_speed(
@@ -125,16 +164,7 @@ def min_uav_speed(
         hi, lo = lo, 0.5 * lo
         if lo < 1e-3:
             break
-    for _ in range(MAX_BISECTION_STEPS):
-        if hi - lo <= tol:
-            break
-        mid = 0.5 * (lo + hi)
-        if not lo < mid < hi:  # the bracket is one floating-point step wide
-            break
-        if ok(mid):
-            hi = mid
-        else:
-            lo = mid
+    hi = bisect_speed(ok, lo, hi, tol)
     frac = next(fr for v, fr in reversed(evals) if v == hi)
     if progress is not None:
         progress(1.0)

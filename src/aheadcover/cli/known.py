@@ -1,0 +1,450 @@
+"""Known-route commands (ch. 3 and beyond): route, cover, animate, export, min-speed, bounds."""
+
+from __future__ import annotations
+
+import argparse
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from aheadcover.cli.common import (
+    Progress,
+    add_output_options,
+    clean,
+    emit,
+    float_range,
+    fraction,
+    int_range,
+    nonneg,
+    positive,
+)
+from aheadcover.errors import ParameterError
+from aheadcover.limits import MAX_FRAMES, MAX_SEED, MAX_TOLERANCE_MPS, MAX_UAVS, MIN_TOLERANCE_MPS
+from aheadcover.plans.registry import PLANNERS as _PLANNER_NAMES
+
+if TYPE_CHECKING:
+    from aheadcover.geometry.corridor import Corridor
+    from aheadcover.io.geodetic import LocalFrame
+
+__all__ = ["PLANNERS", "KnownRouteInputs", "add_parsers", "load_inputs"]
+
+PLANNERS = tuple(_PLANNER_NAMES)  # the CLI's choices: aheadcover.plans.registry
+
+
+# ---------------------------------------------------------------------- shared options
+def _add_corridor_args(p: argparse.ArgumentParser, uav_speed: bool) -> None:
+    p.add_argument("--route", required=True, metavar="FILE",
+                   help="route file: GeoJSON LineString or CSV with header x_m,y_m (local metres); "
+                        "WGS84 GeoJSON/CSV with --geo; .gpx and .kml are WGS84")
+    p.add_argument("--width", type=positive("width"), required=True, metavar="W",
+                   help="corridor width w [m]")
+    p.add_argument("--footprint", type=positive("footprint"), default=None, metavar="F",
+                   help="UAV camera footprint side f [m] (square); or give --altitude with "
+                        "--hfov/--vfov or --sensor")
+    p.add_argument("--gv-speed", type=positive("gv-speed"), required=True, metavar="V",
+                   help="ground-vehicle speed v_gv [m/s]")
+    if uav_speed:
+        p.add_argument("--uav-speed", type=positive("uav-speed"), required=True, metavar="U",
+                       help="UAV speed [m/s]")
+    p.add_argument("--planner", choices=PLANNERS, default="conformal",
+                   help="conformal: Algorithm 1 online (default); trimmed: Algorithm 1 with "
+                        "partial traversals where the corridor is already covered and the "
+                        "corridor edge flown between them (same window; needs less speed on "
+                        "every route tried); refined: the trimmed plan with tooth tips "
+                        "raised online wherever the swaths already flown or known still see "
+                        "every cell in time (same window; the plan depends on the UAV speed); "
+                        "lawnmower: static boustrophedon over the corridor's bounding strip")
+    p.add_argument("--d-map", type=nonneg("d-map"), default=500.0, metavar="D",
+                   help="map distance from vehicle to deadline [m] (default 500)")
+    p.add_argument("--cell", type=positive("cell"), default=1.0, metavar="C",
+                   help="simulation cell size [m] (default 1)")
+    p.add_argument("--lookahead", type=nonneg("lookahead"), default=None, metavar="L",
+                   help="route known beyond the deadline [m] (default 2·footprint)")
+    p.add_argument("--startup-delay", type=nonneg("startup-delay"), default=None, metavar="S",
+                   help="time before the deadline starts to move [s] (default f/v_gv, as the thesis)")
+    p.add_argument("--orientation", choices=("heading", "north"), default="heading",
+                   help="footprint aligned with the UAV heading (default) or north-up")
+    p.add_argument("--start-side", choices=("left", "right"), default="left",
+                   help="side of the corridor the first traversal starts from (default left)")
+    p.add_argument("--turn-radius", type=positive("turn-radius"), default=None, metavar="R",
+                   help="fly the plan's transits as Dubins paths of this minimum turning radius "
+                        "[m] (thesis 6.4.1); default: turn on the spot")
+    p.add_argument("--uavs", type=int_range("uavs", 1, MAX_UAVS), default=1, metavar="K",
+                   help="number of UAVs at the same speed, each flying Conformal on one of K "
+                        f"equal lanes (thesis 6.2.1; conformal planner only; 1-{MAX_UAVS})")
+    p.add_argument("--tracking-error", type=nonneg("tracking-error"), default=0.0, metavar="D",
+                   help="largest distance the UAV may stray from its plan [m]: plan and judge "
+                        "with the effective footprint f - D (thesis 6.1.1)")
+    p.add_argument("--geo", action="store_true",
+                   help="the route file is in WGS84 (GeoJSON lon/lat, CSV lat,lon; implied for "
+                        ".gpx and .kml); it is planned in a local frame at --origin (default: "
+                        "its first point)")
+    _add_geo_args(p, required=False)
+    from aheadcover.io.camera import SENSOR_PRESETS
+
+    p.add_argument("--hfov", type=positive("hfov"), default=None, metavar="DEG",
+                   help="camera horizontal field of view [deg] (with --altitude: sets f)")
+    p.add_argument("--vfov", type=positive("vfov"), default=None, metavar="DEG",
+                   help="camera vertical field of view [deg]")
+    p.add_argument("--sensor", choices=tuple(SENSOR_PRESETS), default=None,
+                   help="camera preset (with --altitude: sets f)")
+    add_output_options(p)
+
+
+def _add_geo_args(p: argparse.ArgumentParser, required: bool) -> None:
+    p.add_argument("--origin", metavar="LAT,LON[,ALT]", required=required,
+                   help="WGS84 position of the local origin (x east, y north) [deg, deg, m AMSL]")
+    p.add_argument("--altitude", type=positive("altitude"), default=None, metavar="A",
+                   required=required, help="flight altitude above ground/home [m]")
+
+
+def _add_mission_args(p: argparse.ArgumentParser, required: bool) -> None:
+    if required:
+        _add_geo_args(p, required=True)
+    else:
+        p.add_argument("--mission-out", metavar="FILE",
+                       help="also write the plan as a mission (.plan, .waypoints, .geojson, .kml); "
+                            "needs --altitude and --origin (or a WGS84 route)")
+    p.add_argument("--vehicle", choices=("multirotor", "fixed-wing"), default="multirotor",
+                   help="waits as hold time (multirotor) or loiter time (fixed wing)")
+    p.add_argument("--max-chord-error", type=positive("max-chord-error"), default=None,
+                   metavar="M", help="largest distance of the flown arcs from the waypoint legs [m]")
+
+
+# ---------------------------------------------------------------------- inputs and outputs
+@dataclass(frozen=True)
+class KnownRouteInputs:
+    """What the known-route options describe, resolved once: the corridor to plan, the local
+    frame of a WGS84 route (None for a route in local metres) and the flight altitude."""
+
+    corridor: Corridor
+    frame: LocalFrame | None
+    altitude_m: float | None
+
+
+def _export(plan: Any, args: argparse.Namespace, path: str, fmt: str | None = None, *,
+            frame: LocalFrame | None = None, altitude_m: float | None = None) -> dict[str, Any]:
+    """Write ``plan`` as a mission; ``frame`` and ``altitude_m`` default to ``--origin`` and
+    ``--altitude``."""
+    from aheadcover.io.geodetic import LocalFrame
+    from aheadcover.io.missions import export_mission
+
+    if frame is None and args.origin is not None:
+        frame = LocalFrame.parse(args.origin)
+    altitude = altitude_m if altitude_m is not None else args.altitude
+    if frame is None or altitude is None:
+        raise ParameterError("writing a mission needs --altitude and --origin LAT,LON (or a "
+                             "WGS84 route with --geo)")
+    opts: dict[str, Any] = {"vehicle": args.vehicle}
+    if args.max_chord_error is not None:
+        opts["max_chord_error_m"] = args.max_chord_error
+    mission = export_mission(plan, frame, path, fmt, altitude_m=altitude, **opts)
+    return {"mission_out": str(path), **mission.summary()}
+
+
+def load_inputs(args: argparse.Namespace) -> KnownRouteInputs:
+    """The corridor, frame and altitude of the known-route options (camera, route file,
+    tracking error, start-up delay)."""
+    from aheadcover.geometry.corridor import Corridor
+    from aheadcover.io.camera import resolve_camera, resolve_footprint
+    from aheadcover.io.routes import read_route
+
+    camera = resolve_camera(args.hfov, args.vfov, args.sensor)
+    altitude, footprint = resolve_footprint(camera, args.altitude, args.footprint)
+    frame = None
+    if args.geo or Path(args.route).suffix.lower() in (".gpx", ".kml"):
+        from aheadcover.io.geodetic import LocalFrame, read_geo_route
+
+        origin = LocalFrame.parse(args.origin) if args.origin else None
+        route, frame = read_geo_route(args.route, origin)
+    else:
+        route = read_route(args.route)
+    route.check_curvature(args.width)
+    f = footprint
+    if args.tracking_error:
+        from aheadcover.theory.known import effective_footprint
+
+        f = effective_footprint(footprint, args.tracking_error)
+    delay = args.startup_delay if args.startup_delay is not None else footprint / args.gv_speed
+    corridor = Corridor(route, args.width, args.gv_speed, f, d_map_m=args.d_map,
+                        startup_delay_s=delay)
+    return KnownRouteInputs(corridor, frame, altitude)
+
+
+def _make_planner(args: argparse.Namespace) -> Any:
+    from aheadcover.plans.registry import make_planner
+
+    return make_planner(args.planner, uavs=getattr(args, "uavs", 1),
+                        turn_radius_m=getattr(args, "turn_radius", None),
+                        start_side=args.start_side,
+                        lookahead_m=getattr(args, "lookahead", None))
+
+
+def cmd_route(args: argparse.Namespace) -> int:
+    from aheadcover.io.routes import write_route
+    from aheadcover.routes import generators as g
+
+    kind = args.kind
+    if kind == "straight":
+        route = g.straight(args.length)
+    elif kind == "arc":
+        route = g.arc(args.radius or 200.0, args.angle_deg, lead_in_m=args.lead_in,
+                      lead_out_m=args.lead_in)
+    elif kind == "s-curve":
+        route = g.s_curve(args.radius or 200.0, args.length, args.turn_deg, lead_in_m=args.lead_in)
+    elif kind == "spiral":
+        route = g.spiral(args.start_radius, args.end_radius, args.length)
+    elif kind == "random":
+        route = g.random_route(args.seed, args.max_curvature, args.length, lead_in_m=args.lead_in)
+    else:  # thesis name
+        route = g.thesis_route(args.name or "r200", seed=args.seed)
+    write_route(route, args.out)
+    data = {"kind": kind, "out": str(args.out), "length_m": route.length_m,
+            "pieces": route.path.n_pieces, "max_curvature_per_m": route.max_abs_curvature()}
+    emit(args, data, f"wrote {args.out}: {kind} route, {route.length_m:.1f} m, "
+                      f"max curvature {route.max_abs_curvature():.4g} 1/m")
+    return 0
+
+
+def cmd_cover(args: argparse.Namespace) -> int:
+    from aheadcover.coverage import cover
+    from aheadcover.plans.plan import TeamPlan
+
+    inputs = load_inputs(args)
+    corridor = inputs.corridor
+    prog = Progress("simulating", not args.quiet)
+    result = cover(corridor, _make_planner(args), args.uav_speed, cell_m=args.cell,
+                   orientation=args.orientation, progress=prog)
+    plan = result.plan
+    prog.done()
+    data = result.summary()
+    data["route_length_m"] = corridor.length_m
+    data["curvature_violations"] = len(corridor.route.curvature_violations(args.width))
+    plans = plan.plans if isinstance(plan, TeamPlan) else (plan,)  # one per UAV
+    if args.plan_out:
+        from aheadcover.io.plans import write_plan_csv
+
+        outs = _per_uav(args.plan_out, len(plans))
+        data["plan_rows"] = sum(write_plan_csv(p, o) for p, o in zip(plans, outs, strict=True))
+        data["plan_out"] = outs[0] if len(outs) == 1 else outs
+    if args.plot:
+        from aheadcover.plotting.coverage import plot_coverage
+
+        plot_coverage(result, path=args.plot)
+        data["plot"] = str(args.plot)
+    if args.mission_out:
+        outs = _per_uav(args.mission_out, len(plans))
+        missions = [_export(p, args, o, frame=inputs.frame, altitude_m=inputs.altitude_m)
+                    for p, o in zip(plans, outs, strict=True)]
+        data["mission"] = missions[0] if len(missions) == 1 else missions
+    text = (f"{data['planner']} at {data['uav_speed_mps']:g} m/s: "
+            f"{100 * data['coverage_fraction']:.3f} % of {data['cells_total']:,} cells seen in time "
+            f"({data['cells_expired']:,} expired, {data['cells_unseen']:,} never seen); "
+            f"UAV flew {data['uav_distance_m']:.0f} m (waited {data['uav_wait_s']:.1f} s), "
+            f"vehicle {data['gv_distance_m']:.0f} m")
+    emit(args, clean(data), text)
+    return 0
+
+
+def _per_uav(path: str, n: int) -> list[str]:
+    """``path`` for one UAV; ``stem_uav1.ext`` … for a team."""
+    if n == 1:
+        return [str(path)]
+    p = Path(path)
+    return [str(p.with_name(f"{p.stem}_uav{k + 1}{p.suffix}")) for k in range(n)]
+
+
+def cmd_export(args: argparse.Namespace) -> int:
+    from aheadcover.io.plans import read_plan_csv
+
+    rows = read_plan_csv(args.plan)
+    data = _export(rows, args, args.out, args.format)
+    emit(args, clean(data), f"wrote {args.out}: {data.get('items', '?')} mission items")
+    return 0
+
+
+def cmd_animate(args: argparse.Namespace) -> int:
+    from aheadcover.coverage import cover
+    from aheadcover.plotting.animation import animate_coverage, animation_suffix
+
+    animation_suffix(args.out)  # before any work
+    corridor = load_inputs(args).corridor
+    if args.uavs != 1:
+        raise ParameterError("animate shows one UAV; use --uavs 1")
+    result = cover(corridor, _make_planner(args), args.uav_speed, cell_m=args.cell,
+                   orientation=args.orientation)
+    frames = animate_coverage(result, args.out, frames=args.frames, fps=args.fps)
+    data = {"out": str(args.out), "frames": frames, **result.summary()}
+    emit(args, clean(data), f"wrote {args.out}: {frames} frames, "
+                              f"{100 * data['coverage_fraction']:.2f} % seen in time")
+    return 0
+
+
+def cmd_min_speed(args: argparse.Namespace) -> int:
+    from aheadcover.coverage import min_uav_speed
+    from aheadcover.simulation.raster import rasterize
+
+    corridor = load_inputs(args).corridor
+    planner = _make_planner(args)
+    raster = rasterize(corridor, args.cell)
+    prog = Progress("searching", not args.quiet)
+    res = min_uav_speed(planner, corridor, raster, required_fraction=args.required_coverage,
+                        tolerance_mps=args.tolerance, max_speed_mps=args.max_speed,
+                        orientation=args.orientation, progress=prog)
+    prog.done()
+    data = res.summary()
+    if args.plot:
+        from aheadcover.plotting.coverage import plot_speed_curve
+
+        plot_speed_curve(list(res.evaluations), res.lower_bound_mps, res.upper_bound_mps,
+                         path=args.plot, label=f"{planner.name}: speeds tried by the search",
+                         connect=False)
+        data["plot"] = str(args.plot)
+    if res.min_uav_speed_mps is None:
+        text = (f"{planner.name}: no speed up to {res.evaluations[-1][0]:g} m/s covers "
+                f"{100 * args.required_coverage:g} % of the cells")
+    else:
+        text = (f"{planner.name}: minimum UAV speed {res.min_uav_speed_mps:.2f} m/s "
+                f"(covers {100 * res.coverage_fraction:.3f} %, required "
+                f"{100 * args.required_coverage:g} %); bounds: necessary w/f·v_gv = "
+                f"{res.lower_bound_mps:.2f} m/s, sufficient 2w/f·v_gv = {res.upper_bound_mps:.2f} m/s")
+    emit(args, clean(data), text)
+    return 0
+
+
+def cmd_bounds(args: argparse.Namespace) -> int:
+    if args.which == "known":
+        from aheadcover.theory.known import known_route_speeds
+
+        data: dict[str, Any] = known_route_speeds(args.width, args.footprint, args.gv_speed)
+        text = (f"known route: necessary {data['lower_bound_mps']:.3f} m/s (w/f·v_gv), "
+                f"sufficient for Conformal {data['upper_bound_mps']:.3f} m/s (2w/f·v_gv)")
+    else:
+        from aheadcover.theory.predictive import predictive_bounds
+
+        for name in ("d_map", "rho"):
+            if getattr(args, name) is None:
+                raise ParameterError(f"bounds predictive needs --{name.replace('_', '-')}")
+        data = predictive_bounds(args.d_map, args.width, args.footprint, args.rho, args.gv_speed)
+        text = (f"unknown route: deadline-set radius between {data['r_lower_m']:.1f} m (lower "
+                f"bound) and {data['r_upper_m']:.1f} m (upper bound); numeric boundary "
+                f"{data['r_exact_min_m']:.1f}–{data['r_exact_max_m']:.1f} m; necessary UAV speed "
+                f"{data['necessary_uav_speed_mps']:.1f} m/s, arc policy sufficient "
+                f"{data['sufficient_uav_speed_mps']:.1f} m/s")
+    emit(args, clean(data), text)
+    return 0
+
+
+# ---------------------------------------------------------------------- parsers
+def _route_parser(sub: Any) -> None:
+    r = sub.add_parser("route", help="make a route file (straight, arc, s-curve, spiral, random, "
+                                     "thesis)",
+                       description="Write a route as GeoJSON (exact pieces + LineString) or CSV.")
+    r.add_argument("kind", choices=("straight", "arc", "s-curve", "spiral", "random", "thesis"))
+    r.add_argument("--out", required=True, metavar="FILE", help="output .geojson or .csv")
+    r.add_argument("--length", type=positive("length"), default=2000.0, metavar="M",
+                   help="route length [m] (default 2000)")
+    r.add_argument("--radius", type=positive("radius"), default=None, metavar="R",
+                   help="arc radius [m] (arc, s-curve; default 200)")
+    r.add_argument("--angle-deg", type=float, default=90.0, help="arc turning angle [deg]; "
+                                                                 "negative turns right")
+    r.add_argument("--turn-deg", type=positive("turn-deg"), default=90.0,
+                   help="turning per arc of an s-curve [deg] (default 90)")
+    r.add_argument("--lead-in", type=nonneg("lead-in"), default=200.0,
+                   help="straight before the first curve [m] (default 200)")
+    r.add_argument("--start-radius", type=positive("start-radius"), default=1000.0,
+                   help="spiral start radius [m]")
+    r.add_argument("--end-radius", type=positive("end-radius"), default=200.0,
+                   help="spiral end radius [m]")
+    r.add_argument("--max-curvature", type=float_range("max-curvature", 1e-9, 1.0),
+                   default=1 / 200,
+                   help="random route curvature bound [1/m], at most 1 (default 1/200)")
+    r.add_argument("--seed", type=int_range("seed", 0, MAX_SEED), default=0,
+                   help="random seed, 0 to 2^32-1 (default 0)")
+    r.add_argument("--name", default=None,
+                   help="thesis route name: straight, r200…r1000, random, spiral")
+    add_output_options(r, quiet=False)
+    r.set_defaults(func=cmd_route)
+
+
+def _cover_parser(sub: Any) -> None:
+    c = sub.add_parser("cover", help="plan and simulate one run on a known route",
+                       description="Plan a UAV path over the corridor and simulate which cells "
+                                   "are seen before the deadline passes them.")
+    _add_corridor_args(c, uav_speed=True)
+    c.add_argument("--plot", metavar="PNG", help="write a coverage figure (PNG or SVG)")
+    c.add_argument("--plan-out", metavar="CSV", help="write the flown plan: t_s,x_m,y_m,heading_rad")
+    _add_mission_args(c, required=False)
+    c.set_defaults(func=cmd_cover)
+
+
+def _animate_parser(sub: Any) -> None:
+    an = sub.add_parser("animate", help="GIF of a run: vehicle, deadline, footprint, cells",
+                        description="Plan and simulate like cover, then write an animated GIF of "
+                                    "cells turning seen (dark) or expired (light).")
+    _add_corridor_args(an, uav_speed=True)
+    an.add_argument("--out", required=True, metavar="GIF", help="output .gif")
+    an.add_argument("--frames", type=int_range("frames", 1, MAX_FRAMES), default=80,
+                    help=f"frames, 1-{MAX_FRAMES} (default 80)")
+    an.add_argument("--fps", type=positive("fps"), default=12.0, help="frames per second")
+    an.set_defaults(func=cmd_animate, cell=4.0)
+
+
+def _export_parser(sub: Any) -> None:
+    e = sub.add_parser("export", help="write a plan CSV as a mission an autopilot accepts",
+                       description="Turn a plan CSV (local metres about --origin, as written by "
+                                   "cover --plan-out) into a QGroundControl .plan, a MAVLink "
+                                   "QGC WPL 110 file, GeoJSON, KML or CSV in WGS84.")
+    e.add_argument("--plan", required=True, metavar="CSV", help="plan CSV: t_s,x_m,y_m,heading_rad")
+    e.add_argument("--out", required=True, metavar="FILE", help="output file")
+    e.add_argument("--format", choices=("qgc-plan", "wpl", "geojson", "kml", "csv"), default=None,
+                   help="default: from the extension (.plan, .waypoints, .geojson, .kml, .csv)")
+    _add_mission_args(e, required=True)
+    add_output_options(e, quiet=False)
+    e.set_defaults(func=cmd_export)
+
+
+def _min_speed_parser(sub: Any) -> None:
+    m = sub.add_parser("min-speed", help="smallest UAV speed for full coverage, with the bounds",
+                       description="Bisect the UAV speed until the planner covers the required "
+                                   "fraction of cells; report the bounds w/f·v_gv and 2w/f·v_gv.")
+    _add_corridor_args(m, uav_speed=False)
+    m.add_argument("--required-coverage", type=fraction, default=0.995, metavar="FRAC",
+                   help="fraction of cells that must be seen in time (default 0.995, the "
+                        "thesis's own Table 3.2 convention; 1 = every cell)")
+    m.add_argument("--tolerance", default=0.05,
+                   type=float_range("tolerance", MIN_TOLERANCE_MPS, MAX_TOLERANCE_MPS),
+                   help=f"speed tolerance [m/s], {MIN_TOLERANCE_MPS:g} to {MAX_TOLERANCE_MPS:g} "
+                        "(default 0.05)")
+    m.add_argument("--max-speed", type=positive("max-speed"), default=None,
+                   help="give up above this speed [m/s] (default 4·2w/f·v_gv)")
+    m.add_argument("--plot", metavar="PNG", help="write coverage against speed")
+    m.set_defaults(func=cmd_min_speed)
+
+
+def _bounds_parser(sub: Any) -> None:
+    b = sub.add_parser("bounds", help="closed-form and numeric speed bounds (ch. 3, ch. 4)",
+                       description="known: w/f·v_gv and 2w/f·v_gv; predictive: the deadline-set "
+                                   "radii and UAV speeds of ch. 4.")
+    b.add_argument("which", choices=("known", "predictive"))
+    b.add_argument("--width", type=positive("width"), required=True, help="corridor width w [m]")
+    b.add_argument("--footprint", type=positive("footprint"), required=True,
+                   help="footprint side f [m]")
+    b.add_argument("--gv-speed", type=positive("gv-speed"), required=True,
+                   help="vehicle speed [m/s]")
+    b.add_argument("--d-map", type=positive("d-map"), default=None,
+                   help="map distance [m] (predictive)")
+    b.add_argument("--rho", type=positive("rho"), default=None,
+                   help="vehicle minimum turning radius [m] (predictive)")
+    add_output_options(b, quiet=False)
+    b.set_defaults(func=cmd_bounds)
+
+
+def add_parsers(sub: Any) -> None:
+    """Add the known-route commands to the sub-parsers ``sub``."""
+    _route_parser(sub)
+    _cover_parser(sub)
+    _animate_parser(sub)
+    _export_parser(sub)
+    _min_speed_parser(sub)
+    _bounds_parser(sub)
