@@ -1,5 +1,8 @@
 """Minimum UAV speeds of Table 3.2 (Conformal and the lawn mower), one JSON row per route.
 
+Conformal with the project's window (the route known 2f beyond the deadline, the default) and
+with the thesis's literal window (f beyond it, 3.2).
+
     .venv/bin/python benchmarks/table32_min_speed.py [CELL_M]    (default 1 m; ~7 min on 2 cores)
 
 To be superseded by ``aheadcover reproduce table-3.2`` (issue 3).
@@ -36,6 +39,10 @@ def main() -> None:
                                 tolerance_mps=0.05)
             row[f"conformal_{req}"] = res.min_uav_speed_mps
             row[f"cov_{req}"] = res.coverage_fraction
+        # the thesis's literal window: the route known only f beyond the deadline (3.2)
+        res = min_uav_speed(ConformalPlanner(lookahead_m=c.footprint_m), c, ras,
+                            required_fraction=0.995, tolerance_mps=0.05)
+        row["conformal_literal_window_0.995"] = res.min_uav_speed_mps
         res = min_uav_speed(LawnmowerPlanner(), c, ras, required_fraction=0.995,
                             tolerance_mps=0.05)
         row["lawnmower_0.995"] = res.min_uav_speed_mps

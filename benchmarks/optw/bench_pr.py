@@ -43,7 +43,10 @@ def _cli() -> list[str]:
 def run_one(name: str, method: str, limit: float, threads: int) -> dict:
     """Run the CLI on one instance with ``method`` = ``backend[/formulation]``."""
     backend, _, form = method.partition("/")
-    cmd = [*_cli(), "optw", "solve", str(DATA / f"{name}.txt"), "--format", "righini-salani",
+    # the instance by its path in the repository (the command runs at ROOT), so that the
+    # recorded command names no machine's folders
+    cmd = [*_cli(), "optw", "solve", str((DATA / f"{name}.txt").relative_to(ROOT)),
+           "--format", "righini-salani",
            "--backend", backend, "--time-limit", f"{limit:g}", "--threads", str(threads),
            "--json", "--quiet"]
     if form:

@@ -19,11 +19,16 @@ def test_reproduce_table_3_2_json_at_coarse_cells(tmp_path, capsys):
     assert 20.0 <= v["straight"] <= 21.0
     assert v["r200"] >= v["r1000"] >= v["straight"]
     assert d["tighter_curves_need_more_speed"] is True
+    literal = {r["route"]: r["min_uav_speed_literal_window_mps"] for r in d["rows"]}
+    assert literal["straight"] > 1.5 * v["straight"]  # 34.6 against 20.4 at 1 m cells
     for r in d["rows"]:
         assert r["coverage_fraction"] >= 0.995
         assert r["lower_bound_mps"] <= r["min_uav_speed_mps"] <= r["upper_bound_mps"]
         # within 3 m/s of the thesis on every defined shape
         assert abs(r["min_uav_speed_mps"] - r["thesis_min_uav_speed_mps"]) < 5.0
+        # each row says its window, and the thesis's literal window f never needs less
+        assert (r["lookahead_m"], r["literal_lookahead_m"]) == (200.0, 100.0)
+        assert r["min_uav_speed_literal_window_mps"] >= r["min_uav_speed_mps"] - 0.05
     rows = list(csv.DictReader(open(tmp_path / "table-3.2.csv")))
     assert len(rows) == 8
 

@@ -237,7 +237,7 @@ def test_mavsdk_for_ardupilot_inserts_home(tmp_path: Path, zurich: LocalFrame,
 
 def test_plan_file_follows_qgc_loader_rules(tmp_path: Path, zurich: LocalFrame,
                                             curved_plan: Plan) -> None:
-    """QGC's own load rules, re-stated from its source (see docs/notes/missions.md)."""
+    """QGC's own load rules, re-stated from its source (see docs/missions-format.md)."""
     path = tmp_path / "m.plan"
     M.export_mission(curved_plan, zurich, path, altitude_m=80.0, camera_trigger_m=70.0)
     plan = json.loads(path.read_text())

@@ -242,6 +242,43 @@ def test_prop_543_counterexample_for_the_literal_method():
     assert guarded.reward >= opt - rho * inst.reward_total
 
 
+def _literal_trap():
+    """Issue 18's instance in our conventions (start 0, finish 6, service 1 at customers,
+    unit travel times but M->B = M->C = 30): A1, A2 [0, 10], B [12, 20], M [5, 30] and
+    C [40, 44] worth 100 (the others 1). The optimum 0, A1, M, A2, B, C collects all 104."""
+    n = 7
+    travel = np.ones((n, n))
+    np.fill_diagonal(travel, 0.0)
+    travel[4, 3] = travel[4, 5] = 30.0
+    from aheadcover.optw.instance import OPTWInstance
+
+    return OPTWInstance(open=[0, 0, 0, 12, 5, 40, 0], close=[0, 10, 10, 20, 30, 44, 200],
+                        service=[0, 1, 1, 1, 1, 1, 0], reward=[0, 1, 1, 1, 1, 100, 0],
+                        travel=travel, finish=(6,), t_max=200.0)
+
+
+def test_prop_543_fails_for_the_fully_literal_method():
+    """The thesis's method exactly as printed — marking by close-time order (5.4.2 step 2(b)),
+    the raw windows, no guard on marked vertices — breaks Prop. 5.4.3: at rho = 0.03 the cuts
+    t = 10 (marks B and M: by close order B comes first and does not repair the cut) and t = 20
+    (marks M) cost 3 <= rho R_T = 3.12; the subgraph {B, M} then ends at M at t = 14, from
+    where C (close 44) is 31 s away: R(S) = 4 < R(S*) - rho R_T = 100.88. With the guard on
+    the marked vertex, 103."""
+    inst = _literal_trap()
+    rho = 0.03
+    opt = brute_force(inst)
+    assert opt.reward == 104 and opt.route == (0, 1, 4, 2, 3, 5, 6)
+    cuts = candidate_cuts(inst, "close-order", tighten=False)
+    assert [(c.time, c.loss, c.marked) for c in cuts[:2]] == [(10.0, 2.0, (3, 4)),
+                                                              (20.0, 1.0, (4,))]
+    literal = solve_limited_loss(inst, rho, backend="dp", marking="close-order", tighten=False,
+                                 guard_marked=False)
+    assert "cuts at [10.0, 20.0]" in literal.message and "potential loss 3 " in literal.message
+    assert literal.feasible and literal.reward == 4 < opt.reward - rho * inst.reward_total
+    guarded = solve_limited_loss(inst, rho, backend="dp", marking="close-order", tighten=False)
+    assert guarded.reward == 103 >= opt.reward - rho * inst.reward_total
+
+
 def test_exact_dnc_is_reward_optimal_but_not_length_optimal():
     """Prop. 5.4.2 is about the reward: the arc joining two subgraphs depends on both, so
     minimising (5.10) per subgraph can give a longer path (1105.72 s vs 1090.58 s here)."""

@@ -175,3 +175,23 @@ def test_band_must_fit_the_corridor(curvy_route):
         ConformalPlanner(band=(50.0, -50.0))
     with pytest.raises(ParameterError, match="leaves the corridor"):
         ConformalPlanner(band=(0.0, 300.0)).plan(Corridor(curvy_route, W, V, F), 30.0)
+
+
+def test_the_literal_window_makes_the_sufficient_bound_binding_on_a_straight_route():
+    """With the route known only f beyond the deadline (the thesis's literal window, 3.2), full
+    coverage of the straight corridor needs about 2w/f·v_gv (Thm 3.4.4's sufficient bound; the
+    far end of each swath expires before the transit and traversal are flown): 90 % of it
+    leaves cells expired, all of it sees every cell. The project's window 2f gets there at
+    60 % (docs/thesis-notes.md, "Table 3.2 with the literal window")."""
+    from aheadcover.coverage import cover
+    from aheadcover.routes.generators import thesis_route
+    from aheadcover.simulation.raster import rasterize
+
+    c = Corridor(thesis_route("straight"), 400.0, 5.0, 100.0)
+    ras = rasterize(c, 4.0)
+    v_suf = 2 * 400.0 / 100.0 * 5.0
+    literal = ConformalPlanner(lookahead_m=c.footprint_m)
+    short = cover(c, literal, 0.9 * v_suf, raster=ras)
+    assert short.summary()["cells_expired"] > 20 and short.coverage_fraction < 0.9995
+    assert cover(c, literal, v_suf, raster=ras).coverage_fraction == 1.0
+    assert cover(c, ConformalPlanner(), 0.6 * v_suf, raster=ras).coverage_fraction == 1.0

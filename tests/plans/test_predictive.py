@@ -14,14 +14,16 @@ from aheadcover.plans.predictive import (
     NaiveLawnmowerPlanner,
     TimedSegment,
     VehicleHistory,
-    boustrophedon_revisit_factor,
-    gap_free_arc_policy_speed,
     gv_start_time_s,
     run_past_only,
 )
 from aheadcover.simulation.raster import rasterize
 from aheadcover.simulation.simulate import simulate
-from aheadcover.theory.predictive import arc_policy_speed
+from aheadcover.theory.predictive import (
+    arc_policy_speed,
+    boustrophedon_revisit_factor,
+    gap_free_arc_policy_speed,
+)
 
 V, D, W, F, RHO = 5.66, 500.0, 300.0, 100.0, 20.0
 R_ARC = D + W / 2 + 1.5 * F  # 800 m

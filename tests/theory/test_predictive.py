@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+import math
 
 import numpy as np
 import pytest
@@ -222,14 +223,57 @@ def test_worked_example_readings():
 
 
 def test_predictive_bounds_keys_and_order(thesis):
+    """The answer first, every key explained (PREDICTIVE_KEYS, printed by --help), and the
+    orders that must hold between the radii and between proven and thesis speeds."""
+    from aheadcover.theory.keys import PREDICTIVE_KEYS
+
     _, out = thesis
+    assert list(out) == list(PREDICTIVE_KEYS)
+    assert list(out)[:2] == ["necessary_uav_speed_mps", "sufficient_uav_speed_mps"]
     assert KEYS <= set(out)
     assert out["r_lower_m"] <= out["r_exact_min_m"] <= out["r_exact_max_m"] <= out["r_upper_m"]
-    assert out["necessary_uav_speed_mps"] <= out["necessary_uav_speed_exact_mps"]
-    assert out["sufficient_uav_speed_exact_mps"] <= out["sufficient_uav_speed_mps"]
-    assert out["necessary_uav_speed_exact_mps"] <= out["sufficient_uav_speed_exact_mps"]
-    assert out["sufficient_speed_ratio"] == pytest.approx(62.06, abs=0.01)
+    assert out["thesis_4_5_necessary_uav_speed_mps"] <= out["thesis_4_5_necessary_uav_speed_exact_mps"]
+    assert out["thesis_4_8_sufficient_uav_speed_exact_mps"] \
+        <= out["thesis_4_8_sufficient_uav_speed_mps"] < out["sufficient_uav_speed_mps"]
+    # the proven necessary speed is below the thesis's unproven (4.5), and the bound without the
+    # f-per-metre premise below that
+    assert out["necessary_uav_speed_any_footprint_motion_mps"] < out["necessary_uav_speed_mps"] \
+        < out["thesis_4_5_necessary_uav_speed_mps"]
+    assert out["sufficient_speed_ratio"] == pytest.approx(
+        out["sufficient_uav_speed_mps"] / 5.0, rel=1e-12)
+    assert out["r_lower_third_reading_m"] == pytest.approx(476.3, abs=0.05)  # issue 18 item 5
     assert all(isinstance(v, float) for v in out.values())
+
+
+@pytest.mark.parametrize(("d", "w", "rho"), [(500.0, 200.0, 20.0), (500.0, 300.0, 20.0),
+                                             (800.0, 150.0, 50.0), (300.0, 400.0, 10.0)])
+def test_the_proven_necessary_speed_rests_on_a_width_the_gv_can_reach(d, w, rho):
+    """necessary = W v_gv / f with W the deadline set's width across the heading. W must not
+    exceed the true width (else the bound would not be proven): it lies between an explicit
+    witness — the S-path that turns a quarter at rho, drives straight and turns back, whose
+    deadline segment then lies across the heading at 2 rho + (d - pi rho) + w/2 to each side —
+    and the trivial cap d + w/2 (no deadline point is farther from the GV)."""
+    b = deadline_boundary(d, w, rho)
+    out = predictive_bounds(d, w, 100.0, rho, 5.0, boundary=b)
+    width = out["deadline_set_width_m"]
+    witness = 2.0 * rho + (d - math.pi * rho) + w / 2.0
+    assert 2.0 * (witness - 2.0 * b.spacing_m) <= width <= 2.0 * (d + w / 2.0)
+    # every point behind W is a possible deadline: within d + w/2 of the GV, as the maximum says
+    pts = b.argmax_points_m[np.all(np.isfinite(b.argmax_points_m), axis=1)]
+    assert np.all(np.hypot(pts[:, 0], pts[:, 1]) <= d + w / 2.0 + 1e-9)
+    assert out["necessary_uav_speed_mps"] == pytest.approx(width * 5.0 / 100.0, rel=1e-12)
+    assert out["necessary_uav_speed_any_footprint_motion_mps"] == pytest.approx(
+        width * 5.0 / (100.0 * math.sqrt(2.0)), rel=1e-12)
+
+
+def test_bounds_predictive_help_names_every_key(capsys):
+    from aheadcover.cli import main
+    from aheadcover.theory.keys import PREDICTIVE_KEYS
+
+    assert main(["bounds", "--help"]) == 0
+    text = " ".join(capsys.readouterr().out.split())
+    for key, what in PREDICTIVE_KEYS.items():
+        assert f"{key}: {' '.join(what.split())}" in text
 
 
 @pytest.mark.parametrize(

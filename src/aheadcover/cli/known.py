@@ -326,11 +326,14 @@ def cmd_bounds(args: argparse.Namespace) -> int:
             if getattr(args, name) is None:
                 raise ParameterError(f"bounds predictive needs --{name.replace('_', '-')}")
         data = predictive_bounds(args.d_map, args.width, args.footprint, args.rho, args.gv_speed)
-        text = (f"unknown route: deadline-set radius between {data['r_lower_m']:.1f} m (lower "
-                f"bound) and {data['r_upper_m']:.1f} m (upper bound); numeric boundary "
-                f"{data['r_exact_min_m']:.1f}–{data['r_exact_max_m']:.1f} m; necessary UAV speed "
-                f"{data['necessary_uav_speed_mps']:.1f} m/s, arc policy sufficient "
-                f"{data['sufficient_uav_speed_mps']:.1f} m/s")
+        text = (f"unknown route: a UAV needs at least {data['necessary_uav_speed_mps']:.1f} m/s "
+                f"(proven: deadline set {data['deadline_set_width_m']:.0f} m wide); the gap-free "
+                f"arc policy covers at {data['sufficient_uav_speed_mps']:.1f} m/s (simulated, "
+                f"not proven). Thesis: (4.5) "
+                f"{data['thesis_4_5_necessary_uav_speed_mps']:.1f} m/s (not proven necessary), "
+                f"(4.8) {data['thesis_4_8_sufficient_uav_speed_mps']:.1f} m/s (leaves gaps); "
+                f"deadline-set radius {data['r_lower_m']:.1f}–{data['r_upper_m']:.1f} m, numeric "
+                f"{data['r_exact_min_m']:.1f}–{data['r_exact_max_m']:.1f} m")
     emit(args, clean(data), text)
     return 0
 
@@ -423,9 +426,17 @@ def _min_speed_parser(sub: Any) -> None:
 
 
 def _bounds_parser(sub: Any) -> None:
+    import textwrap
+
+    from aheadcover.theory.keys import PREDICTIVE_KEYS
+
+    keys = "\n".join(textwrap.fill(f"{k}: {v}", width=96, initial_indent="  ",
+                                   subsequent_indent="      ") for k, v in PREDICTIVE_KEYS.items())
     b = sub.add_parser("bounds", help="closed-form and numeric speed bounds (ch. 3, ch. 4)",
+                       formatter_class=argparse.RawDescriptionHelpFormatter,
                        description="known: w/f·v_gv and 2w/f·v_gv; predictive: the deadline-set "
-                                   "radii and UAV speeds of ch. 4.")
+                                   "radii and UAV speeds of ch. 4.",
+                       epilog="predictive --json keys, the answer first:\n" + keys)
     b.add_argument("which", choices=("known", "predictive"))
     b.add_argument("--width", type=positive("width"), required=True, help="corridor width w [m]")
     b.add_argument("--footprint", type=positive("footprint"), required=True,

@@ -37,14 +37,26 @@ def _corridor(name: str) -> Corridor:
 def table_3_2(out: Path | None = None, cell_m: float = 1.0, required_fraction: float = 0.995,
               tolerance_mps: float = 0.05, routes: Sequence[str] = THESIS_ROUTES,
               progress: Progress = None) -> list[dict[str, Any]]:
-    """Minimum Conformal speed for (near-)complete coverage per route type (Table 3.2)."""
+    """Minimum Conformal speed for (near-)complete coverage per route type (Table 3.2).
+
+    ``min_uav_speed_mps`` with the project's window (the route known ``lookahead_m`` = 2f
+    beyond the deadline); ``min_uav_speed_literal_window_mps`` with the thesis's literal window
+    (f beyond it, 3.2), which needs more (docs/thesis-notes.md, "the window").
+    """
     rows = []
     for k, name in enumerate(routes):
         c = _corridor(name)
-        res = min_uav_speed(ConformalPlanner(), c, rasterize(c, cell_m),
-                            required_fraction=required_fraction, tolerance_mps=tolerance_mps)
+        ras = rasterize(c, cell_m)
+        planner = ConformalPlanner()
+        res = min_uav_speed(planner, c, ras, required_fraction=required_fraction,
+                            tolerance_mps=tolerance_mps)
+        literal = min_uav_speed(ConformalPlanner(lookahead_m=c.footprint_m), c, ras,
+                                required_fraction=required_fraction, tolerance_mps=tolerance_mps)
         thesis_v, thesis_cov = TABLE_3_2.get(name, (None, None))
         rows.append({"route": name, "min_uav_speed_mps": res.min_uav_speed_mps,
+                     "lookahead_m": planner.default_lookahead_m(c),
+                     "min_uav_speed_literal_window_mps": literal.min_uav_speed_mps,
+                     "literal_lookahead_m": c.footprint_m,
                      "coverage_fraction": res.coverage_fraction,
                      "thesis_min_uav_speed_mps": thesis_v,
                      "thesis_coverage_fraction": None if thesis_cov is None else thesis_cov / 100,

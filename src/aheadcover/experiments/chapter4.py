@@ -3,7 +3,7 @@
 Settings of ch. 4.4: ``v_gv = 5.66 m/s``, ``d_map = 500 m``, ``w = 300 m``, ``f = 100 m``; the
 thesis does not state the GV's turning radius for 4.4, and :data:`RHO_M` = 20 m is used (the value
 of the colleague's Fig. 4.1/4.2, and the one that reproduces ch. 4.3's worked example ≈ 60 v_gv
-with ``f = 100 m``; see ``docs/notes/ch4-policy.md``).
+with ``f = 100 m``; see ``docs/thesis-notes.md``, chapter 4).
 
 Scenario (same for every planner):
 
@@ -42,7 +42,6 @@ from aheadcover.plans.plan import Plan
 from aheadcover.plans.predictive import (
     ArcPolicyPlanner,
     NaiveLawnmowerPlanner,
-    gap_free_arc_policy_speed,
     gv_start_time_s,
 )
 from aheadcover.routes.generators import s_curve
@@ -51,6 +50,7 @@ from aheadcover.simulation.simulate import CoverageResult, simulate
 from aheadcover.theory.predictive import (
     arc_policy_radius,
     arc_policy_speed,
+    gap_free_arc_policy_speed,
     necessary_uav_speed,
     r_lower,
     r_upper,
@@ -154,17 +154,21 @@ def premap_radius_m(d_map_m: float = D_MAP_M, width_m: float = WIDTH_M,
 def ch4_speeds(rho_m: float = RHO_M) -> dict[str, float]:
     """The ch. 4 speeds for the §4.4 parameters [m/s].
 
-    ``necessary_mps`` (4.5) with the corrected ``r_D`` (4.4); ``sufficient_mps`` (4.8) + rotation
-    (corrected reading, ``R = r_D_bar + 3f/2``); ``sufficient_gap_free_mps`` the same with passes
-    1.158× faster (:func:`gap_free_arc_policy_speed`); ``area_rate_lower_mps`` the speed at which
-    the footprint's area rate ``f v`` equals the width ``2 r_D`` of the lower-bound half disc times
-    ``v_gv`` (the demand rate of a half disc translating straight ahead).
+    ``thesis_4_5_necessary_mps`` (4.5) with the corrected ``r_D`` (4.4) — the thesis's
+    "necessary" speed, not proven (docs/thesis-notes.md, ch. 4 §7); ``thesis_4_8_sufficient_mps``
+    (4.8) + rotation (corrected reading, ``R = r_D_bar + 3f/2``), which leaves gaps;
+    ``sufficient_gap_free_mps`` the same with passes 1.158× faster
+    (:func:`gap_free_arc_policy_speed`), the speed the project's simulations find sufficient;
+    ``area_rate_lower_mps`` the speed at which the footprint's area rate ``f v`` equals the width
+    ``2 r_D`` of the lower-bound half disc times ``v_gv`` (a proven necessary speed; the full
+    width of the deadline set gives the larger one of :func:`~aheadcover.theory.predictive.
+    predictive_bounds`, 71.1 m/s).
     """
     r_lo = r_lower(D_MAP_M, WIDTH_M, rho_m)
     r_up = r_upper(D_MAP_M, WIDTH_M)
     return {
-        "necessary_mps": necessary_uav_speed(r_lo, FOOTPRINT_M, GV_SPEED_MPS),
-        "sufficient_mps": arc_policy_speed(r_up, FOOTPRINT_M, rho_m, GV_SPEED_MPS),
+        "thesis_4_5_necessary_mps": necessary_uav_speed(r_lo, FOOTPRINT_M, GV_SPEED_MPS),
+        "thesis_4_8_sufficient_mps": arc_policy_speed(r_up, FOOTPRINT_M, rho_m, GV_SPEED_MPS),
         "sufficient_gap_free_mps": gap_free_arc_policy_speed(r_up, FOOTPRINT_M, rho_m,
                                                              GV_SPEED_MPS),
         "sufficient_no_rotation_mps": arc_policy_speed(r_up, FOOTPRINT_M, rho_m, GV_SPEED_MPS,
@@ -245,7 +249,7 @@ def fig_4_4(out: Path | None = None, cell_m: float = 10.0, progress: Progress = 
     """
     sp = ch4_speeds()
     speeds = (tuple(float(v) for v in arc_speeds_mps) if arc_speeds_mps is not None
-              else (sp["necessary_mps"], sp["sufficient_gap_free_mps"]))
+              else (sp["thesis_4_5_necessary_mps"], sp["sufficient_gap_free_mps"]))
     rows: list[dict[str, Any]] = []
     results: list[list[CoverageResult]] = []
     for i, name in enumerate(routes):
@@ -302,13 +306,14 @@ def arc_speed_table(out: Path | None = None, cell_m: float = 10.0, progress: Pro
     for i, name in enumerate(routes):
         c = ch4_corridor(ch4_route(name))
         ras, n_pre = responsible_raster(c, cell_m)
-        v_min, evals = min_success_speed(ArcPolicyPlanner(), c, ras, 0.5 * sp["necessary_mps"],
+        v_min, evals = min_success_speed(ArcPolicyPlanner(), c, ras, 0.5 * sp["thesis_4_5_necessary_mps"],
                                          1.05 * sp["sufficient_gap_free_mps"], tolerance_mps)
-        below = run_case(ArcPolicyPlanner(), c, ras, 0.99 * sp["necessary_mps"])
+        below = run_case(ArcPolicyPlanner(), c, ras, 0.99 * sp["thesis_4_5_necessary_mps"])
         row: dict[str, Any] = {
             "route": name, "arc_min_speed_mps": v_min,
             "arc_coverage_below_necessary": below.coverage_fraction,
-            "necessary_mps": sp["necessary_mps"], "sufficient_mps": sp["sufficient_mps"],
+            "thesis_4_5_necessary_mps": sp["thesis_4_5_necessary_mps"],
+            "thesis_4_8_sufficient_mps": sp["thesis_4_8_sufficient_mps"],
             "sufficient_gap_free_mps": sp["sufficient_gap_free_mps"],
             "area_rate_lower_mps": sp["area_rate_lower_mps"], "cells_total": ras.n_cells,
             "cells_premapped": n_pre, "cell_m": cell_m, "evaluations": len(evals)}

@@ -52,7 +52,9 @@ def _table_3_2(out: Path | None, cell_m: float | None, progress: Any) -> dict[st
     from aheadcover.experiments.chapter3 import monotone_trend, table_3_2
 
     rows = table_3_2(out, cell_m=cell_m or 2.0, progress=progress)
-    return {"rows": rows, "tighter_curves_need_more_speed": monotone_trend(rows)}
+    return {"rows": rows, "tighter_curves_need_more_speed": monotone_trend(rows),
+            "window": "min_uav_speed_mps: route known 2f beyond the deadline (lookahead_m, the "
+                      "default); min_uav_speed_literal_window_mps: the thesis's literal f"}
 
 
 def _fig(fn_name: str) -> Callable[..., dict[str, Any]]:
@@ -128,7 +130,8 @@ def _ch5(name: str) -> Callable[..., dict[str, Any]]:
 
 
 REGISTRY: dict[str, Entry] = {e.name: e for e in (
-    Entry("table-3.2", "minimum UAV speed per route type (Conformal)", _table_3_2, 2.0),
+    Entry("table-3.2", "minimum UAV speed per route type (Conformal; window 2f, and the "
+                       "thesis's literal f)", _table_3_2, 2.0),
     Entry("fig-3.6", "coverage against UAV speed, 15–40 m/s, per route type", _fig("fig_3_6"), 2.0),
     Entry("fig-3.7", "coverage maps at increasing speed", _fig("fig_3_7"), 2.0),
     Entry("fig-3.8", "coverage maps at 25 m/s as the radius grows", _fig("fig_3_8"), 2.0),

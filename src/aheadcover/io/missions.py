@@ -28,7 +28,7 @@ the waypoint where it ends. DO commands run when the preceding NAV item complete
 Around it: ``MAV_CMD_NAV_TAKEOFF`` (22) at home, and ``MAV_CMD_NAV_RETURN_TO_LAUNCH``
 (20) at the end. Altitudes are relative to home (``MAV_FRAME_GLOBAL_RELATIVE_ALT``
 = 3); commands without a position use ``MAV_FRAME_MISSION`` (2), as QGroundControl
-writes them. Format facts and their sources: ``docs/notes/missions.md``.
+writes them. Format facts and their sources: ``docs/missions-format.md``.
 """
 
 from __future__ import annotations

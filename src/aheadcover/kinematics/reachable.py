@@ -105,7 +105,7 @@ def reachable_boundary(
     ``(0, -v_gv t)`` for ``theta = 0``, i.e. *behind* a vehicle that starts at heading ``pi/2``
     (the straight part is driven in reverse). Forward simulation gives the ``+`` signs above, which
     are also the only signs for which the thesis's own derivatives (A.3)-(A.4) hold. See
-    ``docs/notes/ch4.md``.
+    ``docs/thesis-notes.md``, chapter 4.
 
     Parameters
     ----------

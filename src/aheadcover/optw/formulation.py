@@ -4,7 +4,7 @@ Two formulations share one column layout (binary ``v_k`` per customer, binary ``
 finish, binary ``x_ij`` per arc, continuous ``u_i`` per vertex):
 
 ``"thesis"`` — the model exactly as written in 5.3.3–5.3.4, with the readings of its
-loose points recorded in ``docs/notes/optw.md``:
+loose points recorded in ``docs/thesis-notes.md``, chapter 5:
 
 * variables ``x_ij`` for every ordered pair ``i in {0} ∪ C``, ``j in C ∪ F``, ``i != j``
   with a finite travel time (no self-loops: with ``i = j`` allowed, (5.5) is satisfied by

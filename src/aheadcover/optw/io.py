@@ -1,6 +1,6 @@
 """Reader for the OPTW benchmark text format of Righini & Salani / Montemanni & Gambardella.
 
-Layout (``/work/shared/data/optw/README.md``, the OPLib distribution):
+Layout (the OPLib distribution of the Righini–Salani / Cordeau instances):
 
 * line 1: ``k v N t`` — only ``N``, the number of customers, is used;
 * line 2: one or two numbers (ignored);

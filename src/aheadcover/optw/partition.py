@@ -23,7 +23,7 @@ the other live customers. The cut is exact when
    has no open time, so the finish is kept out of (5.15) and handled here).
 
 Windows are first tightened (:meth:`OPTWInstance.tightened_windows`, no feasible route is
-lost), which can only help (5.15). See ``docs/notes/optw.md`` for the loose points.
+lost), which can only help (5.15). See ``docs/thesis-notes.md``, chapter 5 for the loose points.
 """
 
 from __future__ import annotations
@@ -496,7 +496,7 @@ def solve_limited_loss(inst: OPTWInstance, rho: float, backend: str = "highs",
     (its close time is lowered accordingly). This makes Proposition 5.4.3,
     ``R(S) >= R(S*) - rho R_T``, hold whenever every subgraph is solved optimally;
     without it (the literal method) a subgraph can end late at a marked vertex and the
-    following subgraph lose more than the marked reward (see ``docs/notes/optw.md``).
+    following subgraph lose more than the marked reward (see ``docs/thesis-notes.md``, chapter 5).
 
     Returns a solution with status ``feasible`` (no optimality claim) and, if every
     subgraph was optimal, ``bound = R(S) + sum of chosen losses``.

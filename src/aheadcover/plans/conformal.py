@@ -44,8 +44,10 @@ class ConformalPlanner:
         simulations start on the left).
     spacing_at : {'edge', 'traversal-end'}
         Where "endpoint spacing ≤ f" is measured: at the corridor edge ``±w/2``
-        (default; guarantees coverage, matches (3.5)) or at the flown traversal's
-        ends ``±(w−f)/2`` (the literal reading; leaves gaps on outer curves).
+        (default; Def. 3.3.1's traversal of length ``w`` literally has its endpoints
+        there; guarantees coverage, matches (3.5)) or at the flown traversal's ends
+        ``±(w−f)/2`` (an alternative reading, the footprint kept inside the corridor;
+        leaves gaps on outer curves).
     lookahead_m : float, optional
         Route known beyond the deadline [m]; default ``2·f`` (see module
         :mod:`aheadcover.plans.base` and the thesis notes).

@@ -14,7 +14,7 @@ the vehicle, nor where the route ends. This is enforced in code, not by conventi
 * every segment a planner emits at decision time ``t`` starts no earlier than ``t``, so no part of
   the plan is flown before the information it was built from existed.
 
-Timing (see ``docs/notes/ch4-policy.md``): the GV is at ``P(0)`` at ``t0 = Δt + d_map / v_gv``
+Timing (see ``docs/thesis-notes.md``, chapter 4): the GV is at ``P(0)`` at ``t0 = Δt + d_map / v_gv``
 (:func:`gv_start_time_s`), when the deadline is ``d_map`` ahead of it. The route before ``P(0)`` is
 the GV's unrecorded past; planning starts at ``t0``.
 
@@ -43,7 +43,11 @@ from aheadcover.geometry.corridor import Corridor
 from aheadcover.geometry.path import ArcPath
 from aheadcover.plans.base import RouteWindow
 from aheadcover.plans.plan import Plan
-from aheadcover.theory.predictive import arc_policy_radius, arc_policy_speed, r_upper
+from aheadcover.theory.predictive import (
+    arc_policy_radius,
+    boustrophedon_revisit_factor,
+    r_upper,
+)
 
 __all__ = [
     "PASS_RATES",
@@ -53,8 +57,6 @@ __all__ = [
     "PastStatePlanner",
     "TimedSegment",
     "VehicleHistory",
-    "boustrophedon_revisit_factor",
-    "gap_free_arc_policy_speed",
     "gv_start_time_s",
     "run_past_only",
 ]
@@ -249,71 +251,6 @@ def run_past_only(
 # -------------------------------------------------------------------------------------------------
 # The arc policy (ch. 4.3)
 # -------------------------------------------------------------------------------------------------
-
-
-def boustrophedon_revisit_factor() -> float:
-    """Worst radial drift between two visits of a back-and-forth half-circle sweep, in units of ``f``.
-
-    Passes of duration ``T`` sweep the relative angle ``a`` (from the heading) back and forth over
-    ``[-pi/2, pi/2]``. Two consecutive visits of the angle ``a`` are ``T (1 - 2a/pi)`` and
-    ``T (1 + 2a/pi)`` apart, alternately; meanwhile a ground point at that angle comes closer to the
-    GV at ``v_gv cos a``. With ``T = f / v_gv`` (one pass per advance ``f``, ch. 4.3) the longer
-    interval lets it move ``f (1 + 2|a|/pi) cos a``, more than the footprint ``f`` for every
-    ``0 < |a| < 1.24`` rad: consecutive annuli leave a gap and the points in it are never seen.
-    The factor returned is ``max_a (1 + 2a/pi) cos a`` = 1.15846 (at ``a`` = 0.458 rad, 26°);
-    passes ``T = f / (factor v_gv)`` leave no gap (tested by simulation).
-
-    Returns
-    -------
-    float
-        The factor (dimensionless).
-
-    Examples
-    --------
-    >>> round(boustrophedon_revisit_factor(), 5)
-    1.15846
-    """
-    global _REVISIT_FACTOR
-    if _REVISIT_FACTOR is None:
-        from scipy.optimize import minimize_scalar
-
-        res = minimize_scalar(lambda a: -(1.0 + 2.0 * a / math.pi) * math.cos(a),
-                              bounds=(0.0, 0.5 * math.pi), method="bounded",
-                              options={"xatol": 1e-12})
-        _REVISIT_FACTOR = float(-res.fun)
-    return _REVISIT_FACTOR
-
-
-_REVISIT_FACTOR: float | None = None
-
-
-def gap_free_arc_policy_speed(r_outer_m: float, footprint_m: float, rho_m: float,
-                              gv_speed_mps: float) -> float:
-    """Sufficient speed of the gap-free arc policy: (4.8) plus rotation with passes ``c`` times faster::
-
-        v_uav = ((c pi R + f) / f + R / rho) v_gv,   R = r_D_bar + 3f/2,   c = 1.15846
-
-    ``c`` is :func:`boustrophedon_revisit_factor`; with ``c = 1`` this is the corrected (4.8) with
-    the rotation term (:func:`aheadcover.theory.predictive.arc_policy_speed`). A pass lasts
-    ``f / (c v_gv)``: the half circle ``pi R`` plus the GV's advance ``f / c`` in that time, plus the
-    rotation term ``R v_gv / rho``.
-
-    Parameters
-    ----------
-    r_outer_m : float
-        Radius of a disc holding every possible deadline [m] (``r_D_bar``, (4.7)).
-    footprint_m, rho_m : float
-        Footprint ``f`` and GV turning radius ``rho`` [m].
-    gv_speed_mps : float
-        GV speed [m/s].
-
-    Returns
-    -------
-    float
-        [m/s].
-    """
-    return arc_policy_speed(r_outer_m, footprint_m, rho_m, gv_speed_mps,
-                            pass_rate=boustrophedon_revisit_factor())
 
 
 class ArcPolicyPlanner:

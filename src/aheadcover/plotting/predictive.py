@@ -64,7 +64,7 @@ def plot_shifted_deadlines(
     ----------
     d_map_m, width_m, rho_m : float
         Map distance, deadline width and GV turning radius [m]. (The thesis does not give ``rho``
-        for Fig. 4.1; 20 m reproduces its worked example, see ``docs/notes/ch4.md``.)
+        for Fig. 4.1; 20 m reproduces its worked example, see ``docs/thesis-notes.md``, chapter 4.)
     gv_speed_mps : float
         GV speed [m/s] (5.66 m/s as in ch. 4.4).
     t_mov_s : sequence of float

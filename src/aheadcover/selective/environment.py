@@ -9,7 +9,7 @@ Random worlds follow ch. 5.5: 20 to 100 obstacles, start and finish a constant 3
 gap is kept so that the visibility polygon's holes are disjoint) and keep clear of the start
 and the finish. The thesis does not give obstacle shapes or sizes: buildings are rotated
 rectangles with sides drawn uniformly from ``[side_min_m, side_max_m]`` (see
-``docs/notes/ch5-geometry.md`` for the choice and the graph sizes it gives).
+``docs/thesis-notes.md``, chapter 5, for the choice and the graph sizes it gives).
 
 Files are GeoJSON FeatureCollections (RFC 7946 layout, but local metres instead of WGS84):
 the world rectangle and each obstacle as ``Polygon`` features, start and finish as ``Point``

@@ -249,7 +249,7 @@ class SelectiveGraph:
         return why
 
     def to_righini_salani(self, *, approximate: bool = False) -> str:
-        """Text of the graph in the Righini–Salani OPTW format (``/work/shared/data/optw``).
+        """Text of the graph in the Righini–Salani OPTW format (:mod:`aheadcover.optw.io`).
 
         One customer per line (its two directions share a point when the graph fits).
         Coordinates are divided by ``V_uav`` so that Euclidean distance is travel time [s];

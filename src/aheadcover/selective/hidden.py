@@ -26,7 +26,7 @@ A cell of ``A(T)`` is *hidden* when its centre lies in no sampled ``V(t_k)`` wit
   counts); without the clamp every cell with ``s* < 2d`` would be hidden even in an empty
   world.
 
-See ``docs/notes/ch5-geometry.md`` for the evidence.
+See ``docs/thesis-notes.md`` (chapter 5) for the evidence.
 """
 
 from __future__ import annotations

@@ -3,7 +3,7 @@
 Symbols: ``d_map`` map distance [m], ``w`` deadline (corridor) width [m], ``f`` UAV camera
 footprint [m], ``rho`` (the thesis's ``r_gv``) minimum turning radius of the GV [m], ``v_gv`` GV
 speed [m/s]. Every equation is one function; its docstring cites the number and says where the
-printed text was corrected (details and evidence: ``docs/notes/ch4.md``).
+printed text was corrected (details and evidence: ``docs/thesis-notes.md``, chapter 4).
 
 Readings
 --------
@@ -17,6 +17,7 @@ form and the literal text where they differ:
 
 from __future__ import annotations
 
+import math
 from typing import Any, Literal
 
 import numpy as np
@@ -29,12 +30,17 @@ from aheadcover.kinematics.reachable import (
     deadline_boundary,
     reachable_boundary,
 )
+from aheadcover.theory.keys import PREDICTIVE_KEYS
 
 __all__ = [
+    "PREDICTIVE_KEYS",
     "arc_policy_radius",
     "arc_policy_speed",
+    "boustrophedon_revisit_factor",
     "deadline_end_distance",
+    "deadline_set_width",
     "farthest_deadline_distance",
+    "gap_free_arc_policy_speed",
     "lower_bound_angle",
     "necessary_uav_speed",
     "predictive_bounds",
@@ -500,6 +506,99 @@ def worked_example_rho(
 # ---------------------------------------------------------------------------------------------
 
 
+def boustrophedon_revisit_factor() -> float:
+    """Worst radial drift between two visits of a back-and-forth half-circle sweep, in units of ``f``.
+
+    Passes of duration ``T`` sweep the relative angle ``a`` (from the heading) back and forth over
+    ``[-pi/2, pi/2]``. Two consecutive visits of the angle ``a`` are ``T (1 - 2a/pi)`` and
+    ``T (1 + 2a/pi)`` apart, alternately; meanwhile a ground point at that angle comes closer to the
+    GV at ``v_gv cos a``. With ``T = f / v_gv`` (one pass per advance ``f``, ch. 4.3) the longer
+    interval lets it move ``f (1 + 2|a|/pi) cos a``, more than the footprint ``f`` for every
+    ``0 < |a| < 1.24`` rad: consecutive annuli leave a gap and the points in it are never seen.
+    The factor returned is ``max_a (1 + 2a/pi) cos a`` = 1.15846 (at ``a`` = 0.458 rad, 26°);
+    passes ``T = f / (factor v_gv)`` leave no gap (tested by simulation).
+
+    Returns
+    -------
+    float
+        The factor (dimensionless).
+
+    Examples
+    --------
+    >>> round(boustrophedon_revisit_factor(), 5)
+    1.15846
+    """
+    global _REVISIT_FACTOR
+    if _REVISIT_FACTOR is None:
+        from scipy.optimize import minimize_scalar
+
+        res = minimize_scalar(lambda a: -(1.0 + 2.0 * a / math.pi) * math.cos(a),
+                              bounds=(0.0, 0.5 * math.pi), method="bounded",
+                              options={"xatol": 1e-12})
+        _REVISIT_FACTOR = float(-res.fun)
+    return _REVISIT_FACTOR
+
+
+_REVISIT_FACTOR: float | None = None
+
+
+def gap_free_arc_policy_speed(r_outer_m: float, footprint_m: float, rho_m: float,
+                              gv_speed_mps: float) -> float:
+    """Sufficient speed of the gap-free arc policy: (4.8) plus rotation with passes ``c`` times faster::
+
+        v_uav = ((c pi R + f) / f + R / rho) v_gv,   R = r_D_bar + 3f/2,   c = 1.15846
+
+    ``c`` is :func:`boustrophedon_revisit_factor`; with ``c = 1`` this is the corrected (4.8) with
+    the rotation term (:func:`arc_policy_speed`). A pass lasts
+    ``f / (c v_gv)``: the half circle ``pi R`` plus the GV's advance ``f / c`` in that time, plus the
+    rotation term ``R v_gv / rho``.
+
+    Parameters
+    ----------
+    r_outer_m : float
+        Radius of a disc holding every possible deadline [m] (``r_D_bar``, (4.7)).
+    footprint_m, rho_m : float
+        Footprint ``f`` and GV turning radius ``rho`` [m].
+    gv_speed_mps : float
+        GV speed [m/s].
+
+    Returns
+    -------
+    float
+        [m/s].
+    """
+    return arc_policy_speed(r_outer_m, footprint_m, rho_m, gv_speed_mps,
+                            pass_rate=boustrophedon_revisit_factor())
+
+
+def _r_lower_third_reading(d: float, w: float, rho: float) -> float:
+    """(4.4) with A.2's ``l`` read as ``L - (pi/2) rho`` taken twice (``l = L - pi rho``) and the
+    printed ``L = sqrt(d^2 + w^2/2)``: 476.3 m for d = 500, w = 200, rho = 20 (466.6 m with the
+    corrected ``L``). A third reading of A.2 (docs/thesis-notes.md, ch. 4 #2), not used."""
+    free = deadline_end_distance(d, w, reading="printed") - np.pi * rho
+    theta = lower_bound_angle(free, rho)
+    return float(rho + np.hypot(rho, free - rho * theta))
+
+
+def deadline_set_width(boundary: DeadlineBoundary) -> float:
+    """Width of the set of possible deadlines across the GV's heading [m].
+
+    The spread of the boundary's sector maxima perpendicular to the heading
+    (:attr:`~aheadcover.kinematics.reachable.DeadlineBoundary.argmax_points_m`, GV heading
+    ``pi/2``). Every one of those points is a possible deadline point (the end of a path the GV
+    can drive, or a point of that path's deadline segment), so the value is a lower bound of the
+    exact width. For d = 500, w = 300, rho = 20 m: 1256.7 m, from S-shaped paths (turn a quarter,
+    straight, turn back: ``2 rho + (d - pi rho) + w/2`` = 627.2 m to each side).
+    """
+    p = boundary.argmax_points_m
+    p = p[np.all(np.isfinite(p), axis=1)]
+    if p.size == 0:
+        raise ParameterError("the deadline boundary holds no point")
+    return float(p[:, 0].max() - p[:, 0].min())
+
+
+
+
 def predictive_bounds(
     d_map_m: float,
     width_m: float,
@@ -510,22 +609,8 @@ def predictive_bounds(
     boundary: DeadlineBoundary | None = None,
     spacing_m: float | None = None,
 ) -> dict[str, Any]:
-    """All bounds of ch. 4 for one parameter set, plus the numeric (exact) counterparts.
-
-    Keys (units in the names):
-
-    * ``r_lower_m`` - (4.4) with the corrected ``L = sqrt(d^2 + (w/2)^2)`` and the small angle.
-    * ``r_upper_m`` - (4.7), ``d_map + w/2``.
-    * ``r_exact_min_m`` - nearest forward extent of the numeric boundary of the deadline set (the
-      largest half disc inside it), lowered by the boundary's tolerance.
-    * ``r_exact_max_m`` - farthest extent of the numeric boundary, raised by its tolerance.
-    * ``necessary_uav_speed_mps`` - (4.5)/(4.6) with ``r_lower_m``.
-    * ``sufficient_uav_speed_mps`` - (4.8) plus the rotation term, corrected reading, with
-      ``r_upper_m``.
-    * ``necessary_uav_speed_exact_mps``, ``sufficient_uav_speed_exact_mps`` - the same formulas
-      with ``r_exact_min_m`` and ``r_exact_max_m`` (tighter).
-    * further entries: the printed readings, the exact-angle ``r_D``, the tangent-shell extent, the
-      closed-form farthest extent, the arc radius, the tolerance and the speed ratios.
+    """The speeds and radii of ch. 4 for one parameter set: the proven answer first, then the
+    thesis's formulas under names that say so (:data:`PREDICTIVE_KEYS` says what each key is).
 
     Parameters
     ----------
@@ -555,29 +640,39 @@ def predictive_bounds(
     r_up = r_upper(d, w)
     r_ex_min = boundary.forward_min_radius_m - tol
     r_ex_max = boundary.max_radius_m + tol
-    nec = necessary_uav_speed(r_lo, f, v)
-    suf = arc_policy_speed(r_up, f, rho, v)
-    nec_ex = necessary_uav_speed(r_ex_min, f, v)
-    suf_ex = arc_policy_speed(r_ex_max, f, rho, v)
-    return {
+    width = deadline_set_width(boundary)
+    nec = width * v / f
+    suf = gap_free_arc_policy_speed(r_up, f, rho, v)
+    l_third = deadline_end_distance(d, w, reading="printed") - math.pi * rho
+    out = {
+        "necessary_uav_speed_mps": nec,
+        "sufficient_uav_speed_mps": suf,
+        "necessary_uav_speed_any_footprint_motion_mps": nec / math.sqrt(2.0),
+        "deadline_set_width_m": width,
         "r_lower_m": r_lo,
         "r_upper_m": r_up,
         "r_exact_min_m": r_ex_min,
         "r_exact_max_m": r_ex_max,
-        "necessary_uav_speed_mps": nec,
-        "sufficient_uav_speed_mps": suf,
-        "necessary_uav_speed_exact_mps": nec_ex,
-        "sufficient_uav_speed_exact_mps": suf_ex,
+        "thesis_4_5_necessary_uav_speed_mps": necessary_uav_speed(r_lo, f, v),
+        "thesis_4_5_necessary_uav_speed_exact_mps": necessary_uav_speed(r_ex_min, f, v),
+        "thesis_4_5_necessary_uav_speed_printed_mps": necessary_uav_speed(r_lo_printed, f, v),
+        "thesis_4_8_sufficient_uav_speed_mps": arc_policy_speed(r_up, f, rho, v),
+        "thesis_4_8_sufficient_uav_speed_exact_mps": arc_policy_speed(r_ex_max, f, rho, v),
+        "thesis_4_8_sufficient_uav_speed_printed_mps":
+            arc_policy_speed(r_up, f, rho, v, reading="printed"),
         "necessary_speed_ratio": nec / v,
         "sufficient_speed_ratio": suf / v,
+        "revisit_factor": boustrophedon_revisit_factor(),
         "r_lower_printed_m": r_lo_printed,
         "r_lower_exact_angle_m": r_lower(d, w, rho, method="exact"),
+        "r_lower_third_reading_m": (_r_lower_third_reading(d, w, rho) if l_third > 2 * rho
+                                    else math.nan),
         "r_tangent_shell_side_m": tangent_shell_side_extent(d, w, rho),
         "r_farthest_closed_form_m": farthest_deadline_distance(d, w, rho),
         "arc_radius_m": arc_policy_radius(r_up, f),
         "arc_radius_exact_m": arc_policy_radius(r_ex_max, f),
-        "necessary_uav_speed_printed_mps": necessary_uav_speed(r_lo_printed, f, v),
-        "sufficient_uav_speed_printed_mps": arc_policy_speed(r_up, f, rho, v, reading="printed"),
         "boundary_tolerance_m": tol,
         "boundary_spacing_m": boundary.spacing_m,
     }
+    assert list(out) == list(PREDICTIVE_KEYS)
+    return out
