@@ -7,8 +7,6 @@ import re
 import subprocess
 from pathlib import Path
 
-import pytest
-
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -27,9 +25,18 @@ def test_code_and_readme_refer_only_to_docs_that_exist():
     assert not missing, "\n".join(missing)
 
 
+_FOLDERS = r"(/work/|/home/|/root/|\.\./shared/|shared/data/)"  # no-machine-path-check
+MACHINE_FOLDER = re.compile(r"(?<![\w.])" + _FOLDERS)
+
+
+def test_the_machine_folder_check_can_fail():
+    assert MACHINE_FOLDER.search("solve /" + "work/main/benchmarks/optw/data/pr01.txt")
+    assert not MACHINE_FOLDER.search("solve benchmarks/optw/data/pr01.txt > /tmp/out.json")
+
+
 def test_no_tracked_text_names_a_development_machine_folder():
     """Files are named by their path in the repository (issue 18 item 6)."""
-    pattern = re.compile(r"(?<![\w.])(/work/|/home/|/root/|\.\./shared/|shared/data/)")
+    pattern = MACHINE_FOLDER
     bad = []
     for path in _tracked("*.md", "*.py", "*.json", "*.toml", "*.txt", "*.cfg", "*.sh"):
         if path.name == "uv.lock":
@@ -41,21 +48,22 @@ def test_no_tracked_text_names_a_development_machine_folder():
     assert not bad, "\n".join(bad)
 
 
-#: The line every file with chapter-3 speed tables states near its top (issue 18 item 2).
+#: The line every file that reports chapter-3 speeds states near its top (issue 18 item 2).
 WINDOW_CONVENTION = "Chapter-3 speeds in this file use the look-ahead 2f"
-_CH3_TABLE_ROW = re.compile(r"^\|.*\b(r200|r400|r600|r800|r1000|straight)\b.*\|", re.M)
+#: A chapter-3 speed: a Table 3.2 route and a speed in m/s on one line (table rows included).
+_CH3_SPEED = re.compile(r"\b(r200|r400|r600|r800|r1000)\b.*\bm/s\b|\bm/s\b.*\b(r200|r400|r1000)\b"
+                        r"|^\|\s*(straight|r200|r400|r600|r800|r1000)\s*\|\s*\d", re.M)
 
 
-@pytest.mark.parametrize("name", ["README.md", "BENCHMARKS.md", "docs/thesis-notes.md",
-                                  "docs/planners.md", "docs/guide-known-route.md"])
-def test_every_file_with_chapter_3_speeds_states_their_window(name):
-    text = (ROOT / name).read_text(encoding="utf-8")
-    if not _CH3_TABLE_ROW.search(text) and "m/s" not in text:
-        pytest.skip(f"{name} reports no chapter-3 speed")
-    head = "\n".join(text.splitlines()[:25])
-    assert WINDOW_CONVENTION in head, f"{name}: state the window near the top"
+def test_every_file_with_chapter_3_speeds_states_their_window():
+    files = [p for p in _tracked("*.md") if _CH3_SPEED.search(p.read_text(encoding="utf-8"))]
+    assert {p.name for p in files} >= {"BENCHMARKS.md", "thesis-notes.md", "planners.md"}
+    missing = [str(p.relative_to(ROOT)) for p in files
+               if WINDOW_CONVENTION not in "\n".join(p.read_text(encoding="utf-8").splitlines()[:25])]
+    assert not missing, f"state the window near the top of: {missing}"
 
 
-def test_the_window_check_sees_a_chapter_3_table():
-    assert _CH3_TABLE_ROW.search("| r200 | 29 | 31.48 |")
-    assert not _CH3_TABLE_ROW.search("| pr01 | 308 |")
+def test_the_window_check_sees_a_chapter_3_speed():
+    assert _CH3_SPEED.search("| r200 | 29 | 31.48 |")
+    assert _CH3_SPEED.search("Conformal needs 31.5 m/s on r200")
+    assert not _CH3_SPEED.search("| pr01 | 308 |")
