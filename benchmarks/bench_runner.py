@@ -24,12 +24,14 @@ import tempfile
 import time
 from pathlib import Path
 
+from aheadcover.experiments.registry import get_sweep
 from aheadcover.experiments.runner import run_sweep
 
 
 def _timed(store: Path, **kw: object) -> float:
     t = time.perf_counter()
-    r = run_sweep(store=store, reduce=False, **kw)  # type: ignore[arg-type]
+    sweep = get_sweep(str(kw.pop("sweep")))
+    r = run_sweep(sweep, store=store, reduce=False, **kw)  # type: ignore[arg-type]
     dt = time.perf_counter() - t
     assert r["totals"]["ok"] == r["trials"], r["failures"][:3]
     return dt

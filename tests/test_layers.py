@@ -55,3 +55,76 @@ def test_the_check_sees_imports_inside_functions(tmp_path):
     f.write_text("def g():\n    from aheadcover.cli import main\n    import aheadcover.plotting\n")
     assert [n for _, n in _imports(f)] == ["aheadcover.cli", "aheadcover.cli.main",
                                            "aheadcover.plotting"]
+
+
+# ---------------------------------------------------------------------- import cycles
+def _module_graph() -> dict[str, set[str]]:
+    """Module -> the package modules it imports (every import statement, at any depth)."""
+    mods: dict[str, Path] = {}
+    for f in SRC.rglob("*.py"):
+        parts = f.relative_to(SRC.parent).with_suffix("").parts
+        name = ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+        mods[name] = f
+    graph: dict[str, set[str]] = {m: set() for m in mods}
+    for m, f in mods.items():
+        for _, target in _imports(f):
+            while target and target not in mods:
+                target = target.rpartition(".")[0]
+            # a module's own package __init__ runs before it anyway: not an edge
+            if target and target != m and not m.startswith(target + "."):
+                graph[m].add(target)
+    return graph
+
+
+def _cycles(graph: dict[str, set[str]]) -> list[tuple[str, ...]]:
+    """The strongly connected components of more than one module (Tarjan)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on: set[str] = set()
+    out: list[tuple[str, ...]] = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on.add(v)
+        for w in sorted(graph[v]):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                out.append(tuple(sorted(comp)))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return sorted(out)
+
+
+#: The import cycles left (issue 17, review §8.1-8.2: an io frame module under one module per
+#: format; the OPTW search algorithms in modules of their own under thin backends). This list
+#: may only shrink: a new cycle fails the test, and so does a listed one that is gone.
+KNOWN_CYCLES = [
+    ("aheadcover.io.geodetic", "aheadcover.io.gpx", "aheadcover.io.kml"),
+    ("aheadcover.optw.solvers.dplns", "aheadcover.optw.solvers.heuristic",
+     "aheadcover.optw.solvers.labelling"),
+]
+
+
+def test_no_import_cycle_but_the_known_ones():
+    assert _cycles(_module_graph()) == sorted(KNOWN_CYCLES)
+
+
+def test_the_cycle_finder_finds_a_cycle():
+    g = {"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}, "e": set()}
+    assert _cycles(g) == [("a", "b", "c")]

@@ -31,6 +31,13 @@ def test_reproduce_table_3_2_json_at_coarse_cells(tmp_path, capsys):
         assert r["min_uav_speed_literal_window_mps"] >= r["min_uav_speed_mps"] - 0.05
     rows = list(csv.DictReader(open(tmp_path / "table-3.2.csv")))
     assert len(rows) == 8
+    # and exactly the recorded output (tests/data/golden, tests/golden_cli.py; issue 17)
+    from golden_cli import GOLDEN, stable
+
+    want = json.loads((GOLDEN / "reproduce-table-3.2.json").read_text())
+    got = stable(d, str(tmp_path))
+    assert {k: v for k, v in got.items() if k != "out"} == {k: v for k, v in want.items()
+                                                           if k != "out"}
 
 
 @pytest.mark.slow

@@ -10,8 +10,8 @@ import pytest
 
 from aheadcover.cli import main
 from aheadcover.experiments import chapter5 as c5
+from aheadcover.experiments.registry import get_sweep
 from aheadcover.experiments.runner import run_sweep
-from aheadcover.experiments.sweeps import get_sweep
 
 #: Tiny worlds: few obstacles, coarse cells, short budgets (seconds per trial).
 SMALL = {"obstacles_min": 3, "obstacles_max": 8, "cell_m": 10.0, "solver_time_limit_s": 3.0,
@@ -29,7 +29,7 @@ def store(tmp_path_factory):
 @pytest.fixture(scope="module")
 def sweep_rows(store):
     """The trials every ch. 5.5.1–5.5.2 entry below shares (run once, then resumed)."""
-    res = run_sweep("ch5-selective", store, trials=TRIALS, overrides=SMALL, executor="inline",
+    res = run_sweep(get_sweep("ch5-selective"), store, trials=TRIALS, overrides=SMALL, executor="inline",
                     reduce=False)
     assert res["totals"]["ok"] == TRIALS, res["failures"]
     res2 = run_sweep(get_sweep("ch5-selective"), store, trials=TRIALS, overrides=SMALL,
@@ -46,7 +46,7 @@ def test_resuming_skips_finished_trials(sweep_rows, store):
     assert first["ran"] == TRIALS and first["already_done"] == 0
     assert second["ran"] == 0 and second["already_done"] == TRIALS
     # one more seed runs only that seed
-    third = run_sweep("ch5-selective", store, trials=TRIALS + 1, overrides=SMALL,
+    third = run_sweep(get_sweep("ch5-selective"), store, trials=TRIALS + 1, overrides=SMALL,
                       executor="inline", reduce=False)
     assert (third["ran"], third["already_done"]) == (1, TRIALS)
 

@@ -21,6 +21,7 @@ import pytest
 from aheadcover.cli import experiments as cli_experiments
 from aheadcover.errors import FileFormatError, ParameterError
 from aheadcover.experiments import runner
+from aheadcover.experiments.registry import get_sweep
 from aheadcover.experiments.runner import run_sweep, wall_clock_limit
 from aheadcover.experiments.store import ResultStore
 
@@ -59,8 +60,8 @@ def test_dask_cluster_gives_the_same_rows_as_local_processes(tmp_path, cluster):
     """Must-show: >= 200 trials on a 2-worker LocalCluster == the same sweep on local processes."""
     cl, _ = cluster
     kw = {"trials": 200, "overrides": TINY_MIN_SPEED}
-    a = run_sweep("min-speed-random", tmp_path / "local.sqlite", executor="local", workers=2, **kw)
-    b = run_sweep("min-speed-random", tmp_path / "dask.sqlite", executor="dask",
+    a = run_sweep(get_sweep("min-speed-random"), tmp_path / "local.sqlite", executor="local", workers=2, **kw)
+    b = run_sweep(get_sweep("min-speed-random"), tmp_path / "dask.sqlite", executor="dask",
                   scheduler=cl.scheduler_address, **kw)
     assert a["totals"]["ok"] == b["totals"]["ok"] == 200 and a["complete"] and b["complete"]
     ra, rb = _rows(tmp_path / "local.sqlite", "min-speed-random"), \
@@ -77,8 +78,8 @@ def test_dask_cluster_gives_the_same_rows_as_local_processes(tmp_path, cluster):
 def test_fig_3_6_grid_same_on_dask_and_local(tmp_path, cluster):
     cl, _ = cluster
     ov = {"cell_m": 16.0}
-    a = run_sweep("coverage-speed", tmp_path / "l.sqlite", overrides=ov, workers=2)
-    b = run_sweep("coverage-speed", tmp_path / "d.sqlite", overrides=ov, executor="dask",
+    a = run_sweep(get_sweep("coverage-speed"), tmp_path / "l.sqlite", overrides=ov, workers=2)
+    b = run_sweep(get_sweep("coverage-speed"), tmp_path / "d.sqlite", overrides=ov, executor="dask",
                   scheduler=cl.scheduler_address)
     assert a["totals"]["ok"] == 208 and a["table"] == b["table"]
     assert _rows(tmp_path / "l.sqlite", "coverage-speed") == _rows(tmp_path / "d.sqlite",
@@ -86,24 +87,25 @@ def test_fig_3_6_grid_same_on_dask_and_local(tmp_path, cluster):
 
 
 def test_inline_local_and_dask_local_agree_and_resume_skips(tmp_path):
-    a = run_sweep("noop", tmp_path / "i.sqlite", trials=60, executor="inline")
-    b = run_sweep("noop", tmp_path / "l.sqlite", trials=60, executor="local", workers=2)
-    c = run_sweep("noop", tmp_path / "d.sqlite", trials=60, executor="dask-local", workers=2)
+    a = run_sweep(get_sweep("noop"), tmp_path / "i.sqlite", trials=60, executor="inline")
+    b = run_sweep(get_sweep("noop"), tmp_path / "l.sqlite", trials=60, executor="local", workers=2)
+    c = run_sweep(get_sweep("noop"), tmp_path / "d.sqlite", trials=60, executor="dask-local", workers=2)
     assert a["table"] == b["table"] == c["table"] and a["table"]["trials"] == 60
     assert _rows(tmp_path / "i.sqlite", "noop") == _rows(tmp_path / "l.sqlite", "noop") == \
         _rows(tmp_path / "d.sqlite", "noop")
-    again = run_sweep("noop", tmp_path / "l.sqlite", trials=80, executor="local", workers=2)
+    again = run_sweep(get_sweep("noop"), tmp_path / "l.sqlite", trials=80, executor="local", workers=2)
     assert (again["already_done"], again["ran"], again["totals"]["ok"]) == (60, 20, 80)
-    assert run_sweep("noop", tmp_path / "l.sqlite", trials=80)["ran"] == 0
+    assert run_sweep(get_sweep("noop"), tmp_path / "l.sqlite", trials=80)["ran"] == 0
 
 
 # ---------------------------------------------------------------------- kill -9 and resume
 _SCRIPT = """
 import sys
+from aheadcover.experiments.registry import get_sweep
 from aheadcover.experiments.runner import run_sweep
 
 if __name__ == "__main__":
-    run_sweep("noop", sys.argv[1], trials=int(sys.argv[2]), executor="local", workers=2,
+    run_sweep(get_sweep("noop"), sys.argv[1], trials=int(sys.argv[2]), executor="local", workers=2,
               overrides={"work_s": 0.004})
 """
 
@@ -166,10 +168,10 @@ def test_sigkill_at_random_points_then_rerun_gives_every_trial_once(tmp_path):
     got2 = _run_script(script, store, n, cut2)
     assert got1 is not None and got2 is not None and cut1 <= got1 < got2 < n, (cut1, cut2, got1)
     _run_script(script, store, n, None)
-    ref = run_sweep("noop", tmp_path / "ref.sqlite", trials=n, executor="inline",
+    ref = run_sweep(get_sweep("noop"), tmp_path / "ref.sqlite", trials=n, executor="inline",
                     overrides={"work_s": 0.004})
     assert _rows(store, "noop") == _rows(tmp_path / "ref.sqlite", "noop")
-    resumed = run_sweep("noop", store, trials=n, overrides={"work_s": 0.004})
+    resumed = run_sweep(get_sweep("noop"), store, trials=n, overrides={"work_s": 0.004})
     assert resumed["ran"] == 0 and resumed["totals"]["ok"] == n
     assert resumed["table"] == ref["table"]
 
@@ -178,15 +180,15 @@ def test_sigkill_at_random_points_then_rerun_gives_every_trial_once(tmp_path):
 def test_failing_trials_are_recorded_and_retried_on_request(tmp_path):
     path = tmp_path / "f.sqlite"
     ov = {"fail_seeds": [3, 7]}
-    r = run_sweep("noop", path, trials=12, overrides=ov, workers=2)
+    r = run_sweep(get_sweep("noop"), path, trials=12, overrides=ov, workers=2)
     assert r["totals"] == {"ok": 10, "error": 2, "timeout": 0, "crashed": 0}
     assert [f["seed"] for f in r["failures"]] == [3, 7] and r["retry_failed_hint"]
     assert r["failures"][0]["error"] == "RuntimeError: injected failure at seed 3"
     with ResultStore(path, create=False) as st:
         err = st.records("noop", ["error"])[0].error
     assert "Traceback" not in err.splitlines()[0] and "_noop_trial" in err
-    assert run_sweep("noop", path, trials=12, overrides=ov)["ran"] == 0  # failures are finished
-    again = run_sweep("noop", path, trials=12, overrides=ov, retry_failed=True, executor="inline")
+    assert run_sweep(get_sweep("noop"), path, trials=12, overrides=ov)["ran"] == 0  # failures are finished
+    again = run_sweep(get_sweep("noop"), path, trials=12, overrides=ov, retry_failed=True, executor="inline")
     assert again["ran"] == 2 and again["totals"]["error"] == 2
     text = cli_experiments.format_sweep(r)
     assert "error 2" in text and "--retry-failed" in text
@@ -198,7 +200,7 @@ def test_wall_clock_limit_stops_trials_in_every_executor(tmp_path, cluster):
     for ex, kw in (("local", {"workers": 2}), ("dask", {"scheduler": cl.scheduler_address}),
                    ("inline", {})):
         t0 = time.monotonic()
-        r = run_sweep("noop", tmp_path / f"{ex}.sqlite", trials=2, overrides=ov, executor=ex,
+        r = run_sweep(get_sweep("noop"), tmp_path / f"{ex}.sqlite", trials=2, overrides=ov, executor=ex,
                       time_limit_s=0.2, **kw)
         assert r["totals"]["timeout"] == 2, (ex, r["failures"])
         assert time.monotonic() - t0 < 4.0
@@ -209,7 +211,7 @@ def test_wall_clock_limit_stops_trials_in_every_executor(tmp_path, cluster):
 
 
 def test_trial_stuck_in_c_is_killed_at_the_hard_limit(tmp_path):
-    r = run_sweep("noop", tmp_path / "h.sqlite", trials=6, workers=2, time_limit_s=0.2,
+    r = run_sweep(get_sweep("noop"), tmp_path / "h.sqlite", trials=6, workers=2, time_limit_s=0.2,
                   hard_grace_s=0.3, overrides={"c_loop_seeds": [2], "c_loop_n": 10**10})
     assert r["totals"] == {"ok": 5, "error": 0, "timeout": 1, "crashed": 0}
     assert r["failures"][0]["seed"] == 2 and "worker killed" in r["failures"][0]["error"]
@@ -220,7 +222,7 @@ def test_solver_time_limit_is_honoured_and_reported(tmp_path, cluster):
     cl, _ = cluster
     for ex, kw in (("local", {"workers": 2}), ("dask", {"scheduler": cl.scheduler_address})):
         path = tmp_path / f"{ex}.sqlite"
-        run_sweep("noop", path, trials=3, overrides={"work_s": 3.0}, solver_time_limit_s=0.05,
+        run_sweep(get_sweep("noop"), path, trials=3, overrides={"work_s": 3.0}, solver_time_limit_s=0.05,
                   executor=ex, **kw)
         with ResultStore(path, create=False) as st:
             for rec in st.records():
@@ -228,7 +230,7 @@ def test_solver_time_limit_is_honoured_and_reported(tmp_path, cluster):
                 assert rec.result["hit_solver_time_limit"] is True
                 assert rec.result["worked_s"] == 0.05 and rec.wall_time_s < 1.0
     with pytest.raises(ParameterError):
-        run_sweep("coverage-speed", tmp_path / "x.sqlite", solver_time_limit_s=1.0)
+        run_sweep(get_sweep("coverage-speed"), tmp_path / "x.sqlite", solver_time_limit_s=1.0)
 
 
 def test_local_worker_killed_mid_sweep_is_retried(tmp_path):
@@ -241,17 +243,17 @@ def test_local_worker_killed_mid_sweep_is_retried(tmp_path):
             killed.append(pid)
             os.kill(pid, signal.SIGKILL)
 
-    r = run_sweep("noop", path, trials=60, overrides={"work_s": 0.01}, workers=2,
+    r = run_sweep(get_sweep("noop"), path, trials=60, overrides={"work_s": 0.01}, workers=2,
                   on_record=kill_one)
     assert killed and r["totals"]["ok"] == 60 and r["pool_rebuilds"] >= 1
-    ref = run_sweep("noop", tmp_path / "ref.sqlite", trials=60, overrides={"work_s": 0.01},
+    ref = run_sweep(get_sweep("noop"), tmp_path / "ref.sqlite", trials=60, overrides={"work_s": 0.01},
                     executor="inline")
     assert _rows(path, "noop") == _rows(tmp_path / "ref.sqlite", "noop")
     assert r["table"] == ref["table"]
 
 
 def test_trial_that_always_kills_its_worker_is_recorded_as_crashed(tmp_path):
-    r = run_sweep("noop", tmp_path / "c.sqlite", trials=5, workers=2, max_worker_failures=1,
+    r = run_sweep(get_sweep("noop"), tmp_path / "c.sqlite", trials=5, workers=2, max_worker_failures=1,
                   overrides={"exit_seeds": [1]})
     assert r["totals"] == {"ok": 4, "error": 0, "timeout": 0, "crashed": 1}
     assert r["failures"][0]["seed"] == 1 and "died 2 times" in r["failures"][0]["error"]
@@ -262,7 +264,7 @@ def test_a_trial_running_beside_a_crashing_one_is_not_blamed(tmp_path):
     died while it ran alone is blamed. The old rule blamed every trial running at a death, which
     made the test above fail in CI when an innocent trial ran beside seed 1 twice; that timing is
     not forced here, so this pins the outcome, not the race."""
-    r = run_sweep("noop", tmp_path / "n.sqlite", trials=2, workers=2, max_worker_failures=1,
+    r = run_sweep(get_sweep("noop"), tmp_path / "n.sqlite", trials=2, workers=2, max_worker_failures=1,
                   overrides={"exit_seeds": [1], "work_s": 0.5})
     assert r["totals"] == {"ok": 1, "error": 0, "timeout": 0, "crashed": 1}
     assert [f["seed"] for f in r["failures"]] == [1]
@@ -282,10 +284,10 @@ def test_dask_worker_killed_mid_sweep_still_completes(tmp_path, cluster):
             state["killed"] = True
 
     path = tmp_path / "dk.sqlite"
-    r = run_sweep("noop", path, trials=150, overrides={"work_s": 0.02}, executor="dask",
+    r = run_sweep(get_sweep("noop"), path, trials=150, overrides={"work_s": 0.02}, executor="dask",
                   scheduler=cl.scheduler_address, on_record=kill_at_30)
     assert state["killed"] and r["complete"] and r["totals"]["ok"] == 150
-    run_sweep("noop", tmp_path / "ref.sqlite", trials=150, overrides={"work_s": 0.02},
+    run_sweep(get_sweep("noop"), tmp_path / "ref.sqlite", trials=150, overrides={"work_s": 0.02},
                     executor="inline")
     assert _rows(path, "noop") == _rows(tmp_path / "ref.sqlite", "noop")
     with ResultStore(path, create=False) as st:
@@ -301,7 +303,7 @@ def test_dask_worker_killed_mid_sweep_still_completes(tmp_path, cluster):
 @pytest.mark.slow
 def test_dask_gives_up_on_a_trial_that_kills_every_worker(tmp_path, cluster):
     cl, client = cluster
-    r = run_sweep("noop", tmp_path / "dc.sqlite", trials=4, executor="dask",
+    r = run_sweep(get_sweep("noop"), tmp_path / "dc.sqlite", trials=4, executor="dask",
                   scheduler=cl.scheduler_address, overrides={"exit_seeds": [2]})
     assert r["totals"]["crashed"] == 1 and r["totals"]["ok"] == 3
     client.wait_for_workers(2, timeout=60)
@@ -403,12 +405,12 @@ def test_sweep_command_results_show_and_export(tmp_path):
 
 
 def test_sweep_reduce_writes_tables_and_figures(tmp_path):
-    r = run_sweep("min-speed-random", tmp_path / "m.sqlite", trials=3, executor="inline",
+    r = run_sweep(get_sweep("min-speed-random"), tmp_path / "m.sqlite", trials=3, executor="inline",
                   overrides=TINY_MIN_SPEED, out=tmp_path / "out")
     t = r["table"]
     assert t["min_uav_speed_mps"]["n"] + t["no_speed_found"] == 3 and len(t["rows"]) == 3
     assert (tmp_path / "out" / "min-speed-random.csv").is_file()
-    c = run_sweep("coverage-speed", tmp_path / "c.sqlite", executor="inline", out=tmp_path / "o2",
+    c = run_sweep(get_sweep("coverage-speed"), tmp_path / "c.sqlite", executor="inline", out=tmp_path / "o2",
                   overrides={"cell_m": 50.0, "route": ["straight"], "uav_speed_mps": [15, 30]})
     assert [row["uav_speed_mps"] for row in c["table"]["rows"]] == [15.0, 30.0]
     assert c["table"]["rows"][1]["coverage_fraction"] >= c["table"]["rows"][0]["coverage_fraction"]

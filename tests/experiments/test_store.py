@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from aheadcover.errors import FileFormatError, ParameterError
+from aheadcover.experiments.registry import get_sweep, register, unregister
 from aheadcover.experiments.store import (
     ResultStore,
     TrialRecord,
@@ -17,7 +18,7 @@ from aheadcover.experiments.store import (
     json_safe,
     param_hash,
 )
-from aheadcover.experiments.sweeps import SWEEPS, Sweep, get_sweep, register
+from aheadcover.experiments.sweeps import Sweep
 
 
 def _rec(seed: int, status: str = "ok", exp: str = "e", **params: object) -> TrialRecord:
@@ -146,6 +147,6 @@ def test_registering_a_sweep_is_a_few_lines():
         assert [t.seed for t in get_sweep("double").expand()] == [0, 1, 2]
         assert get_sweep("double").trial_ref.endswith(":_double")
     finally:
-        SWEEPS.pop("double", None)
+        unregister("double")
     with pytest.raises(ParameterError):
         get_sweep("double")

@@ -15,10 +15,10 @@ from aheadcover.optw.instance import OPTWInstance
 from aheadcover.optw.partition import (
     candidate_cuts,
     min_max_cuts,
-    model_sizes,
     solve_exact_dnc,
     solve_limited_loss,
 )
+from aheadcover.optw.sizes import model_sizes
 from aheadcover.optw.solve import solve
 
 

@@ -10,6 +10,7 @@ from typing import Any
 
 from aheadcover.cli.common import Progress, add_output_options, clean, emit, int_range, positive
 from aheadcover.errors import ParameterError, check_choice
+from aheadcover.experiments.registry import get_sweep
 from aheadcover.experiments.runner import dask_security, failure_summary, run_sweep
 from aheadcover.experiments.store import (
     FAILED_STATUSES,
@@ -21,15 +22,6 @@ from aheadcover.limits import MAX_SEED, MAX_TRIALS, MAX_WORKERS
 
 __all__ = ["add_parsers", "format_results", "format_sweep", "parse_overrides", "results_export",
            "results_show", "sweep_command"]
-
-
-def cmd_run(args: argparse.Namespace) -> int:
-    from aheadcover.cli.main import build_parser
-    from aheadcover.scenario import scenario_argv
-
-    argv = scenario_argv(args.scenario, build_parser())
-    sub = build_parser().parse_args(argv)
-    return int(sub.func(sub))
 
 
 def cmd_init(args: argparse.Namespace) -> int:
@@ -157,7 +149,7 @@ def sweep_command(experiment: str, trials: int | None = None, store: str | Path 
     limit: dict[str, Any] = {}  # absent: the sweep's own default limit
     if no_time_limit or time_limit_s is not None:
         limit["time_limit_s"] = None if no_time_limit else time_limit_s
-    return run_sweep(experiment, store, trials=trials, overrides=parse_overrides(set_params),
+    return run_sweep(get_sweep(experiment), store, trials=trials, overrides=parse_overrides(set_params),
                      first_seed=first_seed, executor=executor, workers=workers,
                      scheduler=scheduler, security=security, retry_failed=retry_failed,
                      solver_time_limit_s=solver_time_limit_s, out=out, progress=progress,
@@ -261,14 +253,14 @@ def format_results(data: Mapping[str, Any]) -> str:
 
 
 def _sweep_parser(sub: Any) -> None:
+    from aheadcover.experiments.registry import sweep_names
     from aheadcover.experiments.runner import EXECUTORS
-    from aheadcover.experiments.sweeps import SWEEPS
 
     sw = sub.add_parser("sweep", help="many trials: local processes or a Dask cluster, resumable",
                         description="Run an experiment's trials and store one row per finished "
                                     "trial in SQLite; re-running skips finished trials "
                                     "(docs/distributed.md).")
-    sw.add_argument("experiment", choices=tuple(SWEEPS))
+    sw.add_argument("experiment", choices=sweep_names())
     sw.add_argument("--trials", type=int_range("trials", 1, MAX_TRIALS), default=None,
                     help=f"number of trials (seeds), 1-{MAX_TRIALS:,}")
     sw.add_argument("--store", default="results.sqlite", help="SQLite store (default "
@@ -338,12 +330,12 @@ def _reproduce_parser(sub: Any) -> None:
     rp.set_defaults(func=cmd_reproduce)
 
 
-def _run_parser(sub: Any) -> None:
+def _run_parser(sub: Any, run_command: Callable[[argparse.Namespace], int]) -> None:
     ru = sub.add_parser("run", help="run a TOML scenario file (every CLI flag is a key)",
                         description="Run the command a scenario file describes; keys are the "
                                     "command's flags with dashes as underscores.")
     ru.add_argument("scenario", metavar="FILE", help="scenario .toml")
-    ru.set_defaults(func=cmd_run)
+    ru.set_defaults(func=run_command)
 
 
 def _init_parser(sub: Any) -> None:
@@ -365,11 +357,12 @@ def _demo_parser(sub: Any) -> None:
     d.set_defaults(func=cmd_demo)
 
 
-def add_parsers(sub: Any) -> None:
-    """Add the experiment and scenario commands to the sub-parsers ``sub``."""
+def add_parsers(sub: Any, run_command: Callable[[argparse.Namespace], int]) -> None:
+    """Add the experiment and scenario commands to the sub-parsers ``sub``; ``run`` calls
+    ``run_command`` (it needs the whole parser, which :mod:`.main` builds)."""
     _sweep_parser(sub)
     _results_parser(sub)
     _reproduce_parser(sub)
-    _run_parser(sub)
+    _run_parser(sub, run_command)
     _init_parser(sub)
     _demo_parser(sub)

@@ -24,6 +24,14 @@ from aheadcover.resources import memory_limit
 __all__ = ["build_parser", "main"]
 
 
+def cmd_run(args: argparse.Namespace) -> int:
+    from aheadcover.scenario import scenario_argv
+
+    argv = scenario_argv(args.scenario, build_parser())
+    sub = build_parser().parse_args(argv)
+    return int(sub.func(sub))
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = Parser(prog="aheadcover",
                description="Plan where a UAV must fly so the terrain ahead of a moving ground "
@@ -32,7 +40,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True, parser_class=Parser)
     known.add_parsers(sub)
     selective.add_parsers(sub)
-    experiments.add_parsers(sub)
+    experiments.add_parsers(sub, cmd_run)
     finish_options(p)
     return p
 

@@ -7,13 +7,14 @@ route shapes are defined in :mod:`aheadcover.routes.generators`.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from aheadcover.coverage import min_uav_speed
+from aheadcover.experiments.sweeps import Sweep
 from aheadcover.geometry.corridor import Corridor
 from aheadcover.io.tables import write_rows_csv
 from aheadcover.plans.conformal import ConformalPlanner
@@ -191,3 +192,137 @@ def bounds_3_4(out: Path | None = None, cell_m: float = 4.0, progress: Progress 
         out.mkdir(parents=True, exist_ok=True)
         write_rows_csv(out / "bounds-3.4.csv", rows)
     return rows
+
+
+# ---------------------------------------------------------------------- sweeps (issue 8)
+def _min_speed_random_trial(p: Mapping[str, Any], seed: int) -> dict[str, Any]:
+    """Minimum Conformal speed on ``random_route(seed, 2/w, length)`` (Table 3.2 extension)."""
+    from aheadcover.coverage import min_uav_speed
+    from aheadcover.geometry.corridor import Corridor
+    from aheadcover.plans.conformal import ConformalPlanner
+    from aheadcover.routes.generators import random_route
+    from aheadcover.simulation.raster import rasterize
+
+    w = float(p["width_m"])
+    kmax = p["max_curvature_per_m"] if p["max_curvature_per_m"] is not None else 2.0 / w
+    route = random_route(seed, kmax, p["length_m"], min_stretch_m=p["min_stretch_m"],
+                         max_stretch_m=p["max_stretch_m"], lead_in_m=p["lead_in_m"])
+    c = Corridor(route, w, p["gv_speed_mps"], p["footprint_m"])
+    ras = rasterize(c, p["cell_m"])
+    res = min_uav_speed(ConformalPlanner(), c, ras, required_fraction=p["required_fraction"],
+                        tolerance_mps=p["tolerance_mps"])
+    return {"min_uav_speed_mps": res.min_uav_speed_mps,
+            "coverage_fraction": res.coverage_fraction,
+            "lower_bound_mps": res.lower_bound_mps, "upper_bound_mps": res.upper_bound_mps,
+            "evaluations": len(res.evaluations), "n_cells": ras.n_cells,
+            "max_curvature_per_m": kmax}
+
+
+def _stats(values: Sequence[float]) -> dict[str, Any]:
+    import numpy as np
+
+    if not values:
+        return {"n": 0}
+    a = np.asarray(values, dtype=float)
+    q = np.quantile(a, [0.05, 0.5, 0.95])
+    return {"n": int(a.size), "mean": float(a.mean()),
+            "std": float(a.std(ddof=1)) if a.size > 1 else 0.0,
+            "sem": float(a.std(ddof=1) / np.sqrt(a.size)) if a.size > 1 else 0.0,
+            "min": float(a.min()), "p05": float(q[0]), "median": float(q[1]),
+            "p95": float(q[2]), "max": float(a.max())}
+
+
+def _min_speed_random_reduce(rows: Sequence[Mapping[str, Any]], out: Path | None
+                             ) -> dict[str, Any]:
+    speeds = [float(r["min_uav_speed_mps"]) for r in rows if r["min_uav_speed_mps"] is not None]
+    table = [{"seed": r["seed"], "min_uav_speed_mps": r["min_uav_speed_mps"],
+              "coverage_fraction": r["coverage_fraction"], "lower_bound_mps": r["lower_bound_mps"],
+              "upper_bound_mps": r["upper_bound_mps"]} for r in rows]
+    within = [r for r in rows if r["min_uav_speed_mps"] is not None
+              and r["lower_bound_mps"] <= r["min_uav_speed_mps"] <= r["upper_bound_mps"]]
+    data: dict[str, Any] = {
+        "min_uav_speed_mps": _stats(speeds),
+        "no_speed_found": len(rows) - len(speeds),
+        "within_bounds_fraction": len(within) / len(rows) if rows else None,
+        "thesis_random_route_mps": 25.0,
+        "rows": table}
+    if out is not None and rows:
+        out.mkdir(parents=True, exist_ok=True)
+        write_rows_csv(out / "min-speed-random.csv", table)
+        if speeds:
+            from aheadcover.plotting.chapter3 import plot_min_speed_histogram
+
+            plot_min_speed_histogram(speeds, 25.0, path=out / "min-speed-random.png")
+            data["figure"] = str(out / "min-speed-random.png")
+    return data
+
+
+_MIN_SPEED_RANDOM = Sweep(
+    "min-speed-random",
+    "minimum Conformal speed on random routes with curvature <= 2/w, one trial per seed "
+    "(Monte-Carlo Table 3.2)",
+    _min_speed_random_trial,
+    defaults={"width_m": 400.0, "footprint_m": 100.0, "gv_speed_mps": 5.0, "length_m": 2000.0,
+              "max_curvature_per_m": None, "min_stretch_m": 50.0, "max_stretch_m": 300.0,
+              "lead_in_m": 200.0, "cell_m": 8.0, "required_fraction": 0.995,
+              "tolerance_mps": 0.05},
+    default_trials=100, reduce=_min_speed_random_reduce, time_limit_s=600.0)
+
+
+# ---------------------------------------------------------------------- coverage-speed
+def _coverage_speed_trial(p: Mapping[str, Any], seed: int) -> dict[str, Any]:
+    """Coverage of one thesis route type at one UAV speed (one point of Fig. 3.6)."""
+    from aheadcover.geometry.corridor import Corridor
+    from aheadcover.plans.conformal import ConformalPlanner
+    from aheadcover.routes.generators import thesis_route
+    from aheadcover.simulation.raster import rasterize
+    from aheadcover.simulation.simulate import simulate
+
+    w = float(p["width_m"])
+    c = Corridor(thesis_route(p["route"], seed=seed, width_m=w), w, p["gv_speed_mps"],
+                 p["footprint_m"])
+    s = simulate(ConformalPlanner().plan(c, float(p["uav_speed_mps"])),
+                 rasterize(c, p["cell_m"])).summary()
+    return {"coverage_fraction": s["coverage_fraction"], "cells_expired": s["cells_expired"],
+            "cells_unseen": s["cells_unseen"], "uav_distance_m": s["uav_distance_m"]}
+
+
+def _coverage_speed_reduce(rows: Sequence[Mapping[str, Any]], out: Path | None
+                           ) -> dict[str, Any]:
+    groups: dict[tuple[str, float], list[float]] = {}
+    for r in rows:
+        groups.setdefault((str(r["route"]), float(r["uav_speed_mps"])), []).append(
+            float(r["coverage_fraction"]))
+    table: list[dict[str, Any]] = [
+        {"route": k[0], "uav_speed_mps": k[1], "coverage_fraction": sum(v) / len(v),
+         "coverage_min": min(v), "coverage_max": max(v), "seeds": len(v)}
+        for k, v in groups.items()]
+    required = 0.995
+    first_full: dict[str, float | None] = {}
+    for (route, speed), v in sorted(groups.items()):
+        first_full.setdefault(route, None)
+        if first_full[route] is None and sum(v) / len(v) >= required:
+            first_full[route] = speed
+    data: dict[str, Any] = {"rows": table, "first_speed_reaching_0.995_mps": first_full}
+    if out is not None and table:
+        from aheadcover.plotting.chapter3 import plot_fig_3_6
+
+        out.mkdir(parents=True, exist_ok=True)
+        write_rows_csv(out / "coverage-speed.csv", table)
+        plot_fig_3_6(table, path=out / "coverage-speed.png", close=True)
+        data["figure"] = str(out / "coverage-speed.png")
+    return data
+
+
+_COVERAGE_SPEED = Sweep(
+    "coverage-speed",
+    "coverage against UAV speed per thesis route type (Fig. 3.6's grid as trials)",
+    _coverage_speed_trial,
+    defaults={"width_m": 400.0, "footprint_m": 100.0, "gv_speed_mps": 5.0, "cell_m": 2.0},
+    grid={"route": ["straight", "r200", "r400", "r600", "r800", "r1000", "random", "spiral"],
+          "uav_speed_mps": [float(v) for v in range(15, 41)]},
+    seeded=lambda p: p["route"] == "random", default_trials=1,
+    reduce=_coverage_speed_reduce, time_limit_s=600.0)
+
+#: The chapter-3 sweeps (names in :data:`aheadcover.experiments.registry.SWEEP_MODULES`).
+SWEEPS = (_MIN_SPEED_RANDOM, _COVERAGE_SPEED)

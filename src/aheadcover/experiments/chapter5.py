@@ -37,6 +37,7 @@ from typing import Any
 import numpy as np
 
 from aheadcover.errors import ParameterError, check_choice
+from aheadcover.experiments.sweeps import Sweep
 
 #: Method names (as :func:`aheadcover.selective.plan.plan_selective` takes them), in order.
 METHODS = ("optimal", "exact-dnc", "dnc30", "dnc50")
@@ -488,22 +489,19 @@ def _trial_time_limit_s(p: Mapping[str, Any]) -> float:
     return 1.5 * len(p["methods"]) * float(p["solver_time_limit_s"]) + 600.0
 
 
-def register_sweeps() -> None:
-    """Register ``ch5-selective`` (ch. 5.5.1–5.5.2) and ``ch5-path-lengths`` (5.5.3)."""
-    from aheadcover.experiments.sweeps import Sweep, register
-
-    register(Sweep(
-        "ch5-selective", "ch. 5.5: random worlds x {Optimal, ExactDnC, DnC30, DnC50} "
-        "(Table 5.1, Fig. 5.6-5.10)", selective_trial, defaults=dict(THESIS_PARAMS),
-        default_trials=THESIS_TRIALS, reduce=reduce_all,
-        time_limit_s=_trial_time_limit_s(THESIS_PARAMS),
-        solver_time_limit_key="solver_time_limit_s"))
-    register(Sweep(
-        "ch5-path-lengths", "ch. 5.5.3: UAV path distance at V_uav = 20 m/s, t_total = 120 s "
-        "(Fig. 5.11)", selective_trial, defaults=dict(PATH_LENGTH_PARAMS),
-        default_trials=PATH_LENGTH_TRIALS, reduce=_reduce_path_lengths,
-        time_limit_s=_trial_time_limit_s(PATH_LENGTH_PARAMS),
-        solver_time_limit_key="solver_time_limit_s"))
+#: The chapter-5 sweeps: ``ch5-selective`` (ch. 5.5.1–5.5.2) and ``ch5-path-lengths`` (5.5.3).
+SWEEPS = (
+    Sweep("ch5-selective", "ch. 5.5: random worlds x {Optimal, ExactDnC, DnC30, DnC50} "
+          "(Table 5.1, Fig. 5.6-5.10)", selective_trial, defaults=dict(THESIS_PARAMS),
+          default_trials=THESIS_TRIALS, reduce=reduce_all,
+          time_limit_s=_trial_time_limit_s(THESIS_PARAMS),
+          solver_time_limit_key="solver_time_limit_s"),
+    Sweep("ch5-path-lengths", "ch. 5.5.3: UAV path distance at V_uav = 20 m/s, t_total = 120 s "
+          "(Fig. 5.11)", selective_trial, defaults=dict(PATH_LENGTH_PARAMS),
+          default_trials=PATH_LENGTH_TRIALS, reduce=_reduce_path_lengths,
+          time_limit_s=_trial_time_limit_s(PATH_LENGTH_PARAMS),
+          solver_time_limit_key="solver_time_limit_s"),
+)
 
 
 #: Reproduce defaults: few trials and a short budget; everything else is the thesis's
@@ -539,10 +537,10 @@ def run_entry(name: str, out: Path | None, cell_m: float | None = None,
         Other trial parameters (:data:`THESIS_PARAMS` keys), e.g. ``obstacles_max``.
     """
     from aheadcover.experiments.runner import run_sweep
-    from aheadcover.experiments.sweeps import get_sweep
 
     check_choice("experiment", name, tuple(REDUCTIONS))
-    sweep = get_sweep("ch5-path-lengths" if name == "fig-5.11" else "ch5-selective")
+    wanted = "ch5-path-lengths" if name == "fig-5.11" else "ch5-selective"
+    sweep = next(s for s in SWEEPS if s.name == wanted)
     ov: dict[str, Any] = {"cell_m": float(THESIS_PARAMS["cell_m"] if cell_m is None else cell_m),
                           **dict(overrides or {})}
     ov["solver_time_limit_s"] = float(REPRODUCE_TIME_LIMIT_S if time_limit_s is None

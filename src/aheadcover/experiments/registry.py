@@ -3,6 +3,9 @@
 An entry computes its rows and, given a folder, writes its figure/CSV there. Defaults are
 sized to finish in about a minute; ``--cell 1`` and the full settings run on demand.
 
+It also names every sweep (``aheadcover sweep NAME``): :data:`SWEEP_MODULES` maps each to the
+module whose ``SWEEPS`` declares it; :func:`get_sweep` loads it.
+
 The chapter-5 entries (``table-5.1``, ``fig-5.6`` … ``fig-5.11``) run a resumable sweep
 (:mod:`aheadcover.experiments.chapter5`) and take the options ``trials``,
 ``time_limit_s``, ``store``, ``executor``, ``workers`` and ``overrides``
@@ -11,12 +14,14 @@ The chapter-5 entries (``table-5.1``, ``fig-5.6`` … ``fig-5.11``) run a resuma
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from aheadcover.errors import ParameterError, check_choice
+from aheadcover.experiments.sweeps import Sweep
 
 #: Options of the sweep-backed entries (keyword arguments of :meth:`Entry.call`).
 SWEEP_OPTIONS = ("trials", "time_limit_s", "store", "executor", "workers", "overrides")
@@ -171,3 +176,55 @@ REGISTRY: dict[str, Entry] = {e.name: e for e in (
 def get(name: str) -> Entry:
     check_choice("experiment", name, tuple(REGISTRY))
     return REGISTRY[name]
+
+
+# ---------------------------------------------------------------------- sweeps (issue 8)
+#: Every sweep of the package by name, and the module whose ``SWEEPS`` declares it. The
+#: module is imported only when its sweep is used, so listing the names (``aheadcover sweep
+#: --help``) imports no chapter; tests check that every module declares exactly these names.
+SWEEP_MODULES: dict[str, str] = {
+    "noop": "aheadcover.experiments.noop",
+    "min-speed-random": "aheadcover.experiments.chapter3",
+    "coverage-speed": "aheadcover.experiments.chapter3",
+    "ch5-selective": "aheadcover.experiments.chapter5",
+    "ch5-path-lengths": "aheadcover.experiments.chapter5",
+}
+
+#: Sweeps added at run time with :func:`register` (outside the package).
+_REGISTERED: dict[str, Sweep] = {}
+
+
+def sweep_names() -> tuple[str, ...]:
+    """The names of every sweep: the package's, then those registered."""
+    return (*SWEEP_MODULES, *(n for n in _REGISTERED if n not in SWEEP_MODULES))
+
+
+def register(sweep: Sweep) -> Sweep:
+    """Add a sweep of your own (its trial a top-level function importable on every worker);
+    it replaces a registered one of the same name. Returns it."""
+    _REGISTERED[sweep.name] = sweep
+    return sweep
+
+
+def unregister(name: str) -> None:
+    """Remove a sweep added with :func:`register` (the package's cannot be removed)."""
+    _REGISTERED.pop(name, None)
+
+
+def get_sweep(name: str) -> Sweep:
+    """The sweep ``name``; :class:`ParameterError` if there is none."""
+    check_choice("sweep", name, sweep_names())
+    if name in _REGISTERED:
+        return _REGISTERED[name]
+    module = importlib.import_module(SWEEP_MODULES[name])
+    found: Sweep = next(s for s in module.SWEEPS if s.name == name)
+    return found
+
+
+def list_sweeps() -> list[dict[str, Any]]:
+    """Name, description and defaults of every sweep."""
+    from aheadcover.experiments.store import json_safe
+
+    return [{"name": s.name, "description": s.description, "defaults": json_safe(s.defaults),
+             "grid": json_safe(s.grid), "default_trials": s.default_trials,
+             "time_limit_s": s.time_limit_s} for s in map(get_sweep, sweep_names())]

@@ -80,7 +80,7 @@ from aheadcover.experiments.store import (
     json_safe,
     run_lock,
 )
-from aheadcover.experiments.sweeps import Sweep, Trial, get_sweep
+from aheadcover.experiments.sweeps import Sweep, Trial
 
 #: Executor names accepted by :func:`run_sweep` (``--executor``).
 EXECUTORS = ("local", "dask", "dask-local", "inline")
@@ -699,7 +699,7 @@ def failure_summary(r: TrialRecord) -> dict[str, Any]:
 
 
 def run_sweep(
-    sweep: str | Sweep,
+    sweep: Sweep,
     store: str | Path = "results.sqlite",
     *,
     trials: int | None = None,
@@ -725,7 +725,7 @@ def run_sweep(
     Parameters
     ----------
     sweep : str or Sweep
-        A registered sweep name (:data:`aheadcover.experiments.sweeps.SWEEPS`) or a sweep.
+        The sweep (by name: :func:`aheadcover.experiments.registry.get_sweep`).
     store : path
         SQLite result store (created if missing).
     trials : int, optional
@@ -771,7 +771,10 @@ def run_sweep(
         ``trial_time_s`` (sum over this run), ``code_version`` and ``table`` (the sweep's
         reduction of the ``ok`` rows).
     """
-    sw = get_sweep(sweep) if isinstance(sweep, str) else sweep
+    if not isinstance(sweep, Sweep):  # the runner knows no chapter: resolve names outside it
+        raise ParameterError(f"run_sweep takes a Sweep (aheadcover.experiments.registry."
+                             f"get_sweep({sweep!r})), got {type(sweep).__name__}")
+    sw = sweep
     ov = dict(overrides or {})
     if solver_time_limit_s is not None:
         if sw.solver_time_limit_key is None:

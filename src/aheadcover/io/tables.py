@@ -4,20 +4,30 @@ from __future__ import annotations
 
 import csv
 import io
-from collections.abc import Sequence
+import json
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 from aheadcover.io.atomic import write_text_atomic
 
 
-def write_rows_csv(path: str | Path, rows: Sequence[dict[str, Any]]) -> None:
-    """Write ``rows`` (same keys in each) as CSV with a header row."""
+def _cell(v: Any) -> Any:
+    """A list or dict cell as compact JSON with sorted keys (readable back); others as they are."""
+    if isinstance(v, list | tuple | dict):
+        return json.dumps(v, sort_keys=True, separators=(",", ":"), ensure_ascii=False,
+                          default=str)
+    return v
+
+
+def write_rows_csv(path: str | Path, rows: Sequence[Mapping[str, Any]]) -> None:
+    """Write ``rows`` as CSV with a header row of every key (first-seen order); list and dict
+    cells as JSON."""
     fields: list[str] = []
     for r in rows:  # keep first-seen order of every key
         fields += [k for k in r if k not in fields]
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=fields, lineterminator="\n")
     w.writeheader()
-    w.writerows(rows)
+    w.writerows([{k: _cell(v) for k, v in r.items()} for r in rows])
     write_text_atomic(path, buf.getvalue())

@@ -7,8 +7,8 @@
   ``B'`` of the losses;
 * :class:`TimeBudget` — the solve-time split of 5.5 (``∝ |V_sub|^2``, unused time passed on);
 * :func:`solve_exact_dnc` and :func:`solve_limited_loss` — the two methods end to end;
-* :func:`model_sizes` and :func:`partition_info` — the subgraph statistics of Table 5.1
-  that every solve returns in :attr:`Solution.info`.
+* the subgraph statistics of Table 5.1 that every solve returns in :attr:`Solution.info`
+  are in :mod:`aheadcover.optw.sizes`.
 
 Cut test. At ``t`` let ``L`` be the start plus the live customers with ``c <= t`` and ``U``
 the other live customers. The cut is exact when
@@ -40,13 +40,14 @@ from numpy.typing import NDArray
 
 from aheadcover.errors import ParameterError, check_choice, check_positive
 from aheadcover.optw.feasibility import evaluate_route
-from aheadcover.optw.formulation import PHASES, column_count
+from aheadcover.optw.formulation import PHASES
 from aheadcover.optw.instance import TIME_TOL, OPTWInstance
+from aheadcover.optw.sizes import model_sizes, partition_info
 from aheadcover.optw.solution import PhaseRecord, Solution
 
 __all__ = [
-    "Cut", "TimeBudget", "candidate_cuts", "cut_is_exact", "min_max_cuts", "model_sizes",
-    "partition_info", "solve_exact_dnc", "solve_limited_loss",
+    "Cut", "TimeBudget", "candidate_cuts", "cut_is_exact", "min_max_cuts", "solve_exact_dnc",
+    "solve_limited_loss",
 ]
 
 MARKING = ("violators", "close-order")
@@ -287,43 +288,6 @@ class TimeBudget:
         left = max(0.0, self.total_s - used)
         weights = np.square(np.asarray(self.sizes[i:], dtype=float))
         return left * float(weights[0] / weights.sum())
-
-
-# ------------------------------------------------------------------ statistics
-def model_sizes(inst: OPTWInstance) -> dict[str, int]:
-    """Size of the MILP of ``inst``: vertices and the variable counts of both formulations.
-
-    ``variables`` is the column count of the thesis model of 5.3.3
-    (:func:`~aheadcover.optw.formulation.build_model` with ``"thesis"``: one ``v_k`` per
-    customer, ``z_f`` per finish, ``x_ij`` per arc with a finite travel time, ``u_i`` per
-    vertex) — what Table 5.1 calls "Vars"; ``variables_strong`` the same for the
-    ``"strong"`` formulation the HiGHS backend solves by default.
-    """
-    return {"vertices": int(inst.n),
-            "variables": column_count(inst, "thesis"),
-            "variables_strong": column_count(inst, "strong")}
-
-
-def partition_info(sizes: Sequence[dict[str, int]], complete: bool = True,
-                   **extra: Any) -> dict[str, Any]:
-    """The :attr:`Solution.info` of a solve over subgraphs of the given :func:`model_sizes`.
-
-    Keys: ``subgraphs``, ``subgraph_vertices``, ``subgraph_variables``,
-    ``subgraph_variables_strong`` (lists, in temporal order), ``max_subgraph_vertices``,
-    ``max_subgraph_variables`` (thesis formulation, Table 5.1's "Vars"),
-    ``max_subgraph_variables_strong``, ``variables_formulation`` (``"thesis"``) and
-    ``complete`` (False when a subgraph failed and later ones were not built), plus
-    ``extra``.
-    """
-    verts = [int(z["vertices"]) for z in sizes]
-    var = [int(z["variables"]) for z in sizes]
-    strong = [int(z["variables_strong"]) for z in sizes]
-    return {"subgraphs": len(sizes), "subgraph_vertices": verts, "subgraph_variables": var,
-            "subgraph_variables_strong": strong,
-            "max_subgraph_vertices": max(verts, default=0),
-            "max_subgraph_variables": max(var, default=0),
-            "max_subgraph_variables_strong": max(strong, default=0),
-            "variables_formulation": "thesis", "complete": bool(complete), **extra}
 
 
 def _piece_sizes(sol: Solution, sub: OPTWInstance) -> dict[str, int]:

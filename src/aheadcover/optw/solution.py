@@ -76,7 +76,7 @@ class Solution:
         methods of :mod:`aheadcover.optw.partition` fill ``subgraphs``,
         ``subgraph_vertices``, ``subgraph_variables``, ``max_subgraph_vertices``,
         ``max_subgraph_variables`` (the thesis MILP of 5.3.3, as Table 5.1's "Vars") and
-        ``max_subgraph_variables_strong`` (see :func:`~aheadcover.optw.partition.model_sizes`).
+        ``max_subgraph_variables_strong`` (see :func:`~aheadcover.optw.sizes.model_sizes`).
     """
 
     status: str

@@ -217,6 +217,6 @@ def _check_milp(instance: OPTWInstance, backend: str, formulation: str,
 
 def _whole_graph_info(instance: OPTWInstance) -> dict[str, Any]:
     """:attr:`Solution.info` of an unpartitioned solve: one subgraph, the whole graph."""
-    from aheadcover.optw.partition import model_sizes, partition_info
+    from aheadcover.optw.sizes import model_sizes, partition_info
 
     return partition_info([model_sizes(instance)])

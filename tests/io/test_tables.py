@@ -1,0 +1,17 @@
+"""io.tables.write_rows_csv: every key in the header (first-seen order), list and dict cells as
+JSON a reader can parse back — the one CSV writer of the library (issue 17)."""
+
+import csv
+import json
+
+from aheadcover.io.tables import write_rows_csv
+
+
+def test_rows_with_different_keys_and_json_cells(tmp_path):
+    path = tmp_path / "t.csv"
+    rows = [{"a": 1, "cuts": [10.0, 20.5]}, {"b": "x", "a": 2, "params": {"z": 1, "k": [1]}}]
+    write_rows_csv(path, rows)
+    got = list(csv.DictReader(path.open()))
+    assert list(got[0]) == ["a", "cuts", "b", "params"]
+    assert json.loads(got[0]["cuts"]) == [10.0, 20.5] and got[0]["b"] == ""
+    assert got[1]["params"] == '{"k":[1],"z":1}' and got[1]["a"] == "2"
