@@ -213,18 +213,25 @@ def test_time_budget_is_quadratic_and_passes_unused_time_on():
     assert tb.allot(2, elapsed_s=1e9) == 0.0
 
 
-def _marked_vertex_trap():
-    """A (2 vertices, close 10) | B [12, 20] | C [24, 25] worth 100; M [5, 100] is marked at
-    the cuts t = 10 and t = 20 and joins B's subgraph; from M both B and C are far."""
+def _trap(m_window, c_window):
+    """Start 0, A1, A2 [0, 10], B [12, 20], M, C worth 100 (the others 1), finish 6; unit
+    travel and service, but M->B = M->C = 30: the marked M joins B's subgraph and, served
+    after B, ends it too late for C."""
     n = 7
     travel = np.ones((n, n))
     np.fill_diagonal(travel, 0.0)
     travel[4, 5] = travel[4, 3] = 30.0
     from aheadcover.optw.instance import OPTWInstance
 
-    return OPTWInstance(open=[0, 0, 0, 12, 5, 24, 0], close=[0, 10, 10, 20, 100, 25, 200],
+    return OPTWInstance(open=[0, 0, 0, 12, m_window[0], c_window[0], 0],
+                        close=[0, 10, 10, 20, m_window[1], c_window[1], 200],
                         service=[0, 1, 1, 1, 1, 1, 0], reward=[0, 1, 1, 1, 1, 100, 0],
                         travel=travel, finish=(6,), t_max=200.0)
+
+
+def _marked_vertex_trap():
+    """M [5, 100], C [24, 25]: M is marked at the cuts t = 10 and t = 20."""
+    return _trap((5, 100), (24, 25))
 
 
 def test_prop_543_counterexample_for_the_literal_method():
@@ -243,18 +250,9 @@ def test_prop_543_counterexample_for_the_literal_method():
 
 
 def _literal_trap():
-    """Issue 18's instance in our conventions (start 0, finish 6, service 1 at customers,
-    unit travel times but M->B = M->C = 30): A1, A2 [0, 10], B [12, 20], M [5, 30] and
-    C [40, 44] worth 100 (the others 1). The optimum 0, A1, M, A2, B, C collects all 104."""
-    n = 7
-    travel = np.ones((n, n))
-    np.fill_diagonal(travel, 0.0)
-    travel[4, 3] = travel[4, 5] = 30.0
-    from aheadcover.optw.instance import OPTWInstance
-
-    return OPTWInstance(open=[0, 0, 0, 12, 5, 40, 0], close=[0, 10, 10, 20, 30, 44, 200],
-                        service=[0, 1, 1, 1, 1, 1, 0], reward=[0, 1, 1, 1, 1, 100, 0],
-                        travel=travel, finish=(6,), t_max=200.0)
+    """Issue 18's instance in our conventions: M [5, 30] and C [40, 44]. The optimum
+    0, A1, M, A2, B, C collects all 104."""
+    return _trap((5, 30), (40, 44))
 
 
 def test_prop_543_fails_for_the_fully_literal_method():

@@ -246,7 +246,12 @@ def r_lower(
         ``r_D`` [m].
     """
     d, w, rho = validate_predictive_parameters(d_map_m, width_m, rho_m=rho_m)
-    free = string_free_length(d, w, rho, reading=reading)
+    return _radius_from_free_length(string_free_length(d, w, rho, reading=reading), rho, method)
+
+
+def _radius_from_free_length(free: float, rho: float,
+                             method: Literal["small_angle", "exact"] = "small_angle") -> float:
+    """A.2's ``r_D = rho + sqrt(rho^2 + (l - rho theta)^2)`` for the free string length ``l``."""
     theta = lower_bound_angle(free, rho, method=method)
     return float(rho + np.hypot(rho, free - rho * theta))
 
@@ -575,9 +580,8 @@ def _r_lower_third_reading(d: float, w: float, rho: float) -> float:
     """(4.4) with A.2's ``l`` read as ``L - (pi/2) rho`` taken twice (``l = L - pi rho``) and the
     printed ``L = sqrt(d^2 + w^2/2)``: 476.3 m for d = 500, w = 200, rho = 20 (466.6 m with the
     corrected ``L``). A third reading of A.2 (docs/thesis-notes.md, ch. 4 #2), not used."""
-    free = deadline_end_distance(d, w, reading="printed") - np.pi * rho
-    theta = lower_bound_angle(free, rho)
-    return float(rho + np.hypot(rho, free - rho * theta))
+    return _radius_from_free_length(deadline_end_distance(d, w, reading="printed") - np.pi * rho,
+                                    rho)
 
 
 def deadline_set_width(boundary: DeadlineBoundary) -> float:
