@@ -15,10 +15,10 @@ from aheadcover.experiments.store import (
     ResultStore,
     TrialRecord,
     canonical_json,
-    json_safe,
     param_hash,
 )
 from aheadcover.experiments.sweeps import Sweep
+from aheadcover.io.jsonvalues import json_safe
 
 
 def _rec(seed: int, status: str = "ok", exp: str = "e", **params: object) -> TrialRecord:

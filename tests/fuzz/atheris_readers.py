@@ -41,7 +41,7 @@ atexit.register(shutil.rmtree, WORK, ignore_errors=True)
 
 def _scenario(p: Path) -> Any:
     from aheadcover.cli import build_parser
-    from aheadcover.scenario import scenario_argv
+    from aheadcover.cli.scenario import scenario_argv
 
     return scenario_argv(p, build_parser())
 
@@ -75,8 +75,8 @@ def seeds(out: Path) -> None:
     """Write one valid file per reader into ``out`` (the seed corpus)."""
     from shapely.geometry import box
 
+    from aheadcover.cli.scenario import EXAMPLE
     from aheadcover.experiments.store import TrialRecord
-    from aheadcover.scenario import EXAMPLE
 
     route = Route.from_primitives([("straight", 60.0), ("arc", 200.0, math.pi / 3)])
     tmp = WORK / "seed"

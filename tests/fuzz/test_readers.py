@@ -233,11 +233,11 @@ def test_camera_resolution(hfov: float | None, vfov: float | None, sensor: str |
 
 # ---------------------------------------------------------------------- scenario files
 @examples(60)
-@given(data=st.one_of(corrupted_text(__import__("aheadcover.scenario").scenario.EXAMPLE),
+@given(data=st.one_of(corrupted_text(__import__("aheadcover.cli.scenario").cli.scenario.EXAMPLE),
                       st.binary(max_size=40)))
 def test_scenario_argv(data: bytes) -> None:
     from aheadcover.cli import build_parser
-    from aheadcover.scenario import scenario_argv
+    from aheadcover.cli.scenario import scenario_argv
 
     expect_clean_failure(scenario_argv, SCRATCH.write(data, "scenario.toml"), build_parser())
 

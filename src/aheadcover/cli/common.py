@@ -12,10 +12,10 @@ import json
 import math
 import sys
 from collections.abc import Callable
-from pathlib import Path
 from typing import Any, NoReturn
 
 from aheadcover.errors import ParameterError
+from aheadcover.io.jsonvalues import json_safe
 from aheadcover.limits import DEFAULT_OPTION_RANGE, OPTION_RANGES
 
 __all__ = ["PATH_OPTIONS", "Parser", "Progress", "add_output_options", "clean", "emit",
@@ -205,33 +205,21 @@ def _valid_text(value: Any) -> Any:
 
 
 def emit(args: argparse.Namespace, data: dict[str, Any], text: str) -> None:
+    """``--json``: ``data`` as one JSON object (:func:`~aheadcover.io.jsonvalues.json_safe`);
+    else ``text``. A value with no JSON form is our bug, not the user's: an internal error."""
     if getattr(args, "json", False):
-        sys.stdout.write(json.dumps(_valid_text(data), default=_json_default) + "\n")
+        try:
+            safe = json_safe(data)
+        except ParameterError as exc:
+            raise TypeError(str(exc)) from None
+        sys.stdout.write(json.dumps(_valid_text(safe)) + "\n")
     else:
         sys.stdout.write(_valid_text(text).rstrip("\n") + "\n")
 
 
-def _json_default(o: Any) -> Any:
-    import numpy as np
-
-    if isinstance(o, np.generic):
-        return o.item()
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if isinstance(o, Path):
-        return str(o)
-    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
-
-
 def clean(v: Any) -> Any:
-    """Replace non-finite floats by None so the JSON is standard."""
-    if isinstance(v, float) and not math.isfinite(v):
-        return None
-    if isinstance(v, dict):
-        return {k: clean(x) for k, x in v.items()}
-    if isinstance(v, list | tuple):
-        return [clean(x) for x in v]
-    return v
+    """``v`` as plain JSON values, non-finite floats as None (:func:`json_safe`)."""
+    return json_safe(v)
 
 
 def add_output_options(p: argparse.ArgumentParser, quiet: bool = True) -> None:

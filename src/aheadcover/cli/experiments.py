@@ -25,7 +25,7 @@ __all__ = ["add_parsers", "format_results", "format_sweep", "parse_overrides", "
 
 
 def cmd_init(args: argparse.Namespace) -> int:
-    from aheadcover.scenario import write_example
+    from aheadcover.cli.scenario import write_example
 
     files = write_example(args.out, force=args.force)
     emit(args, {"files": files}, "wrote " + ", ".join(files)

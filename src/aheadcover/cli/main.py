@@ -25,7 +25,7 @@ __all__ = ["build_parser", "main"]
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from aheadcover.scenario import scenario_argv
+    from aheadcover.cli.scenario import scenario_argv
 
     argv = scenario_argv(args.scenario, build_parser())
     sub = build_parser().parse_args(argv)

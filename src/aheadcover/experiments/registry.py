@@ -223,7 +223,7 @@ def get_sweep(name: str) -> Sweep:
 
 def list_sweeps() -> list[dict[str, Any]]:
     """Name, description and defaults of every sweep."""
-    from aheadcover.experiments.store import json_safe
+    from aheadcover.io.jsonvalues import json_safe
 
     return [{"name": s.name, "description": s.description, "defaults": json_safe(s.defaults),
              "grid": json_safe(s.grid), "default_trials": s.default_trials,

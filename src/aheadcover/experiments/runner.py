@@ -77,10 +77,10 @@ from aheadcover.experiments.store import (
     ResultStore,
     TrialRecord,
     canonical_json,
-    json_safe,
     run_lock,
 )
 from aheadcover.experiments.sweeps import Sweep, Trial
+from aheadcover.io.jsonvalues import json_safe
 
 #: Executor names accepted by :func:`run_sweep` (``--executor``).
 EXECUTORS = ("local", "dask", "dask-local", "inline")

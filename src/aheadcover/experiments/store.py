@@ -25,7 +25,6 @@ import csv
 import hashlib
 import io
 import json
-import math
 import sqlite3
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
@@ -35,6 +34,7 @@ from typing import Any
 
 from aheadcover.errors import FileFormatError, ParameterError
 from aheadcover.io.atomic import write_bytes_atomic, write_text_atomic
+from aheadcover.io.jsonvalues import json_safe
 
 #: Version of the table layout written into ``meta``; bump on an incompatible change.
 SCHEMA_VERSION = 1
@@ -73,44 +73,6 @@ COLUMNS = ("experiment", "param_hash", "seed", "status", "code_version", "wall_t
 
 
 # ---------------------------------------------------------------------- canonical JSON
-def json_safe(value: Any) -> Any:
-    """Return ``value`` as plain JSON types.
-
-    numpy scalars and arrays become Python numbers and lists, tuples become lists, paths
-    become strings, and non-finite floats (NaN, ±inf) become ``None`` so the JSON is
-    standard. Mapping keys must be strings.
-
-    Raises
-    ------
-    ParameterError
-        If a value has no JSON form.
-    """
-    if value is None or isinstance(value, bool | str):
-        return value
-    if isinstance(value, int):
-        return int(value)
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    if isinstance(value, Mapping):
-        out: dict[str, Any] = {}
-        for k, v in value.items():
-            if not isinstance(k, str):
-                raise ParameterError(f"JSON object keys must be strings, got {k!r}")
-            out[k] = json_safe(v)
-        return out
-    if isinstance(value, list | tuple):
-        return [json_safe(v) for v in value]
-    if isinstance(value, Path):
-        return str(value)
-    item = getattr(value, "item", None)  # numpy scalar
-    if callable(item) and getattr(value, "shape", None) == ():
-        return json_safe(item())
-    tolist = getattr(value, "tolist", None)  # numpy array
-    if callable(tolist):
-        return json_safe(tolist())
-    raise ParameterError(f"value of type {type(value).__name__} has no JSON form: {value!r}")
-
-
 def canonical_json(value: Any) -> str:
     """Canonical JSON text of ``value``: sorted keys, no spaces, UTF-8, no NaN.
 

@@ -35,7 +35,8 @@ from pathlib import Path
 from typing import Any
 
 from aheadcover.errors import ParameterError
-from aheadcover.experiments.store import json_safe, param_hash
+from aheadcover.experiments.store import param_hash
+from aheadcover.io.jsonvalues import json_safe
 
 TrialFn = Callable[[Mapping[str, Any], int], Mapping[str, Any]]
 ReduceFn = Callable[[Sequence[Mapping[str, Any]], Path | None], dict[str, Any]]

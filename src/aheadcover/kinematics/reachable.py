@@ -36,7 +36,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import brentq
 
-from aheadcover.errors import ParameterError, check_nonnegative, check_positive
+from aheadcover.errors import ParameterError, check_choice, check_nonnegative, check_positive
 
 __all__ = [
     "DeadlineBoundary",
@@ -72,10 +72,7 @@ def _check_side(side: str) -> float:
 
 
 def _check_convention(convention: str) -> None:
-    if convention not in ("corrected", "printed"):
-        raise ParameterError(
-            f"{convention!r} is not a valid convention, must be one of 'corrected', 'printed'"
-        )
+    check_choice("convention", convention, ("corrected", "printed"))
 
 
 # ---------------------------------------------------------------------------------------------

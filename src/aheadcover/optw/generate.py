@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from aheadcover.errors import check_positive
+from aheadcover.errors import ParameterError, check_positive
 from aheadcover.optw.instance import OPTWInstance
 
 __all__ = ["random_instance", "random_small_instance"]
@@ -47,7 +47,7 @@ def random_instance(n_lines: int, seed: int = 0, *, route_length_m: float = 3000
         If True each line has two directed vertices (5.3.2), else one.
     """
     if n_lines < 0:
-        raise ValueError("n_lines must be >= 0")
+        raise ParameterError(f"n_lines must be >= 0, got {n_lines}")
     for name, val in (("route_length_m", route_length_m), ("w_m", w_m), ("d_m", d_m),
                       ("v_gv_mps", v_gv_mps), ("v_uav_mps", v_uav_mps)):
         check_positive(name, val)

@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from aheadcover.errors import ParameterError, check_choice, check_positive
+from aheadcover.io.jsonvalues import json_safe
 from aheadcover.routes.rrtstar import RRTStarOptions, RRTStarResult, plan_route
 from aheadcover.selective.environment import Environment
 from aheadcover.selective.graph import TRAVEL_MODELS, SelectiveGraph, build_graph
@@ -242,7 +243,7 @@ def build_selective_graph(env: Environment, params: SelectiveParams | None = Non
 
     def graph() -> tuple[SweepLines, SelectiveGraph]:
         lines = line_windows(sweeps, hidden, p.uav_speed_mps, mode=p.windows)
-        info = {"params": _jsonable(p.to_dict()), "world": env.name,
+        info = {"params": json_safe(p.to_dict()), "world": env.name,
                 "hidden_cells": hidden.n_hidden, "polygons": len(polys),
                 "lines_split": lines.n_split, "lines_dropped": lines.n_dropped}
         g = build_graph(lines, route.position(0.0), route.position(route.length_m),
@@ -255,14 +256,6 @@ def build_selective_graph(env: Environment, params: SelectiveParams | None = Non
     timings = {k: timings.get(k, 0.0) for k in STAGES}
     return SelectiveResult(env=env, rrt=rrt, visibility=vis, hidden=hidden, sweeps=sweeps,
                            lines=lines, graph=g, params=p, timings_s=timings)
-
-
-def _jsonable(obj: Any) -> Any:
-    if isinstance(obj, dict):
-        return {k: _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_jsonable(v) for v in obj]
-    return obj
 
 
 def params_of_graph(graph: SelectiveGraph) -> SelectiveParams | None:

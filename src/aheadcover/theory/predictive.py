@@ -24,7 +24,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import brentq, minimize_scalar
 
-from aheadcover.errors import ParameterError, check_positive
+from aheadcover.errors import ParameterError, check_choice, check_positive
 from aheadcover.kinematics.reachable import (
     DeadlineBoundary,
     deadline_boundary,
@@ -57,10 +57,7 @@ Reading = Literal["corrected", "printed"]
 
 
 def _check_reading(reading: str) -> None:
-    if reading not in ("corrected", "printed"):
-        raise ParameterError(
-            f"{reading!r} is not a valid reading, must be one of 'corrected', 'printed'"
-        )
+    check_choice("reading", reading, ("corrected", "printed"))
 
 
 def validate_predictive_parameters(
