@@ -410,8 +410,11 @@ def test_sweep_reduce_writes_tables_and_figures(tmp_path):
     t = r["table"]
     assert t["min_uav_speed_mps"]["n"] + t["no_speed_found"] == 3 and len(t["rows"]) == 3
     assert (tmp_path / "out" / "min-speed-random.csv").is_file()
+    if t["min_uav_speed_mps"]["n"]:  # the histogram (plotting.chapter3), a real PNG
+        assert (tmp_path / "out" / "min-speed-random.png").read_bytes()[:4] == b"\x89PNG"
     c = run_sweep(get_sweep("coverage-speed"), tmp_path / "c.sqlite", executor="inline", out=tmp_path / "o2",
                   overrides={"cell_m": 50.0, "route": ["straight"], "uav_speed_mps": [15, 30]})
     assert [row["uav_speed_mps"] for row in c["table"]["rows"]] == [15.0, 30.0]
     assert c["table"]["rows"][1]["coverage_fraction"] >= c["table"]["rows"][0]["coverage_fraction"]
+    assert (tmp_path / "o2" / "coverage-speed.png").read_bytes()[:4] == b"\x89PNG"
     assert (tmp_path / "o2" / "coverage-speed.png").is_file()

@@ -37,6 +37,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import brentq
 
 from aheadcover.errors import ParameterError, check_choice, check_nonnegative, check_positive
+from aheadcover.geometry.path import advance
 
 __all__ = [
     "DeadlineBoundary",
@@ -193,20 +194,6 @@ def turn_then_straight_poses(
 # ---------------------------------------------------------------------------------------------
 
 
-def _advance(
-    x: NDArray[np.float64],
-    y: NDArray[np.float64],
-    h: NDArray[np.float64],
-    curvature: NDArray[np.float64],
-    length: NDArray[np.float64],
-) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-    """Exact pose after an arc of constant ``curvature`` [1/m] and ``length`` [m] (any shapes)."""
-    dh = curvature * length
-    chord = length * np.sinc(dh / (2.0 * np.pi))  # length * sin(dh/2) / (dh/2), exact for dh -> 0
-    mid = h + 0.5 * dh
-    return x + chord * np.cos(mid), y + chord * np.sin(mid), h + dh
-
-
 def integrate_piecewise_curvature(
     curvature_per_m: ArrayLike,
     segment_length_m: ArrayLike,
@@ -247,7 +234,7 @@ def integrate_piecewise_curvature(
     hs = np.empty((n, k + 1))
     xs[:, 0], ys[:, 0], hs[:, 0] = x0, y0, h0
     for j in range(k):  # K is small (segments), the loop is over columns, vectorised over paths
-        xs[:, j + 1], ys[:, j + 1], hs[:, j + 1] = _advance(
+        xs[:, j + 1], ys[:, j + 1], hs[:, j + 1] = advance(
             xs[:, j], ys[:, j], hs[:, j], kappa[:, j], seg[:, j]
         )
     end = np.stack([xs[:, -1], ys[:, -1], hs[:, -1]], axis=-1)
@@ -260,7 +247,7 @@ def integrate_piecewise_curvature(
         idx[i] = np.clip(np.searchsorted(cum[i], s[i], side="right") - 1, 0, k - 1)
     rows = np.arange(n)[:, None]
     ds = s - cum[rows, idx]
-    px, py, _ = _advance(xs[rows, idx], ys[rows, idx], hs[rows, idx], kappa[rows, idx], ds)
+    px, py, _ = advance(xs[rows, idx], ys[rows, idx], hs[rows, idx], kappa[rows, idx], ds)
     return end, np.stack([px, py], axis=-1)
 
 
