@@ -284,11 +284,14 @@ def test_dask_worker_killed_mid_sweep_still_completes(tmp_path, cluster):
             state["killed"] = True
 
     path = tmp_path / "dk.sqlite"
-    r = run_sweep(get_sweep("noop"), path, trials=150, overrides={"work_s": 0.02}, executor="dask",
+    # trials of 0.1 s keep each worker busy but for the scheduler's round trips, so the kill
+    # finds the victim running a trial (with 0.02-s trials it was idle in a fresh-clone run,
+    # and nothing was re-run to count)
+    r = run_sweep(get_sweep("noop"), path, trials=150, overrides={"work_s": 0.1}, executor="dask",
                   scheduler=cl.scheduler_address, on_record=kill_at_30)
     assert state["killed"] and r["complete"] and r["totals"]["ok"] == 150
-    run_sweep(get_sweep("noop"), tmp_path / "ref.sqlite", trials=150, overrides={"work_s": 0.02},
-                    executor="inline")
+    run_sweep(get_sweep("noop"), tmp_path / "ref.sqlite", trials=150, overrides={"work_s": 0.1},
+              executor="inline")
     assert _rows(path, "noop") == _rows(tmp_path / "ref.sqlite", "noop")
     with ResultStore(path, create=False) as st:
         workers = {r.worker for r in st.records()}
