@@ -25,13 +25,14 @@ def test_code_and_readme_refer_only_to_docs_that_exist():
     assert not missing, "\n".join(missing)
 
 
-_FOLDERS = r"(/work/|/home/|/root/|\.\./shared/|shared/data/)"  # no-machine-path-check
+_FOLDERS = r"(/work/|/home/|/root/|/tmp/|\.\./shared/|shared/data/)"  # no-machine-path-check
 MACHINE_FOLDER = re.compile(r"(?<![\w.])" + _FOLDERS)
 
 
 def test_the_machine_folder_check_can_fail():
     assert MACHINE_FOLDER.search("solve /" + "work/main/benchmarks/optw/data/pr01.txt")
-    assert not MACHINE_FOLDER.search("solve benchmarks/optw/data/pr01.txt > /tmp/out.json")
+    assert MACHINE_FOLDER.search("solve pr01.txt > /" + "tmp/out.json")
+    assert not MACHINE_FOLDER.search("solve benchmarks/optw/data/pr01.txt > out.json")
 
 
 def test_no_tracked_text_names_a_development_machine_folder():
