@@ -24,40 +24,41 @@ import tempfile
 import time
 from pathlib import Path
 
+from aheadcover.experiments.executors import ExecutorSpec
 from aheadcover.experiments.registry import get_sweep
-from aheadcover.experiments.runner import run_sweep
+from aheadcover.experiments.runner import RunOptions, run_sweep
 
 
-def _timed(store: Path, **kw: object) -> float:
+def _timed(store: Path, sweep: str, run: RunOptions, executor: ExecutorSpec) -> float:
     t = time.perf_counter()
-    sweep = get_sweep(str(kw.pop("sweep")))
-    r = run_sweep(sweep, store=store, reduce=False, **kw)  # type: ignore[arg-type]
+    r = run_sweep(get_sweep(sweep), store, run=run, executor=executor)
     dt = time.perf_counter() - t
     assert r["totals"]["ok"] == r["trials"], r["failures"][:3]
     return dt
 
 
-def overhead(tmp: Path, executor: str, n1: int, n2: int, repeat: int, **kw: object
+def overhead(tmp: Path, executor: ExecutorSpec, n1: int, n2: int, repeat: int
              ) -> tuple[float, float]:
     """(ms per trial, startup s) for no-op trials."""
     per, start = [], []
+    name = executor.name
     for k in range(repeat):
-        t1 = _timed(tmp / f"{executor}-{k}-a.sqlite", sweep="noop", trials=n1, executor=executor,
-                    **kw)
-        t2 = _timed(tmp / f"{executor}-{k}-b.sqlite", sweep="noop", trials=n2, executor=executor,
-                    **kw)
+        t1 = _timed(tmp / f"{name}-{k}-a.sqlite", "noop", RunOptions(trials=n1, reduce=False),
+                    executor)
+        t2 = _timed(tmp / f"{name}-{k}-b.sqlite", "noop", RunOptions(trials=n2, reduce=False),
+                    executor)
         slope = (t2 - t1) / (n2 - n1)
         per.append(1e3 * slope)
         start.append(t1 - n1 * slope)
     return statistics.median(per), statistics.median(start)
 
 
-def speedup_run(tmp: Path, tag: str, trials: int, **kw: object) -> float:
+def speedup_run(tmp: Path, tag: str, trials: int, executor: ExecutorSpec) -> float:
     ov = {"cell_m": 16.0}
-    _timed(tmp / f"warm-{tag}.sqlite", sweep="min-speed-random", trials=2, first_seed=10_000,
-           overrides=ov, **kw)
-    return _timed(tmp / f"{tag}.sqlite", sweep="min-speed-random", trials=trials, overrides=ov,
-                  **kw)
+    _timed(tmp / f"warm-{tag}.sqlite", "min-speed-random",
+           RunOptions(trials=2, first_seed=10_000, overrides=ov, reduce=False), executor)
+    return _timed(tmp / f"{tag}.sqlite", "min-speed-random",
+                  RunOptions(trials=trials, overrides=ov, reduce=False), executor)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -88,23 +89,24 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory() as d:
         tmp = Path(d)
         if not a.skip_overhead:
-            rows.append(("inline", 1, *overhead(tmp, "inline", n1, n2, repeat)))
-            rows.append(("local", 2, *overhead(tmp, "local", n1, n2, repeat, workers=2)))
+            rows.append(("inline", 1, *overhead(tmp, ExecutorSpec("inline"), n1, n2, repeat)))
+            rows.append(("local", 2, *overhead(tmp, ExecutorSpec("local", workers=2), n1, n2,
+                                               repeat)))
         cl1, c1 = cluster(1)
         cl2, c2 = cluster(2)
         try:
             if not a.skip_overhead:
                 rows.append(("dask (running cluster)", 2,
-                             *overhead(tmp, "dask", n1, n2, repeat, client=c2)))
+                             *overhead(tmp, ExecutorSpec("dask", client=c2), n1, n2, repeat)))
                 rows.append(("dask-local (own cluster)", 2,
-                             *overhead(tmp, "dask-local", n1, n2, 1, workers=2)))
+                             *overhead(tmp, ExecutorSpec("dask-local", workers=2), n1, n2, 1)))
             # interleaved, so load from other jobs on the machine hits every variant alike
             for k in range(a.speedup_repeat):
-                for tag, kw in (("local1", {"executor": "local", "workers": 1}),
-                                ("dask1", {"executor": "dask", "client": c1}),
-                                ("local2", {"executor": "local", "workers": 2}),
-                                ("dask2", {"executor": "dask", "client": c2})):
-                    speed[tag].append(speedup_run(tmp, f"{tag}-{k}", trials, **kw))
+                for tag, where in (("local1", ExecutorSpec("local", workers=1)),
+                                   ("dask1", ExecutorSpec("dask", client=c1)),
+                                   ("local2", ExecutorSpec("local", workers=2)),
+                                   ("dask2", ExecutorSpec("dask", client=c2))):
+                    speed[tag].append(speedup_run(tmp, f"{tag}-{k}", trials, where))
         finally:
             for c, cl in ((c1, cl1), (c2, cl2)):
                 c.close()

@@ -16,6 +16,7 @@ import time
 
 from aheadcover.coverage import min_uav_speed
 from aheadcover.geometry.corridor import Corridor
+from aheadcover.plans.base import plans_by_speed
 from aheadcover.plans.conformal import ConformalPlanner
 from aheadcover.plans.lawnmower import LawnmowerPlanner
 from aheadcover.routes.generators import THESIS_ROUTES, thesis_route
@@ -39,10 +40,14 @@ def main() -> None:
                                 tolerance_mps=0.05)
             row[f"conformal_{req}"] = res.min_uav_speed_mps
             row[f"cov_{req}"] = res.coverage_fraction
-        # the thesis's literal window: the route known only f beyond the deadline (3.2)
-        res = min_uav_speed(ConformalPlanner(lookahead_m=c.footprint_m), c, ras,
-                            required_fraction=0.995, tolerance_mps=0.05)
-        row["conformal_literal_window_0.995"] = res.min_uav_speed_mps
+        # the thesis's literal window: the route known only f beyond the deadline (3.2); its
+        # geometry is planned once for the three thresholds
+        literal = ConformalPlanner(lookahead_m=c.footprint_m)
+        at = plans_by_speed(literal, c)
+        for req in (0.995, 0.999) + ((1.0,) if name == "straight" else ()):
+            res = min_uav_speed(literal, c, ras, required_fraction=req, tolerance_mps=0.05,
+                                plan_at=at)
+            row[f"conformal_literal_window_{req}"] = res.min_uav_speed_mps
         res = min_uav_speed(LawnmowerPlanner(), c, ras, required_fraction=0.995,
                             tolerance_mps=0.05)
         row["lawnmower_0.995"] = res.min_uav_speed_mps

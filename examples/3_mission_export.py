@@ -8,7 +8,7 @@ Writes a QGroundControl .plan and a MAVLink WPL 110 file to ./out_example3/.
 from pathlib import Path
 
 from aheadcover.geometry.corridor import Corridor
-from aheadcover.io.geodetic import LocalFrame
+from aheadcover.io.frame import LocalFrame
 from aheadcover.io.missions import export_mission
 from aheadcover.plans.conformal import ConformalPlanner
 from aheadcover.routes.generators import thesis_route

@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 import tempfile
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -257,6 +259,43 @@ def test_scenario_run_reproduces_the_flag_run_bit_for_bit(tmp_path, capsys, monk
     assert main(["init", "--out", "scenario.toml"]) == 2  # refuses to overwrite
 
 
+def test_a_scenario_runs_under_its_own_memory_limit(tmp_path, capsys, monkeypatch):
+    """``max_memory`` in a scenario limits its command as the flag does (it used to be checked
+    and then ignored: only ``run``'s own limit applied)."""
+    monkeypatch.chdir(tmp_path)
+    assert main(["init", "--out", "scenario.toml"]) == 0
+    capsys.readouterr()
+    text = (tmp_path / "scenario.toml").read_text()
+    text = re.sub(r"(?m)^cell = .*$", "cell = 0.5", text) + '\nmax_memory = "64M"\n'
+    (tmp_path / "scenario.toml").write_text(text)
+    code, _, err = run(capsys, "run", "scenario.toml")
+    assert code == 2 and "needs about" in err and "64" in err, err
+
+
+def test_a_scenario_command_with_a_time_limit_runs(tmp_path, capsys):
+    """``optw solve`` reads the command's start for its time limit; through ``run`` it crashed
+    with an AttributeError (the start was set on ``run``'s namespace only)."""
+    inst = Path(__file__).parent / "optw" / "data" / "pr01.txt"
+    (tmp_path / "s.toml").write_text(f'command = "optw"\naction = "solve"\nfile = "{inst}"\n'
+                                     'backend = "heuristic"\ntime_limit = 2\njson = true\n')
+    code, out, err = run(capsys, "run", str(tmp_path / "s.toml"))
+    assert code == 0, err
+    assert json.loads(out)["score"] > 0
+
+
+def test_results_export_format_follows_the_extension(tmp_path, capsys):
+    pytest.importorskip("pyarrow")
+    store = tmp_path / "r.sqlite"
+    code, _, err = run(capsys, "sweep", "noop", "--trials", "3", "--store", str(store),
+                       "--executor", "inline", "--quiet")
+    assert code == 0, err
+    code, out, err = run(capsys, "results", "export", "--store", str(store), "--out",
+                         str(tmp_path / "rows.parquet"), "--json")
+    assert code == 0, err
+    assert json.loads(out)["format"] == "parquet"
+    assert (tmp_path / "rows.parquet").read_bytes()[:4] == b"PAR1"
+
+
 @pytest.mark.parametrize("body, needle", [
     ('command = "cover"\nwidht = 4\n', "unknown key 'widht'"),
     ('command = "cover"\nroute = "r.geojson"\nwidth = "wide"\n', "key 'width'"),
@@ -276,7 +315,7 @@ def test_bad_scenarios_name_the_key(tmp_path, capsys, body, needle):
 def test_wgs84_gpx_route_with_a_camera_preset_to_a_qgc_plan(tmp_path, capsys):
     """A GPX track near a real place, the footprint from altitude + sensor, a .plan out."""
     from aheadcover.io.camera import resolve_camera, resolve_footprint
-    from aheadcover.io.geodetic import LocalFrame
+    from aheadcover.io.frame import LocalFrame
     from aheadcover.io.gpx import write_gpx
     from aheadcover.routes.generators import thesis_route
 
@@ -335,7 +374,8 @@ def test_optw_solve_benchmark_instance(capsys):
 
 
 def test_selective_graph_of_a_wgs84_world_equals_the_local_one(tmp_path, capsys, monkeypatch):
-    from aheadcover.io.geodetic import LocalFrame, geojson_to_wgs84
+    from aheadcover.io.frame import LocalFrame
+    from aheadcover.io.geojson import geojson_to_wgs84
 
     local = tmp_path / "w.geojson"
     assert main(["selective", "world", "--obstacles", "25", "--seed", "4", "--out",

@@ -190,7 +190,7 @@ def test_a_malformed_dask_scheduler_address_is_refused_before_connecting(address
 @pytest.mark.parametrize("address", ["tcp://10.0.0.5:8786", "tls://sched.example.org:8786",
                                      "127.0.0.1:8786", "tcp://[::1]:8786", "node-7:8786"])
 def test_well_formed_scheduler_addresses_pass_the_check(address):
-    from aheadcover.experiments.runner import check_scheduler_address
+    from aheadcover.experiments.executors import check_scheduler_address
 
     check_scheduler_address(address)
 

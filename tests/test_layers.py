@@ -111,20 +111,41 @@ def _cycles(graph: dict[str, set[str]]) -> list[tuple[str, ...]]:
     return sorted(out)
 
 
-#: The import cycles left (issue 17, review §8.1-8.2: an io frame module under one module per
-#: format; the OPTW search algorithms in modules of their own under thin backends). This list
-#: may only shrink: a new cycle fails the test, and so does a listed one that is gone.
-KNOWN_CYCLES = [
-    ("aheadcover.io.geodetic", "aheadcover.io.gpx", "aheadcover.io.kml"),
-    ("aheadcover.optw.solvers.dplns", "aheadcover.optw.solvers.heuristic",
-     "aheadcover.optw.solvers.labelling"),
-]
-
-
-def test_no_import_cycle_but_the_known_ones():
-    assert _cycles(_module_graph()) == sorted(KNOWN_CYCLES)
+def test_no_import_cycle_between_modules():
+    """No module imports itself through others, at any depth (issue 17 ended the last four:
+    experiments chapter5/runner/sweeps, io geodetic/gpx/kml, optw partition/solve and
+    optw/solvers dplns/heuristic/labelling)."""
+    assert _cycles(_module_graph()) == []
 
 
 def test_the_cycle_finder_finds_a_cycle():
     g = {"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}, "e": set()}
     assert _cycles(g) == [("a", "b", "c")]
+
+
+def _package_graph() -> dict[str, set[str]]:
+    """Top-level package (or module) of ``aheadcover`` -> the ones its modules import."""
+    def top(mod: str) -> str:
+        parts = mod.split(".")
+        return ".".join(parts[:2])
+
+    out: dict[str, set[str]] = {}
+    for m, targets in _module_graph().items():
+        if m == "aheadcover":
+            continue  # the package's front door re-exports from every layer
+        src = top(m)
+        out.setdefault(src, set())
+        for t in targets:
+            if t != "aheadcover" and top(t) != src:
+                out[src].add(top(t))
+    for targets in out.values():
+        targets &= set(out)
+    return out
+
+
+def test_no_import_cycle_between_packages():
+    """geometry, plans, simulation, selective, optw, io, …: no two import each other, even
+    through others (the review found plans ⇄ simulation and selective ⇄ plotting)."""
+    graph = _package_graph()
+    assert {"aheadcover.plans", "aheadcover.simulation", "aheadcover.cli"} <= set(graph)
+    assert _cycles(graph) == []

@@ -22,7 +22,8 @@ __all__ = ["MinSpeedResult", "bisect_speed", "cover", "coverage_at", "min_uav_sp
 from aheadcover.errors import ParameterError, check_positive
 from aheadcover.geometry.corridor import Corridor
 from aheadcover.limits import MAX_BISECTION_STEPS, MIN_TOLERANCE_MPS
-from aheadcover.plans.base import Planner
+from aheadcover.plans.base import Planner, plans_by_speed
+from aheadcover.plans.plan import Plan, TeamPlan
 from aheadcover.simulation.raster import CorridorRaster, rasterize
 from aheadcover.simulation.simulate import CoverageResult, simulate
 from aheadcover.theory.known import known_route_speeds
@@ -46,6 +47,7 @@ class MinSpeedResult:
     evaluations: tuple[tuple[float, float], ...] = field(default=())
 
     def summary(self) -> dict[str, Any]:
+        """Every field as plain values (the evaluations as ``[speed, fraction]`` lists)."""
         return {
             "planner": self.planner,
             "min_uav_speed_mps": self.min_uav_speed_mps,
@@ -62,8 +64,11 @@ def cover(corridor: Corridor, planner: Planner, uav_speed_mps: float, *,
           raster: CorridorRaster | None = None, cell_m: float = 1.0,
           orientation: str = "heading",
           progress: Callable[[float], None] | None = None) -> CoverageResult:
-    """Plan ``corridor`` with ``planner`` at ``uav_speed_mps`` and simulate which cells are
-    seen before their deadline passes (on ``raster``, else ``rasterize(corridor, cell_m)``)."""
+    """Plan ``corridor`` with ``planner`` at ``uav_speed_mps`` [m/s] and simulate the plan.
+
+    The simulation finds which cells are seen before their deadline passes (on ``raster``,
+    else ``rasterize(corridor, cell_m)``).
+    """
     ras = raster if raster is not None else rasterize(corridor, cell_m)
     return simulate(planner.plan(corridor, uav_speed_mps), ras, orientation=orientation,
                     progress=progress)
@@ -107,6 +112,7 @@ def min_uav_speed(
     max_speed_mps: float | None = None,
     orientation: str = "heading",
     progress: Callable[[float], None] | None = None,
+    plan_at: Callable[[float], Plan | TeamPlan] | None = None,
 ) -> MinSpeedResult:
     """Smallest UAV speed [m/s] at which ``planner`` covers ``required_fraction`` of the cells.
 
@@ -128,6 +134,10 @@ def min_uav_speed(
         halved in floating point, so it always ends.
     max_speed_mps : float, optional
         Give up above this speed; default 4× the sufficient bound ``2w/f·v_gv``.
+    plan_at : callable, optional
+        ``planner``'s plans over ``corridor`` by speed, if the caller has them already
+        (:func:`~aheadcover.plans.base.plans_by_speed`: what does not depend on the speed is
+        then planned once for several calls); default made here.
     """
     if not 0.0 < required_fraction <= 1.0:
         raise ParameterError(f"required fraction must be in (0, 1], got {required_fraction!r}")
@@ -143,9 +153,12 @@ def min_uav_speed(
     vmax = check_positive("max speed", vmax)
     ras = raster if raster is not None else rasterize(corridor, cell_m)
     evals: list[tuple[float, float]] = []
+    # the geometry is planned once where it does not depend on the speed
+    if plan_at is None:
+        plan_at = plans_by_speed(planner, corridor)
 
     def ok(v: float) -> bool:
-        frac = coverage_at(planner, corridor, ras, v, orientation).coverage_fraction
+        frac = simulate(plan_at(v), ras, orientation=orientation).coverage_fraction
         evals.append((v, frac))
         if progress is not None:
             progress(min(0.99, len(evals) / 16))

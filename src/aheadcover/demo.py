@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from aheadcover.coverage import cover, min_uav_speed
+from aheadcover.defaults import KNOWN_FOOTPRINT_M, KNOWN_GV_SPEED_MPS, KNOWN_WIDTH_M
 from aheadcover.geometry.corridor import Corridor
 from aheadcover.io.atomic import write_text_atomic
 from aheadcover.io.plans import write_plan_csv
@@ -25,7 +26,7 @@ from aheadcover.simulation.raster import rasterize
 from aheadcover.simulation.simulate import simulate
 
 ROUTE = "r200"
-WIDTH_M, FOOTPRINT_M, GV_SPEED_MPS = 400.0, 100.0, 5.0
+WIDTH_M, FOOTPRINT_M, GV_SPEED_MPS = KNOWN_WIDTH_M, KNOWN_FOOTPRINT_M, KNOWN_GV_SPEED_MPS
 SPEEDS_MPS = (30.0, 40.0)
 
 

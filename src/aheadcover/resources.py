@@ -65,6 +65,7 @@ class MemoryCheck:
 
     @property
     def total_bytes(self) -> int:
+        """The process's memory plus the extra need [bytes]."""
         return self.rss_bytes + self.need_bytes
 
 
@@ -110,8 +111,11 @@ def _cgroup_limit_bytes() -> int | None:
 
 
 def available_memory_bytes() -> int:
-    """Memory the machine can give a new allocation now [bytes]: ``MemAvailable``, capped by a
-    cgroup limit; the physical memory where /proc/meminfo is missing."""
+    """Memory the machine can give a new allocation now [bytes].
+
+    ``MemAvailable``, capped by a cgroup limit; the physical memory where /proc/meminfo is
+    missing.
+    """
     avail: int | None = None
     try:
         with open("/proc/meminfo", encoding="ascii") as f:
@@ -136,8 +140,11 @@ def available_memory_bytes() -> int:
 
 
 def _address_space_room_bytes() -> int | None:
-    """Address space left under ``RLIMIT_AS`` / ``RLIMIT_DATA`` (``ulimit -v``, batch systems),
-    None without such a limit: every new array takes as much of it as of resident memory."""
+    """Address space left under ``RLIMIT_AS`` / ``RLIMIT_DATA`` [bytes], None without such a limit.
+
+    Such limits come from ``ulimit -v`` and batch systems; every new array takes as much of
+    the address space as of resident memory.
+    """
     rooms = []
     for lim in (resource.RLIMIT_AS, getattr(resource, "RLIMIT_DATA", None)):
         if lim is None:
@@ -155,8 +162,11 @@ def _address_space_room_bytes() -> int | None:
 
 
 def default_memory_limit() -> int:
-    """The limit when none is set: ``AHEADCOVER_MAX_MEMORY``, else what the process holds plus
-    :data:`DEFAULT_FRACTION` of the available memory."""
+    """The limit when none is set [bytes].
+
+    ``AHEADCOVER_MAX_MEMORY``, else what the process holds plus :data:`DEFAULT_FRACTION` of
+    the available memory.
+    """
     env = os.environ.get(ENV_MAX_MEMORY)
     if env:
         return parse_size(env)

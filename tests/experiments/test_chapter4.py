@@ -120,6 +120,6 @@ def test_arc_speed_table_every_route_between_the_bounds(tmp_path):
     rows = ch4.arc_speed_table(tmp_path, cell_m=10.0)
     for r in rows:
         assert r["thesis_4_5_necessary_mps"] < r["arc_min_speed_mps"] <= r["sufficient_gap_free_mps"]
-        assert r["arc_coverage_below_necessary"] < 1.0
+        assert r["arc_coverage_below_thesis_4_5"] < 1.0
         assert (r["naive_coverage_at_300_mps"] == 1.0) is (r["route"] == "straight")
     assert (tmp_path / "ch4-speeds.csv").exists()

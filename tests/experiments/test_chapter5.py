@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 
@@ -10,13 +11,15 @@ import pytest
 
 from aheadcover.cli import main
 from aheadcover.experiments import chapter5 as c5
+from aheadcover.experiments.executors import ExecutorSpec
 from aheadcover.experiments.registry import get_sweep
-from aheadcover.experiments.runner import run_sweep
+from aheadcover.experiments.runner import RunOptions, run_sweep
 
 #: Tiny worlds: few obstacles, coarse cells, short budgets (seconds per trial).
 SMALL = {"obstacles_min": 3, "obstacles_max": 8, "cell_m": 10.0, "solver_time_limit_s": 3.0,
          "rrt_iterations": 1500}
 TRIALS = 3
+INLINE = ExecutorSpec("inline")
 SET_ARGS = [a for k in ("obstacles_min", "obstacles_max", "rrt_iterations")
             for a in ("--set", f"{k}={SMALL[k]}")]
 
@@ -29,11 +32,11 @@ def store(tmp_path_factory):
 @pytest.fixture(scope="module")
 def sweep_rows(store):
     """The trials every ch. 5.5.1–5.5.2 entry below shares (run once, then resumed)."""
-    res = run_sweep(get_sweep("ch5-selective"), store, trials=TRIALS, overrides=SMALL, executor="inline",
-                    reduce=False)
+    run = RunOptions(trials=TRIALS, overrides=SMALL)
+    res = run_sweep(get_sweep("ch5-selective"), store, run=dataclasses.replace(run, reduce=False),
+                    executor=INLINE)
     assert res["totals"]["ok"] == TRIALS, res["failures"]
-    res2 = run_sweep(get_sweep("ch5-selective"), store, trials=TRIALS, overrides=SMALL,
-                     executor="inline")
+    res2 = run_sweep(get_sweep("ch5-selective"), store, run=run, executor=INLINE)
     return res, res2
 
 
@@ -46,8 +49,9 @@ def test_resuming_skips_finished_trials(sweep_rows, store):
     assert first["ran"] == TRIALS and first["already_done"] == 0
     assert second["ran"] == 0 and second["already_done"] == TRIALS
     # one more seed runs only that seed
-    third = run_sweep(get_sweep("ch5-selective"), store, trials=TRIALS + 1, overrides=SMALL,
-                      executor="inline", reduce=False)
+    third = run_sweep(get_sweep("ch5-selective"), store,
+                      run=RunOptions(trials=TRIALS + 1, overrides=SMALL, reduce=False),
+                      executor=INLINE)
     assert (third["ran"], third["already_done"]) == (1, TRIALS)
 
 

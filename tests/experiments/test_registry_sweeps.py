@@ -1,5 +1,5 @@
-"""Experiments as data: each module declares its sweeps in ``SWEEPS``; the registry names them
-and loads a module only when one of its sweeps is used."""
+"""Experiments as data: each module declares its sweeps in ``SWEEPS`` and its reproduce entries in
+``ENTRIES``; the registry names them and loads a module only when one of its experiments is used."""
 
 from __future__ import annotations
 
@@ -10,8 +10,14 @@ import sys
 import pytest
 
 from aheadcover.errors import ParameterError
+from aheadcover.experiments.entries import Entry
 from aheadcover.experiments.registry import (
+    ENTRY_MODULES,
+    MODULES,
+    REGISTRY,
     SWEEP_MODULES,
+    entry_names,
+    get,
     get_sweep,
     list_sweeps,
     register,
@@ -49,6 +55,52 @@ def test_listing_the_sweeps_imports_no_chapter():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout
     assert "chapter" not in out and "noop" not in out and "runner" not in out
+
+
+# ---------------------------------------------------------------------- reproduce entries
+def test_every_module_declares_exactly_the_entries_the_registry_names():
+    for m in MODULES:
+        declared = getattr(importlib.import_module(m.path), "ENTRIES", ())
+        assert [e.name for e in declared] == list(m.entries), m.path
+        assert all(isinstance(e, Entry) for e in declared), m.path
+    assert list(REGISTRY) == list(entry_names()) == list(ENTRY_MODULES)
+    for name in entry_names():
+        e = get(name)
+        assert e.name == name and e is REGISTRY[name] and callable(e.run)
+    with pytest.raises(ParameterError, match=r"table-3\.2"):
+        get("table-9.9")
+    with pytest.raises(KeyError):
+        REGISTRY["table-9.9"]
+
+
+def test_entry_and_sweep_names_are_unique_across_modules():
+    entries = [n for m in MODULES for n in m.entries]
+    sweeps = [n for m in MODULES for n in m.sweeps]
+    assert len(entries) == len(set(entries)) == len(ENTRY_MODULES) == len(REGISTRY) == 19
+    assert len(sweeps) == len(set(sweeps)) == len(SWEEP_MODULES)
+    paths = [m.path for m in MODULES]
+    assert len(paths) == len(set(paths))
+
+
+def test_reproduce_help_lists_every_entry(capsys):
+    from aheadcover.cli import build_parser, main
+
+    sub = next(a for a in build_parser()._actions if a.dest == "command")
+    name = next(a for a in sub.choices["reproduce"]._actions if a.dest == "name")
+    assert tuple(name.choices) == entry_names()
+    assert main(["reproduce", "--help"]) == 0
+    text = capsys.readouterr().out
+    assert all(n in text for n in entry_names())
+    assert main(["--help"]) == 0  # the command list names them too
+    assert ", ".join(entry_names()) in " ".join(capsys.readouterr().out.split())
+
+
+def test_building_the_cli_imports_no_chapter():
+    code = ("import sys; from aheadcover.cli import build_parser; build_parser(); "
+            "print(sorted(m for m in sys.modules if m.startswith('aheadcover.experiments.')))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout
+    assert "registry" in out and "chapter" not in out and "noop" not in out
 
 
 def _triple(p, seed):

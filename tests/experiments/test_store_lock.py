@@ -10,8 +10,9 @@ import sys
 import pytest
 
 from aheadcover.cli import main
+from aheadcover.experiments.executors import ExecutorSpec
 from aheadcover.experiments.registry import get_sweep
-from aheadcover.experiments.runner import run_sweep
+from aheadcover.experiments.runner import RunOptions, run_sweep
 from aheadcover.experiments.store import ResultStore, StoreBusyError, run_lock
 
 
@@ -29,8 +30,10 @@ def test_a_second_lock_on_a_store_is_refused_and_names_the_holder(tmp_path):
 def test_a_sweep_on_a_store_in_use_stops_before_running_anything(tmp_path):
     store = tmp_path / "r.sqlite"
     with run_lock(store), pytest.raises(StoreBusyError):
-        run_sweep(get_sweep("noop"), store, trials=5, executor="inline")
-    summary = run_sweep(get_sweep("noop"), store, trials=5, executor="inline")
+        run_sweep(get_sweep("noop"), store, run=RunOptions(trials=5),
+                  executor=ExecutorSpec("inline"))
+    summary = run_sweep(get_sweep("noop"), store, run=RunOptions(trials=5),
+                        executor=ExecutorSpec("inline"))
     assert summary["already_done"] == 0 and summary["ran"] == 5  # the refused run did nothing
     with ResultStore(store, create=False) as st:
         assert len(st.finished("noop")) == 5

@@ -27,14 +27,15 @@ with atheris.instrument_imports(include=["aheadcover"]):
     from aheadcover.errors import AheadcoverError
     from aheadcover.experiments.store import ResultStore
     from aheadcover.geometry.route import Route
-    from aheadcover.io import geodetic, gpx, kml, missions, plans, routes
+    from aheadcover.io import geodetic, geojson, gpx, kml, missions, plans, routes
+    from aheadcover.io.frame import LocalFrame
     from aheadcover.optw.generate import random_small_instance
     from aheadcover.optw.instance import OPTWInstance
     from aheadcover.optw.io import read_optw
     from aheadcover.selective.environment import Environment
     from aheadcover.selective.graph import SelectiveGraph
 
-FRAME = geodetic.LocalFrame(47.3769, 8.5417, 408.0)
+FRAME = LocalFrame(47.3769, 8.5417, 408.0)
 WORK = Path(tempfile.mkdtemp(prefix="aheadcover-atheris-"))
 atexit.register(shutil.rmtree, WORK, ignore_errors=True)
 
@@ -59,7 +60,7 @@ READERS: list[tuple[str, Callable[[Path], Any]]] = [
     ("geo.csv", geodetic.read_geo_route),
     ("geo.gpx", gpx.read_gpx_lonlat),
     ("geo.kml", kml.read_kml_lonlat),
-    ("world.geojson", geodetic.read_geo_world),
+    ("world.geojson", geojson.read_geo_world),
     ("plan.csv", plans.read_plan_csv),
     ("m.waypoints", missions.read_wpl),
     ("scenario.toml", _scenario),
@@ -86,7 +87,7 @@ def seeds(out: Path) -> None:
     routes.write_route(route, tmp / "r.csv", spacing_m=20.0)
     for suffix in (".geojson", ".csv", ".gpx", ".kml"):
         geodetic.write_geo_route(route, FRAME, tmp / f"g{suffix}", spacing_m=25.0)
-    geodetic.write_geo_world([box(0, 0, 40, 30), box(60, 0, 90, 50)], FRAME, tmp / "w.geojson")
+    geojson.write_geo_world([box(0, 0, 40, 30), box(60, 0, 90, 50)], FRAME, tmp / "w.geojson")
     (tmp / "p.csv").write_text("t_s,x_m,y_m,heading_rad\n0,0,0,0\n10,50,0,0\n20,50,50,1.57\n")
     missions.export_mission(
         [[0.0, 0.0, 0.0, 0.0], [10.0, 50.0, 0.0, 0.0], [20.0, 50.0, 50.0, 1.57]], FRAME,

@@ -32,7 +32,8 @@ from hypothesis import strategies as st
 
 from aheadcover.cli import build_parser, main
 from aheadcover.geometry.route import Route
-from aheadcover.io import geodetic, routes
+from aheadcover.io import geodetic, geojson, routes
+from aheadcover.io.frame import LocalFrame
 
 from ._mutate import Scratch, examples
 
@@ -48,7 +49,7 @@ def _prepare() -> dict[str, list[str]]:
     from aheadcover.experiments.store import ResultStore, TrialRecord
     from aheadcover.optw.generate import random_small_instance
 
-    frame = geodetic.LocalFrame(47.3769, 8.5417, 408.0)
+    frame = LocalFrame(47.3769, 8.5417, 408.0)
     route = Route.from_primitives([("straight", 80.0), ("arc", 300.0, math.pi / 4), ("straight", 60.0)])
     routes.write_route(route, D / "route.geojson", spacing_m=5.0)
     routes.write_route(Route.straight(150.0), D / "straight.csv", spacing_m=5.0)
@@ -65,7 +66,7 @@ def _prepare() -> dict[str, list[str]]:
 
     env = small_world()
     env.save(D / "world.geojson")
-    geodetic.write_geojson_wgs84(env.to_geojson(), frame, D / "world_wgs84.geojson")
+    geojson.write_geojson_wgs84(env.to_geojson(), frame, D / "world_wgs84.geojson")
     inst = random_small_instance(4, seed=2, n_finish=1)
     inst.save_json(D / "inst.json")
     lines = (Path(__file__).parents[1] / "optw" / "data" / "c101.txt").read_text().splitlines()

@@ -21,7 +21,8 @@ from hypothesis import assume, given
 from hypothesis import strategies as st
 
 from aheadcover.geometry.route import Route
-from aheadcover.io import camera, geodetic, gpx, kml, missions, plans, routes
+from aheadcover.io import camera, geodetic, geojson, gpx, kml, missions, plans, routes
+from aheadcover.io.frame import LocalFrame
 from aheadcover.optw import io as optw_io
 from aheadcover.optw.generate import random_small_instance
 from aheadcover.optw.instance import OPTWInstance
@@ -41,7 +42,7 @@ from ._mutate import (
 
 DATA = Path(__file__).parents[1] / "optw" / "data"
 SCRATCH = Scratch()
-FRAME = geodetic.LocalFrame(47.3769, 8.5417, 408.0)
+FRAME = LocalFrame(47.3769, 8.5417, 408.0)
 
 
 def _route() -> Route:
@@ -73,7 +74,7 @@ def geo_world() -> dict[str, Any]:
 
     polys = [box(10, 10, 60, 40), Polygon([(100, 0), (150, 20), (120, 70)],
                                            [[(115, 20), (125, 20), (120, 30)]])]
-    return geodetic.world_to_wgs84_geojson(polys, FRAME)
+    return geojson.world_to_wgs84_geojson(polys, FRAME)
 
 
 @functools.cache
@@ -139,7 +140,7 @@ def test_read_route_csv(data: bytes) -> None:
 @examples(60)
 @given(data=json_file_bytes(json.loads(geo_route_text(".geojson"))),
        origin=st.sampled_from([None, FRAME]))
-def test_read_geo_route_geojson(data: bytes, origin: geodetic.LocalFrame | None) -> None:
+def test_read_geo_route_geojson(data: bytes, origin: LocalFrame | None) -> None:
     expect_clean_failure(geodetic.read_geo_route, SCRATCH.write(data, "geo.geojson"), origin)
 
 
@@ -165,28 +166,28 @@ def test_read_kml(data: bytes) -> None:
 
 @examples(40)
 @given(data=json_file_bytes(geo_world()), origin=st.sampled_from([None, FRAME]))
-def test_read_geo_world(data: bytes, origin: geodetic.LocalFrame | None) -> None:
-    expect_clean_failure(geodetic.read_geo_world, SCRATCH.write(data, "world.geojson"), origin)
+def test_read_geo_world(data: bytes, origin: LocalFrame | None) -> None:
+    expect_clean_failure(geojson.read_geo_world, SCRATCH.write(data, "world.geojson"), origin)
 
 
 @examples(40)
 @given(doc=st.one_of(mutated_json(geo_world()), mutated_json(json.loads(geo_route_text(".geojson"))),
                      weird_value()))
 def test_geojson_to_local(doc: Any) -> None:
-    expect_clean_failure(geodetic.geojson_to_local, doc)
+    expect_clean_failure(geojson.geojson_to_local, doc)
 
 
 @examples(30)
 @given(doc=st.one_of(mutated_json(environment_doc()), weird_value()))
 def test_geojson_to_wgs84(doc: Any) -> None:
-    expect_clean_failure(geodetic.geojson_to_wgs84, doc, FRAME)
+    expect_clean_failure(geojson.geojson_to_wgs84, doc, FRAME)
 
 
 @examples(30)
 @given(text=st.one_of(st.text(max_size=30), st.sampled_from(
     ["47,8", "47,8,400", "nan,8", "91,8", "8,200", "1e400,0", "47,8,inf", ",", "47;8"])))
 def test_local_frame_parse(text: str) -> None:
-    expect_clean_failure(geodetic.LocalFrame.parse, text)
+    expect_clean_failure(LocalFrame.parse, text)
 
 
 # ---------------------------------------------------------------------- plans, missions

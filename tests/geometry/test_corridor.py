@@ -6,7 +6,7 @@ from hypothesis import strategies as st
 from aheadcover.geometry.corridor import Corridor
 from aheadcover.geometry.route import Route
 from aheadcover.simulation.raster import rasterize
-from conftest import small_random_route
+from helpers import small_random_route
 from reference import reference_sweep
 
 

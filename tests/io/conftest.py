@@ -1,4 +1,5 @@
-"""Shared fixtures for the io tests: a real place, test plans, and the real .plan consumer.
+"""Shared fixtures for the io tests: a real place, test plans, WGS84 test inputs, and the real
+.plan consumer.
 
 The independent reader of QGroundControl ``.plan`` files is MAVSDK's C++ importer
 (``MissionRaw::import_qgroundcontrol_mission``, ``src/mavsdk/plugins/mission_raw/
@@ -12,6 +13,8 @@ real vehicle. For an ArduPilot heartbeat MAVSDK inserts the planned home as item
 
 from __future__ import annotations
 
+import json
+import math
 import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -22,7 +25,7 @@ import pytest
 
 from aheadcover.geometry.corridor import Corridor
 from aheadcover.geometry.route import Route
-from aheadcover.io.geodetic import LocalFrame
+from aheadcover.io.frame import LocalFrame
 from aheadcover.plans.conformal import ConformalPlanner
 from aheadcover.plans.plan import Plan
 
@@ -48,6 +51,49 @@ def curved_route() -> Route:
 @pytest.fixture(scope="session")
 def curved_plan(curved_route: Route) -> Plan:
     return ConformalPlanner().plan(Corridor(curved_route, 400, 5, 100), 25)
+
+
+# ---------------------------------------------------------------------- WGS84 test inputs
+def _ring(radius_m: float, n: int = 72) -> np.ndarray:
+    a = np.linspace(0.0, 2 * np.pi, n, endpoint=False)
+    return np.stack([radius_m * np.cos(a), radius_m * np.sin(a)], axis=-1)
+
+
+@pytest.fixture(scope="session")
+def ring() -> Callable[..., np.ndarray]:
+    """``ring(radius_m, n=72)``: ``n`` points on a circle about the origin [m]."""
+    return _ring
+
+
+@pytest.fixture
+def drawn_route_lonlat() -> np.ndarray:
+    """A road-like polyline near Zürich drawn in degrees (not through LocalFrame)."""
+    lat0, lon0 = 47.3977419, 8.5455938
+    s = np.linspace(0.0, 1500.0, 61)
+    north = s
+    east = 150.0 * np.sin(s / 500.0)
+    return np.stack([lon0 + east / (111_320.0 * math.cos(math.radians(lat0))),
+                     lat0 + north / 111_132.0], axis=-1)
+
+
+def _write_geojson_line(path: Path, coords: list[list[float]], wrap: str = "feature") -> None:
+    geom = {"type": "LineString", "coordinates": coords}
+    obj: dict = geom
+    if wrap == "feature":
+        obj = {"type": "Feature", "properties": {}, "geometry": geom}
+    elif wrap == "collection":
+        obj = {"type": "FeatureCollection", "features": [
+            {"type": "Feature", "properties": {}, "geometry": {"type": "Point",
+                                                               "coordinates": coords[0]}},
+            {"type": "Feature", "properties": {}, "geometry": geom}]}
+    path.write_text(json.dumps(obj))
+
+
+@pytest.fixture(scope="session")
+def write_geojson_line() -> Callable[..., None]:
+    """``write_geojson_line(path, coords, wrap)``: a LineString, bare, as a Feature or in a
+    FeatureCollection after a Point (``wrap`` = 'bare', 'feature', 'collection')."""
+    return _write_geojson_line
 
 
 def _heartbeat(autopilot: int) -> bytes:

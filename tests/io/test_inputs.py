@@ -11,7 +11,8 @@ import pytest
 
 from aheadcover.cli import main
 from aheadcover.errors import FileFormatError
-from aheadcover.io.geodetic import read_geo_route, read_geo_world
+from aheadcover.io.geodetic import read_geo_route
+from aheadcover.io.geojson import read_geo_world
 from aheadcover.io.gpx import read_gpx_lonlat
 from aheadcover.io.inputs import MAX_INPUT_BYTES, input_limit_bytes, read_input_bytes, read_input_text
 from aheadcover.io.kml import read_kml_lonlat

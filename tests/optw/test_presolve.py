@@ -147,14 +147,3 @@ def test_a_milp_over_the_memory_limit_is_refused_naming_the_heuristic():
     with memory_limit(process_rss_bytes() + 200 * 1024**2), \
             pytest.raises(ResourceLimitError, match=r"highs model .* --backend heuristic"):
         solve(inst, backend="highs", time_limit_s=1e4)  # time enough: refused for memory
-
-
-def test_the_greedy_construction_stops_at_its_end_with_a_feasible_route():
-    from aheadcover.optw.solvers.heuristic import _Search
-
-    inst = _big(300)
-    srch = _Search(inst)
-    f = inst.finish[0]
-    assert srch.insert_all([0, f], end=0.0) == [0, f]
-    full = srch.insert_all([0, f])
-    assert len(full) > 2 and srch.feasible(full)

@@ -6,9 +6,9 @@ from hypothesis import strategies as st
 from aheadcover.errors import ParameterError, WindowError
 from aheadcover.geometry.corridor import Corridor
 from aheadcover.geometry.route import Route
-from aheadcover.plans.base import RouteWindow, info_time_s, run_online
+from aheadcover.plans.base import RouteWindow, collect_commitments, info_time_s
 from aheadcover.plans.conformal import ConformalPlanner
-from conftest import small_random_route
+from helpers import small_random_route
 
 W, F, V = 400.0, 100.0, 5.0
 
@@ -17,8 +17,7 @@ def _commitments(route: Route, planner: ConformalPlanner | None = None, w: float
                  f: float = F):
     pl = planner or ConformalPlanner()
     c = Corridor(route, w, V, f)
-    pl.reset(c)
-    return pl.update(RouteWindow(route, route.length_m))
+    return pl.start(c).update(RouteWindow(route, route.length_m))
 
 
 @settings(max_examples=15)
@@ -68,15 +67,15 @@ def test_plan_never_uses_route_beyond_window():
     for route in (a, b):
         pl = ConformalPlanner()
         c = Corridor(route, W, V, F)
-        pl.reset(c)
+        run = pl.start(c)
         win = RouteWindow(route, 2 * F)
         out = []
         while True:
-            out.extend(pl.update(win))
+            out.extend(run.update(win))
             assert win.max_queried_m <= win.known_m + 1e-9
             if win.is_complete:
                 break
-            win.advance_to(win.known_m + pl.step_m(c))
+            win.advance_to(win.known_m + run.step_m)
         plans.append(out)
     early = [[c for c in p if c.info_s <= s_star] for p in plans]
     assert len(early[0]) == len(early[1]) > 5
@@ -90,8 +89,7 @@ def test_segments_start_only_after_their_information_exists(curvy_route):
     plan = ConformalPlanner(lookahead_m=F).plan(c, 200.0)  # fast UAV must wait for the window
     assert plan.wait_s > 0
     pl = ConformalPlanner(lookahead_m=F)
-    pl.reset(c)
-    com = pl.update(RouteWindow(curvy_route, curvy_route.length_m))
+    com = pl.start(c).update(RouteWindow(curvy_route, curvy_route.length_m))
     starts = []
     k = 0
     for cm in com:
@@ -103,20 +101,14 @@ def test_segments_start_only_after_their_information_exists(curvy_route):
 
 def test_window_refuses_the_future(curvy_route):
     class Cheater:
-        name = "cheater"
-
-        def reset(self, corridor):
-            pass
-
-        def step_m(self, corridor):
-            return 10.0
+        step_m = 10.0
 
         def update(self, window):
             window.position(window.known_m + 5.0)
             return []
 
     with pytest.raises(WindowError):
-        run_online(Cheater(), Corridor(curvy_route, W, V, F), 30.0, 100.0)
+        collect_commitments(Cheater(), Corridor(curvy_route, W, V, F), 100.0)
 
 
 def test_footprint_wider_than_corridor_follows_route(curvy_route):

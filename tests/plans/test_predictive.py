@@ -58,12 +58,25 @@ def test_plan_before_a_fork_does_not_depend_on_the_route_after_it(make):
     assert not np.allclose(pa.path.y0[na:k], pb.path.y0[na:k])
 
 
+class _Wrapped:
+    """A run of another planner with a hook before (``before``) and after (``after``) updates."""
+
+    def __init__(self, run, before=None, after=None):
+        self.run, self.before, self.after = run, before, after
+
+    def update(self, history, time_s):
+        if self.before:
+            self.before(history, time_s)
+        out = self.run.update(history, time_s)
+        return self.after(history, time_s, out) if self.after else out
+
+
 class _Peeker(ArcPolicyPlanner):
     """Asks for the route 1 m ahead of the vehicle."""
 
-    def update(self, history, time_s):
-        history.pose(history.known_m + 1.0)
-        return super().update(history, time_s)
+    def start(self, params):
+        return _Wrapped(super().start(params),
+                        before=lambda history, _t: history.pose(history.known_m + 1.0))
 
 
 def test_a_planner_that_peeks_ahead_of_the_vehicle_raises():
@@ -72,14 +85,14 @@ def test_a_planner_that_peeks_ahead_of_the_vehicle_raises():
 
 
 class _Recorder(ArcPolicyPlanner):
-    def reset(self, params):
-        super().reset(params)
+    def start(self, params):
         self.log = []
 
-    def update(self, history, time_s):
-        out = super().update(history, time_s)
-        self.log.append((time_s, history.known_m, history.max_queried_m))
-        return out
+        def after(history, time_s, out):
+            self.log.append((time_s, history.known_m, history.max_queried_m))
+            return out
+
+        return _Wrapped(super().start(params), after=after)
 
 
 def test_window_is_the_vehicle_position_and_never_reaches_the_last_d_map():
@@ -95,9 +108,9 @@ def test_window_is_the_vehicle_position_and_never_reaches_the_last_d_map():
 
 def test_segments_may_not_start_before_their_decision():
     class Early(NaiveLawnmowerPlanner):
-        def update(self, history, time_s):
-            return [TimedSegment(s.segment, s.label, time_s - 1.0)
-                    for s in super().update(history, time_s)]
+        def start(self, params):
+            return _Wrapped(super().start(params), after=lambda _h, time_s, out: [
+                TimedSegment(s.segment, s.label, time_s - 1.0) for s in out])
 
     with pytest.raises(WindowError, match="before the decision time"):
         Early().plan(_corridor(Route.straight(900.0)), 300.0)
@@ -213,7 +226,7 @@ def test_naive_traversals_cross_the_expected_corridor_once_per_footprint_of_adva
 
 def test_naive_rejects_a_footprint_as_wide_as_the_corridor():
     with pytest.raises(ParameterError, match="smaller than"):
-        NaiveLawnmowerPlanner().reset(MissionParameters(100.0, 100.0, D, V, 300.0, 0.1))
+        NaiveLawnmowerPlanner().start(MissionParameters(100.0, 100.0, D, V, 300.0, 0.1))
 
 
 def test_run_past_only_requires_a_positive_step():

@@ -17,7 +17,7 @@ from aheadcover.plans.trimmed import TrimmedPlanner
 from aheadcover.routes.generators import s_curve
 from aheadcover.simulation.raster import rasterize
 from aheadcover.simulation.simulate import simulate
-from conftest import assert_fully_covered_at_own_minimum_speed, small_random_route
+from helpers import assert_fully_covered_at_own_minimum_speed, small_random_route
 
 W, F, V = 400.0, 100.0, 5.0
 ARC = ("arc", W / 2, np.pi / 2)
@@ -34,7 +34,7 @@ def _cross(u, v):
 
 @pytest.fixture(scope="module")
 def scurve():
-    """The radius-w/2 S-curve and one refined planner (its trimmed plan is computed once)."""
+    """The radius-w/2 S-curve and one refined planner."""
     return Corridor(s_curve(W / 2, length_m=1400.0, lead_in_m=100.0), W, V, F), RefinedPlanner()
 
 
@@ -69,16 +69,17 @@ def test_cuts_lose_nothing_the_trimmed_plan_sees(scurve):
     more, and sees in time every cell the trimmed plan sees in time (2 m cells)."""
     c, ref = scurve
     ras = rasterize(c, 2.0)
-    trim = ref.trimmed
+    trim_at, ref_at = ref.trimmed.plans_by_speed(c), ref.plans_by_speed(c)
     total_cuts = 0
     for v in (22.0, 24.0, 27.0, 40.0):
-        pt, pr = trim.plan(c, v), ref.plan(c, v)
+        pt, pr = trim_at(v), ref_at(v)
+        cuts = pr.info["cuts"]
         assert pr.distance_m <= pt.distance_m + 1e-9
         assert pr.wait_s <= pt.wait_s + 1e-9
-        assert pr.distance_m == pytest.approx(pt.distance_m - sum(k.saved_m for k in ref.cuts))
+        assert pr.distance_m == pytest.approx(pt.distance_m - sum(k.saved_m for k in cuts))
         st_, sr = _seen(pt, ras), _seen(pr, ras)
         assert not np.any(st_ & ~sr), f"{np.count_nonzero(st_ & ~sr)} cells lost at {v} m/s"
-        total_cuts += len(ref.cuts)
+        total_cuts += len(cuts)
     assert total_cuts >= 3
 
 
@@ -103,12 +104,14 @@ def _lost_cells(route: Route, speeds: tuple[float, ...]) -> tuple[int, int]:
     c = Corridor(route, W, V, F)
     ras = rasterize(c, 2.0)
     ref = RefinedPlanner()
+    trim_at, ref_at = ref.trimmed.plans_by_speed(c), ref.plans_by_speed(c)
     lost = cuts = 0
     for v in speeds:
-        seen_t = _seen(ref.trimmed.plan(c, v), ras)
-        seen_r = _seen(ref.plan(c, v), ras)
+        seen_t = _seen(trim_at(v), ras)
+        plan = ref_at(v)
+        seen_r = _seen(plan, ras)
         lost += int(np.count_nonzero(seen_t & ~seen_r))
-        cuts += len(ref.cuts)
+        cuts += len(plan.info["cuts"])
     return lost, cuts
 
 
@@ -130,9 +133,10 @@ def test_cuts_lose_nothing_on_random_tight_routes(seed):
 def test_cut_teeth_keep_their_normals_and_rim_ends(scurve):
     c, ref = scurve
     old = ref.trimmed.commitments(c)
-    new = ref.commitments(c, 24.0)
-    assert ref.cuts and len(new) == len(old)
-    for cut in ref.cuts:
+    new, cuts = ref.refine(old, c, 24.0)
+    assert cuts and len(new) == len(old)
+    assert tuple(cuts) == ref.plan(c, 24.0).info["cuts"]
+    for cut in cuts:
         a, k, b = cut.connection - 1, cut.connection, cut.connection + 1
         for i in (a, b):
             o, n = old[i].segment, new[i].segment
@@ -175,9 +179,10 @@ def test_plan_never_uses_route_beyond_window():
 
 def test_segments_start_only_after_their_information_exists(scurve):
     c, pl = scurve
+    at, base = pl.plans_by_speed(c), pl.trimmed.commitments(c)
     for v in (24.0, 200.0):
-        plan = pl.plan(c, v)
-        com = pl.commitments(c, v)
+        plan = at(v)
+        com = pl.refine(base, c, v)[0]
         starts, k = [], 0
         for cm in com:
             starts.append(plan.start_time_s[k])

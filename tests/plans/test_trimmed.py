@@ -16,25 +16,25 @@ from aheadcover.plans.trimmed import TrimmedPlanner
 from aheadcover.routes.generators import s_curve, spiral
 from aheadcover.simulation.raster import rasterize
 from aheadcover.simulation.simulate import simulate
-from conftest import assert_fully_covered_at_own_minimum_speed, small_random_route
+from helpers import assert_fully_covered_at_own_minimum_speed, small_random_route
 
 W, F, V = 400.0, 100.0, 5.0
 
 
 def _run_windowed(route: Route, planner: TrimmedPlanner, lookahead_m: float = 2 * F):
     c = Corridor(route, W, V, F)
-    planner.reset(c)
+    run = planner.start(c)
     win = RouteWindow(route, lookahead_m)
     out = []
     while True:
-        new = planner.update(win)
+        new = run.update(win)
         assert win.max_queried_m <= win.known_m + 1e-9
         # a commitment claims no less information than its decision read
         assert all(cm.info_s >= win.max_queried_m - 1e-9 for cm in new)
         out.extend(new)
         if win.is_complete:
             break
-        win.advance_to(win.known_m + planner.step_m(c))
+        win.advance_to(win.known_m + run.step_m)
     return out
 
 
@@ -96,7 +96,7 @@ def test_trim_step_and_overshoot_are_checked():
     c = Corridor(Route.straight(500.0), W, V, F)
     for bad in (-1.0, F / 2):
         with pytest.raises(ParameterError):
-            TrimmedPlanner(overshoot_m=bad).reset(c)
+            TrimmedPlanner(overshoot_m=bad).start(c)
 
 
 def test_without_trimming_straight_route_is_a_shifted_lawn_mower():

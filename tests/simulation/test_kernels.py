@@ -11,7 +11,7 @@ from aheadcover.plans.conformal import ConformalPlanner
 from aheadcover.simulation import kernels
 from aheadcover.simulation.raster import rasterize
 from aheadcover.simulation.simulate import simulate
-from conftest import small_random_route
+from helpers import small_random_route
 from reference import random_plan
 
 pytestmark = pytest.mark.skipif(not kernels.AVAILABLE, reason="numba not installed")

@@ -9,7 +9,7 @@ from aheadcover.plans.conformal import ConformalPlanner
 from aheadcover.plans.lawnmower import LawnmowerPlanner
 from aheadcover.simulation.raster import rasterize
 from aheadcover.simulation.simulate import simulate
-from conftest import small_random_route
+from helpers import small_random_route
 from reference import random_plan, reference_cover_times
 
 W, F, V = 400.0, 100.0, 5.0

@@ -24,8 +24,7 @@ def test_3_5_and_3_6_against_the_planner_on_an_arc(r):
     route = Route.from_primitives([("arc", r, 1500.0 / r)])
     c = Corridor(route, W, 5.0, F)
     pl = ConformalPlanner()
-    pl.reset(c)
-    com = pl.update(RouteWindow(route, route.length_m))
+    com = pl.start(c).update(RouteWindow(route, route.length_m))
     s = np.array([cm.info_s for cm in com if cm.label == "traversal"])[:-1]
     gaps = np.diff(s)
     # the planner spaces chords of f at the outer edge; (3.5) spaces arcs of f: 2·asin(x) vs 2x

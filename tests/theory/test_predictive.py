@@ -249,15 +249,19 @@ def test_predictive_bounds_keys_and_order(thesis):
                                              (800.0, 150.0, 50.0), (300.0, 400.0, 10.0)])
 def test_the_proven_necessary_speed_rests_on_a_width_the_gv_can_reach(d, w, rho):
     """necessary = W v_gv / f with W the deadline set's width across the heading. W must not
-    exceed the true width (else the bound would not be proven): it lies between an explicit
-    witness — the S-path that turns a quarter at rho, drives straight and turns back, whose
-    deadline segment then lies across the heading at 2 rho + (d - pi rho) + w/2 to each side —
-    and the trivial cap d + w/2 (no deadline point is farther from the GV)."""
+    exceed the true width (else the bound would not be proven). The widest path: a quarter turn
+    at rho, a straight, and a partial turn back by pi/2 - phi, phi = asin(rho / (rho + w/2)),
+    after which the deadline segment's far end lies rho + d - pi rho + rho phi
+    + (rho + w/2) cos(phi) to the side (628.35 m for d = 500, w = 300, rho = 20). W must match
+    that witness from below within the boundary's tolerance, and never exceed it (a W inflated
+    by a metre fails) — nor the trivial cap d + w/2 (no deadline point is farther)."""
     b = deadline_boundary(d, w, rho)
     out = predictive_bounds(d, w, 100.0, rho, 5.0, boundary=b)
     width = out["deadline_set_width_m"]
-    witness = 2.0 * rho + (d - math.pi * rho) + w / 2.0
-    assert 2.0 * (witness - 2.0 * b.spacing_m) <= width <= 2.0 * (d + w / 2.0)
+    phi = math.asin(rho / (rho + w / 2.0))
+    side = rho + d - math.pi * rho + rho * phi + (rho + w / 2.0) * math.cos(phi)
+    assert 2.0 * (side - b.spacing_m) <= width <= 2.0 * side + 1e-3
+    assert width <= 2.0 * (d + w / 2.0)
     # every point behind W is a possible deadline: within d + w/2 of the GV, as the maximum says
     pts = b.argmax_points_m[np.all(np.isfinite(b.argmax_points_m), axis=1)]
     assert np.all(np.hypot(pts[:, 0], pts[:, 1]) <= d + w / 2.0 + 1e-9)

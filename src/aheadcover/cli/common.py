@@ -11,7 +11,10 @@ import argparse
 import json
 import math
 import sys
-from collections.abc import Callable
+import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from contextvars import ContextVar
 from typing import Any, NoReturn
 
 from aheadcover.errors import ParameterError
@@ -23,8 +26,31 @@ __all__ = ["PATH_OPTIONS", "Parser", "Progress", "add_output_options", "clean", 
            "positive"]
 
 
+#: When the running command started (set by :func:`aheadcover.cli.main.main`; a time limit
+#: covers the whole command). A context variable, not a namespace attribute: the CLI never
+#: writes into ``argparse.Namespace``, and a scenario's command shares its ``run``'s start.
+_STARTED: ContextVar[float | None] = ContextVar("aheadcover_command_started", default=None)
+
+
+@contextmanager
+def command_started() -> Iterator[float]:
+    """Mark the start of a command (the outermost one, if commands nest); yields it [s]."""
+    now = _STARTED.get()
+    token = _STARTED.set(time.monotonic() if now is None else now)
+    try:
+        yield float(_STARTED.get() or 0.0)
+    finally:
+        _STARTED.reset(token)
+
+
+def deadline(seconds: float) -> float:
+    """The ``time.monotonic()`` by which a command's ``seconds`` of time limit are over."""
+    start = _STARTED.get()
+    return (time.monotonic() if start is None else start) + seconds
+
+
 def one_line(text: object) -> str:
-    """``text`` with every control character escaped (``\\x1c``, ``\\n``, ...).
+    r"""``text`` with every control character escaped (``\x1c``, ``\n``, ...).
 
     Messages echo user input (file names, option values); a line break or a separator that
     ``str.splitlines`` counts as one would split the one-line error message.
@@ -36,6 +62,7 @@ class Parser(argparse.ArgumentParser):
     """argparse with one-line errors and exit status 2."""
 
     def error(self, message: str) -> NoReturn:
+        """Write ``message`` as one line on stderr and exit with status 2."""
         sys.stderr.write(f"{self.prog}: error: {one_line(message)} (see --help)\n")
         raise SystemExit(2)
 
@@ -62,6 +89,7 @@ class Progress:
         return self._bar
 
     def __call__(self, fraction: float) -> None:
+        """Advance the bar to ``fraction`` done (0 to 1, clipped; it never moves back)."""
         if not self.enabled:
             return
         pct = int(100 * min(1.0, max(0.0, fraction)))
@@ -75,6 +103,7 @@ class Progress:
             self._ensure().set_description_str(f"{self.label}: {name}")
 
     def done(self) -> None:
+        """Close the bar, if one was shown."""
         if self._bar is not None:
             self._bar.close()
             self._bar = None
@@ -104,10 +133,12 @@ def _number(name: str, strict: bool) -> Callable[[str], float]:
 
 
 def positive(name: str) -> Callable[[str], float]:
+    """A converter for the number option ``name``: > 0, at most its largest value (OPTION_RANGES)."""
     return _number(name, strict=True)
 
 
 def nonneg(name: str) -> Callable[[str], float]:
+    """A converter for the number option ``name``: >= 0, at most its largest value (OPTION_RANGES)."""
     return _number(name, strict=False)
 
 
@@ -130,10 +161,12 @@ def _in_range(name: str, lo: float, hi: float, integer: bool) -> Callable[[str],
 
 
 def int_range(name: str, lo: int, hi: int) -> Callable[[str], int]:
+    """A converter for the integer option ``name`` in ``[lo, hi]`` (a bad value: a usage error)."""
     return _in_range(name, lo, hi, integer=True)
 
 
 def float_range(name: str, lo: float, hi: float) -> Callable[[str], float]:
+    """A converter for the number option ``name`` in ``[lo, hi]`` (a bad value: a usage error)."""
     return _in_range(name, lo, hi, integer=False)
 
 
@@ -149,8 +182,11 @@ def _path_name(text: str) -> str:
 
 
 def finish_options(parser: argparse.ArgumentParser) -> None:
-    """For ``parser`` and its subcommands: the non-empty check on every path option, and the
-    range of every number option at the end of its ``--help`` line."""
+    """Add the checks and ``--help`` ranges to the options of ``parser`` and its subcommands.
+
+    For ``parser`` and its subcommands: the non-empty check on every path option, and the
+    range of every number option at the end of its ``--help`` line.
+    """
     subs = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
     if not subs and parser.prog != "aheadcover":  # a command: the memory limit is one of its options
         parser.add_argument("--max-memory", type=_memory_size, default=None, metavar="SIZE",
@@ -178,6 +214,7 @@ def _memory_size(text: str) -> int:
 
 
 def fraction(text: str) -> float:
+    """``text`` as a number in (0, 1] (an option converter; else a usage error)."""
     try:
         v = float(text)
     except ValueError:
@@ -188,9 +225,11 @@ def fraction(text: str) -> float:
 
 
 def _valid_text(value: Any) -> Any:
-    """``value`` with every string made valid Unicode: a file name that is not UTF-8 reaches
-    Python with lone surrogates (``\\udcff``), which are no characters of any JSON text;
-    they become U+FFFD, as a terminal shows them."""
+    r"""``value`` with every string made valid Unicode (lone surrogates become U+FFFD).
+
+    A file name that is not UTF-8 reaches Python with lone surrogates (``\udcff``), which are
+    no characters of any JSON text; they become U+FFFD, as a terminal shows them.
+    """
     if isinstance(value, str):
         try:
             raw = value.encode("utf-8", "surrogateescape")  # undo Python's escape of bad bytes
@@ -205,8 +244,11 @@ def _valid_text(value: Any) -> Any:
 
 
 def emit(args: argparse.Namespace, data: dict[str, Any], text: str) -> None:
-    """``--json``: ``data`` as one JSON object (:func:`~aheadcover.io.jsonvalues.json_safe`);
-    else ``text``. A value with no JSON form is our bug, not the user's: an internal error."""
+    """Print ``data`` as one JSON object with ``--json``, else ``text``, on stdout.
+
+    ``--json``: ``data`` as one JSON object (:func:`~aheadcover.io.jsonvalues.json_safe`);
+    else ``text``. A value with no JSON form is our bug, not the user's: an internal error.
+    """
     if getattr(args, "json", False):
         try:
             safe = json_safe(data)

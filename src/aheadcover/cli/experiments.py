@@ -6,12 +6,13 @@ import argparse
 import json
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 from aheadcover.cli.common import Progress, add_output_options, clean, emit, int_range, positive
 from aheadcover.errors import ParameterError, check_choice
+from aheadcover.experiments.executors import EXECUTORS, ExecutorSpec, dask_security
 from aheadcover.experiments.registry import get_sweep
-from aheadcover.experiments.runner import dask_security, failure_summary, run_sweep
+from aheadcover.experiments.runner import RunOptions, failure_summary, run_sweep
 from aheadcover.experiments.store import (
     FAILED_STATUSES,
     STATUSES,
@@ -134,11 +135,11 @@ def sweep_command(experiment: str, trials: int | None = None, store: str | Path 
                   tls_ca_file: str | None = None, tls_cert: str | None = None,
                   tls_key: str | None = None,
                   progress: Callable[[float], None] | None = None) -> dict[str, Any]:
-    """``aheadcover sweep EXPERIMENT …``: :func:`~aheadcover.experiments.runner.run_sweep`
-    with command-line arguments.
+    """``aheadcover sweep EXPERIMENT …``: run a sweep from command-line arguments.
 
+    :func:`~aheadcover.experiments.runner.run_sweep` with command-line arguments.
     ``time_limit_s=None`` keeps the sweep's default limit; ``no_time_limit`` removes it.
-    The three TLS paths go together (:func:`~aheadcover.experiments.runner.dask_security`).
+    The three TLS paths go together (:func:`~aheadcover.experiments.executors.dask_security`).
     """
     tls = (tls_ca_file, tls_cert, tls_key)
     security = None
@@ -146,14 +147,15 @@ def sweep_command(experiment: str, trials: int | None = None, store: str | Path 
         if not all(tls):
             raise ParameterError("TLS needs --tls-ca-file, --tls-cert and --tls-key together")
         security = dask_security(tls_ca_file, tls_cert, tls_key)  # type: ignore[arg-type]
-    limit: dict[str, Any] = {}  # absent: the sweep's own default limit
+    limit: float | Literal["sweep"] | None = "sweep"  # the sweep's own default limit
     if no_time_limit or time_limit_s is not None:
-        limit["time_limit_s"] = None if no_time_limit else time_limit_s
-    return run_sweep(get_sweep(experiment), store, trials=trials, overrides=parse_overrides(set_params),
-                     first_seed=first_seed, executor=executor, workers=workers,
-                     scheduler=scheduler, security=security, retry_failed=retry_failed,
-                     solver_time_limit_s=solver_time_limit_s, out=out, progress=progress,
-                     **limit)
+        limit = None if no_time_limit else time_limit_s
+    sweep = get_sweep(experiment)
+    run = RunOptions(trials=trials, overrides=parse_overrides(set_params), first_seed=first_seed,
+                     time_limit_s=limit, solver_time_limit_s=solver_time_limit_s,
+                     retry_failed=retry_failed, out=out)
+    where = ExecutorSpec(executor, workers=workers, scheduler=scheduler, security=security)
+    return run_sweep(sweep, store, run=run, executor=where, progress=progress)
 
 
 def results_show(store: str | Path, experiment: str | None = None, failures: int = 20,
@@ -254,7 +256,6 @@ def format_results(data: Mapping[str, Any]) -> str:
 
 def _sweep_parser(sub: Any) -> None:
     from aheadcover.experiments.registry import sweep_names
-    from aheadcover.experiments.runner import EXECUTORS
 
     sw = sub.add_parser("sweep", help="many trials: local processes or a Dask cluster, resumable",
                         description="Run an experiment's trials and store one row per finished "
@@ -294,20 +295,21 @@ def _results_parser(sub: Any) -> None:
     rs.add_argument("experiment", nargs="?", default=None)
     rs.add_argument("--store", default="results.sqlite")
     rs.add_argument("--out", default=None, help="export: output file")
-    rs.add_argument("--format", choices=("csv", "parquet"), default="csv")
+    rs.add_argument("--format", choices=("csv", "parquet"), default=None,
+                    help="export: file format (default: from --out's extension, .parquet/.pq "
+                         "or CSV)")
     rs.add_argument("--status", default=None, help="export only rows with this status")
     add_output_options(rs, quiet=False)
     rs.set_defaults(func=cmd_results)
 
 
 def _reproduce_parser(sub: Any) -> None:
-    from aheadcover.experiments.registry import REGISTRY
-    from aheadcover.experiments.runner import EXECUTORS
+    from aheadcover.experiments.registry import entry_names
 
-    rp = sub.add_parser("reproduce", help="a thesis table or figure (" + ", ".join(REGISTRY) + ")",
-                        description="Reproduce a table or figure of the thesis; writes CSV and PNG "
-                                    "to --out (default out/NAME).")
-    rp.add_argument("name", choices=tuple(REGISTRY))
+    rp = sub.add_parser("reproduce", help="a thesis table or figure (" + ", ".join(entry_names())
+                        + ")", description="Reproduce a table or figure of the thesis; writes CSV "
+                                           "and PNG to --out (default out/NAME).")
+    rp.add_argument("name", choices=entry_names())
     rp.add_argument("--out", default=None, metavar="DIR", help="output folder (default out/NAME)")
     rp.add_argument("--cell", type=positive("cell"), default=None,
                     help="simulation cell size [m] (default per entry: 2 for ch. 3 - the "
@@ -358,8 +360,10 @@ def _demo_parser(sub: Any) -> None:
 
 
 def add_parsers(sub: Any, run_command: Callable[[argparse.Namespace], int]) -> None:
-    """Add the experiment and scenario commands to the sub-parsers ``sub``; ``run`` calls
-    ``run_command`` (it needs the whole parser, which :mod:`.main` builds)."""
+    """Add the experiment and scenario commands to the sub-parsers ``sub``.
+
+    ``run`` calls ``run_command`` (it needs the whole parser, which :mod:`.main` builds).
+    """
     _sweep_parser(sub)
     _results_parser(sub)
     _reproduce_parser(sub)

@@ -24,7 +24,7 @@ from aheadcover.plans.registry import PLANNERS as _PLANNER_NAMES
 
 if TYPE_CHECKING:
     from aheadcover.geometry.corridor import Corridor
-    from aheadcover.io.geodetic import LocalFrame
+    from aheadcover.io.frame import LocalFrame
 
 __all__ = ["PLANNERS", "KnownRouteInputs", "add_parsers", "load_inputs"]
 
@@ -114,8 +114,11 @@ def _add_mission_args(p: argparse.ArgumentParser, required: bool) -> None:
 # ---------------------------------------------------------------------- inputs and outputs
 @dataclass(frozen=True)
 class KnownRouteInputs:
-    """What the known-route options describe, resolved once: the corridor to plan, the local
-    frame of a WGS84 route (None for a route in local metres) and the flight altitude."""
+    """What the known-route options describe, resolved once.
+
+    The corridor to plan, the local frame of a WGS84 route (None for a route in local metres)
+    and the flight altitude [m].
+    """
 
     corridor: Corridor
     frame: LocalFrame | None
@@ -124,10 +127,12 @@ class KnownRouteInputs:
 
 def _export(plan: Any, args: argparse.Namespace, path: str, fmt: str | None = None, *,
             frame: LocalFrame | None = None, altitude_m: float | None = None) -> dict[str, Any]:
-    """Write ``plan`` as a mission; ``frame`` and ``altitude_m`` default to ``--origin`` and
-    ``--altitude``."""
-    from aheadcover.io.geodetic import LocalFrame
-    from aheadcover.io.missions import export_mission
+    """Write ``plan`` as a mission at ``path``; returns its summary for the output.
+
+    ``frame`` and ``altitude_m`` default to ``--origin`` and ``--altitude``.
+    """
+    from aheadcover.io.frame import LocalFrame
+    from aheadcover.io.missions import MissionOptions, export_mission
 
     if frame is None and args.origin is not None:
         frame = LocalFrame.parse(args.origin)
@@ -138,13 +143,16 @@ def _export(plan: Any, args: argparse.Namespace, path: str, fmt: str | None = No
     opts: dict[str, Any] = {"vehicle": args.vehicle}
     if args.max_chord_error is not None:
         opts["max_chord_error_m"] = args.max_chord_error
-    mission = export_mission(plan, frame, path, fmt, altitude_m=altitude, **opts)
+    mission = export_mission(plan, frame, path, fmt, altitude_m=altitude,
+                             options=MissionOptions(**opts))
     return {"mission_out": str(path), **mission.summary()}
 
 
 def load_inputs(args: argparse.Namespace) -> KnownRouteInputs:
-    """The corridor, frame and altitude of the known-route options (camera, route file,
-    tracking error, start-up delay)."""
+    """The corridor, frame and altitude of the known-route options.
+
+    The options read: camera, route file, tracking error, start-up delay.
+    """
     from aheadcover.geometry.corridor import Corridor
     from aheadcover.io.camera import resolve_camera, resolve_footprint
     from aheadcover.io.routes import read_route
@@ -153,7 +161,8 @@ def load_inputs(args: argparse.Namespace) -> KnownRouteInputs:
     altitude, footprint = resolve_footprint(camera, args.altitude, args.footprint)
     frame = None
     if args.geo or Path(args.route).suffix.lower() in (".gpx", ".kml"):
-        from aheadcover.io.geodetic import LocalFrame, read_geo_route
+        from aheadcover.io.frame import LocalFrame
+        from aheadcover.io.geodetic import read_geo_route
 
         origin = LocalFrame.parse(args.origin) if args.origin else None
         route, frame = read_geo_route(args.route, origin)

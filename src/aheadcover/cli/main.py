@@ -10,14 +10,13 @@ from __future__ import annotations
 import argparse
 import signal
 import sys
-import time
 import warnings
 from collections.abc import Sequence
 from typing import Any
 
 from aheadcover import __version__
 from aheadcover.cli import experiments, known, selective
-from aheadcover.cli.common import Parser, finish_options, one_line
+from aheadcover.cli.common import Parser, command_started, finish_options, one_line
 from aheadcover.errors import AheadcoverError
 from aheadcover.resources import memory_limit
 
@@ -29,10 +28,14 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     argv = scenario_argv(args.scenario, build_parser())
     sub = build_parser().parse_args(argv)
-    return int(sub.func(sub))
+    # the scenario's command runs under its own memory limit; its time limit counts from the
+    # start of `run` (command_started keeps the outer start)
+    with command_started(), memory_limit(getattr(sub, "max_memory", None)):
+        return int(sub.func(sub))
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``aheadcover`` parser: the commands of :mod:`.known`, :mod:`.selective` and :mod:`.experiments`."""
     p = Parser(prog="aheadcover",
                description="Plan where a UAV must fly so the terrain ahead of a moving ground "
                            "vehicle is seen before the vehicle gets there.")
@@ -51,8 +54,11 @@ def _one_line_warnings(message: Any, category: Any, filename: str, lineno: int,
 
 
 class Terminated(KeyboardInterrupt):
-    """SIGTERM (what ``timeout``, Slurm and ``docker stop`` send), raised where the program is,
-    like Ctrl-C: every cleanup and resume path for Ctrl-C also runs for it."""
+    """SIGTERM, raised like Ctrl-C where the program is.
+
+    SIGTERM is what ``timeout``, Slurm and ``docker stop`` send; raised like Ctrl-C, every
+    cleanup and resume path for Ctrl-C also runs for it.
+    """
 
 
 def _terminate_like_ctrl_c() -> Any:
@@ -80,9 +86,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(exc.code or 0)
     warnings.showwarning = _one_line_warnings
     previous = _terminate_like_ctrl_c()
-    args.started = time.monotonic()  # a time limit covers the whole command
     try:
-        with memory_limit(getattr(args, "max_memory", None)):
+        with command_started(), memory_limit(getattr(args, "max_memory", None)):
             return int(args.func(args))
     except AheadcoverError as exc:
         sys.stderr.write(f"aheadcover: error: {one_line(exc)}\n")

@@ -8,7 +8,9 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from aheadcover import defaults as D
 from aheadcover.cli.common import Progress, add_output_options, clean, emit, int_range, positive
+from aheadcover.cli.common import deadline as command_deadline
 from aheadcover.errors import ParameterError
 from aheadcover.limits import MAX_FRAMES, MAX_OBSTACLES, MAX_SEED, MAX_WORKERS
 
@@ -28,8 +30,10 @@ OPTW_BACKENDS = ("highs", "cpsat", "gurobi", "dp", "heuristic")
 
 def world_command(obstacles: int, seed: int, out: str | Path, *,
                   plan: bool = True, rrt: RRTStarOptions | None = None) -> dict[str, Any]:
-    """``selective world``: a random world (ch. 5.5) with its RRT* route (unless ``plan`` is
-    False; the RRT* seed defaults to ``seed``) written as GeoJSON; returns a summary."""
+    """``selective world``: a random world (ch. 5.5) written as GeoJSON; returns a summary.
+
+    The world has its RRT* route unless ``plan`` is False; the RRT* seed defaults to ``seed``.
+    """
     from aheadcover.routes.rrtstar import RRTStarOptions, plan_route
     from aheadcover.selective.environment import random_environment
 
@@ -54,9 +58,11 @@ def world_command(obstacles: int, seed: int, out: str | Path, *,
 def graph_command(world: str | Path, params: SelectiveParams | None = None,
                   out: str | Path | None = None, *, plot: str | Path | None = None,
                   progress: Callable[[str], None] | None = None) -> dict[str, Any]:
-    """``selective graph``: the pipeline on a world file (planning a route if it has none),
-    the graph written as JSON to ``out`` and the Fig. 5.5-style figure to ``plot`` if
-    given; returns the result's summary with the file names."""
+    """``selective graph``: the pipeline on a world file; returns its summary with the file names.
+
+    The pipeline plans a route if the world has none; the graph is written as JSON to ``out``
+    and the Fig. 5.5-style figure to ``plot`` if given.
+    """
     from aheadcover.selective.environment import Environment
     from aheadcover.selective.pipeline import build_selective_graph
 
@@ -78,12 +84,15 @@ def plan_command(world: str | Path, params: SelectiveParams | None = None, *,
                  frames: int = 60, plan_out: str | Path | None = None,
                  progress: Callable[[str], None] | None = None,
                  deadline: float | None = None) -> dict[str, Any]:
-    """``selective plan``: the pipeline on the world with ``params`` — or, with ``graph``, that
+    """``selective plan``: the selective graph of the world solved, flown and simulated.
+
+    The pipeline on the world with ``params`` — or, with ``graph``, that
     saved graph, the hidden cells recomputed from the world with the parameters stored in it —
     solved, flown with transits of ``turn_radius_m`` and simulated
     (:func:`~aheadcover.selective.plan.plan_selective`); optionally the figure, the GIF and
     the plan CSV. ``deadline`` (a :func:`time.monotonic` time) ends the whole command: the
-    solver gets ``time_limit_s`` or what building the graph leaves, whichever is less."""
+    solver gets ``time_limit_s`` or what building the graph leaves, whichever is less.
+    """
     from dataclasses import replace
 
     import numpy as np
@@ -178,7 +187,8 @@ def _local_world_from_geo(args: argparse.Namespace) -> str:
     import tempfile
 
     from aheadcover.errors import FileFormatError
-    from aheadcover.io.geodetic import LocalFrame, geojson_to_local
+    from aheadcover.io.frame import LocalFrame
+    from aheadcover.io.geojson import geojson_to_local
     from aheadcover.io.inputs import parse_json, read_input_text
 
     try:
@@ -200,7 +210,7 @@ def _selective_on_world(args: argparse.Namespace, world: str) -> int:
     if args.which == "plan":
         data = plan_command(world, params, graph=args.graph, method=args.method,
                             backend=args.backend, time_limit_s=args.time_limit,
-                            deadline=args.started + args.time_limit,
+                            deadline=command_deadline(args.time_limit),
                             turn_radius_m=args.turn_radius, seed=args.seed, plot=args.plot,
                             animate=args.animate, frames=args.frames, plan_out=args.plan_out,
                             progress=prog.stage)
@@ -238,7 +248,7 @@ def cmd_optw(args: argparse.Namespace) -> int:
 
     t0 = _time.perf_counter()
     sol = solve(inst, backend=args.backend, formulation=args.method, time_limit_s=args.time_limit,
-                seed=args.seed, threads=args.threads, deadline=args.started + args.time_limit,
+                seed=args.seed, threads=args.threads, deadline=command_deadline(args.time_limit),
                 progress=lambda _event: prog((_time.perf_counter() - t0) / args.time_limit))
     prog.done()
     data = benchmark_record(inst, sol) if fmt == "righini-salani" else {
@@ -270,19 +280,20 @@ def _selective_parser(sub: Any) -> None:
     sl.add_argument("--no-route", action="store_true", help="world: do not plan the RRT* route")
     sl.add_argument("--world", metavar="FILE", help="graph: world GeoJSON")
     sl.add_argument("--out", metavar="FILE", help="world: GeoJSON out (required); graph: JSON out")
-    sl.add_argument("--cell", type=positive("cell"), default=5.0, help="cell size [m] (default 5)")
-    sl.add_argument("--width", type=positive("width"), default=200.0,
-                    help="corridor width [m] (default 200)")
-    sl.add_argument("--d", type=positive("d"), default=300.0,
-                    help="observation distance ahead of the vehicle [m] (default 300)")
-    sl.add_argument("--footprint", type=positive("footprint"), default=25.0,
-                    help="UAV footprint [m] (default 25)")
-    sl.add_argument("--gv-speed", type=positive("gv-speed"), default=1.0,
-                    help="vehicle speed [m/s] (default 1)")
-    sl.add_argument("--uav-speed", type=positive("uav-speed"), default=5.0,
-                    help="UAV speed [m/s] (default 5)")
-    sl.add_argument("--step", type=positive("step"), default=5.0,
-                    help="visibility sampling step along the route [m] (default 5)")
+    sl.add_argument("--cell", type=positive("cell"), default=D.SELECTIVE_CELL_M,
+                    help=f"cell size [m] (default {D.SELECTIVE_CELL_M:g})")
+    sl.add_argument("--width", type=positive("width"), default=D.SELECTIVE_WIDTH_M,
+                    help=f"corridor width [m] (default {D.SELECTIVE_WIDTH_M:g})")
+    sl.add_argument("--d", type=positive("d"), default=D.SELECTIVE_D_M,
+                    help=f"observation distance ahead of the vehicle [m] (default {D.SELECTIVE_D_M:g})")
+    sl.add_argument("--footprint", type=positive("footprint"), default=D.SELECTIVE_FOOTPRINT_M,
+                    help=f"UAV footprint [m] (default {D.SELECTIVE_FOOTPRINT_M:g})")
+    sl.add_argument("--gv-speed", type=positive("gv-speed"), default=D.SELECTIVE_GV_SPEED_MPS,
+                    help=f"vehicle speed [m/s] (default {D.SELECTIVE_GV_SPEED_MPS:g})")
+    sl.add_argument("--uav-speed", type=positive("uav-speed"), default=D.SELECTIVE_UAV_SPEED_MPS,
+                    help=f"UAV speed [m/s] (default {D.SELECTIVE_UAV_SPEED_MPS:g})")
+    sl.add_argument("--step", type=positive("step"), default=D.SELECTIVE_STEP_M,
+                    help=f"visibility sampling step along the route [m] (default {D.SELECTIVE_STEP_M:g})")
     sl.add_argument("--visibility", choices=("builtin", "cgal"), default="builtin",
                     help="visibility solver: the built-in exact sweep (default) or CGAL "
                          "(needs the 'cgal' extra, pyvispoly; Linux)")
@@ -292,8 +303,8 @@ def _selective_parser(sub: Any) -> None:
     sl.add_argument("--windows", choices=("thesis", "directed"), default="thesis",
                     help="time windows as printed (5.3.1) or exact per direction of flight")
     sl.add_argument("--travel", choices=("straight", "dubins"), default="straight")
-    sl.add_argument("--turn-radius", type=positive("turn-radius"), default=1.0,
-                    help="Dubins turn radius [m] (default 1, as the thesis)")
+    sl.add_argument("--turn-radius", type=positive("turn-radius"), default=D.SELECTIVE_TURN_RADIUS_M,
+                    help=f"Dubins turn radius [m] (default {D.SELECTIVE_TURN_RADIUS_M:g}, as the thesis)")
     sl.add_argument("--plot", metavar="PNG", help="graph: write the Fig. 5.5-style figure; "
                                                   "plan: hidden cells covered/missed, lines "
                                                   "and UAV path")
@@ -302,9 +313,10 @@ def _selective_parser(sub: Any) -> None:
     sl.add_argument("--method", default="optimal",
                     choices=("optimal", "exact-dnc", "dnc30", "dnc50"),
                     help="plan: OPTW method (default optimal)")
-    sl.add_argument("--time-limit", type=positive("time-limit"), default=1000.0,
+    sl.add_argument("--time-limit", type=positive("time-limit"), default=D.SELECTIVE_TIME_LIMIT_S,
                     help="plan: time limit of the whole command [s]; the solver gets what "
-                         "building the graph leaves (default 1000, the thesis's solver budget)")
+                         f"building the graph leaves (default {D.SELECTIVE_TIME_LIMIT_S:g}, the "
+                         "thesis's solver budget)")
     sl.add_argument("--backend", default="highs", choices=OPTW_BACKENDS,
                     help="plan: OPTW backend: highs (default), cpsat, dp, gurobi (if installed), heuristic")
     sl.add_argument("--animate", metavar="GIF", help="plan: write a GIF of the flight")

@@ -14,6 +14,8 @@ from typing import Any
 import numpy as np
 
 from aheadcover.coverage import min_uav_speed
+from aheadcover.defaults import KNOWN_FOOTPRINT_M, KNOWN_GV_SPEED_MPS, KNOWN_WIDTH_M
+from aheadcover.experiments.entries import Entry, rows_of
 from aheadcover.experiments.sweeps import Sweep
 from aheadcover.geometry.corridor import Corridor
 from aheadcover.io.tables import write_rows_csv
@@ -22,7 +24,7 @@ from aheadcover.routes.generators import THESIS_ROUTES, thesis_route
 from aheadcover.simulation.raster import rasterize
 from aheadcover.simulation.simulate import simulate
 
-WIDTH_M, FOOTPRINT_M, GV_SPEED_MPS = 400.0, 100.0, 5.0
+WIDTH_M, FOOTPRINT_M, GV_SPEED_MPS = KNOWN_WIDTH_M, KNOWN_FOOTPRINT_M, KNOWN_GV_SPEED_MPS
 #: Table 3.2 of the thesis: minimum speed [m/s] and % coverage at it.
 TABLE_3_2 = {"straight": (21, 99.96), "r200": (29, 99.89), "r400": (25, 99.91),
              "r600": (25, 99.95), "r800": (23, 99.96), "r1000": (23, 99.94),
@@ -324,5 +326,28 @@ _COVERAGE_SPEED = Sweep(
     seeded=lambda p: p["route"] == "random", default_trials=1,
     reduce=_coverage_speed_reduce, time_limit_s=600.0)
 
-#: The chapter-3 sweeps (names in :data:`aheadcover.experiments.registry.SWEEP_MODULES`).
+#: The chapter-3 sweeps (listed in :data:`aheadcover.experiments.registry.MODULES`).
 SWEEPS = (_MIN_SPEED_RANDOM, _COVERAGE_SPEED)
+
+
+# ---------------------------------------------------------------------- reproduce entries
+def _table_3_2_entry(out: Path | None, cell_m: float | None, progress: Progress
+                     ) -> dict[str, Any]:
+    rows = table_3_2(out, cell_m=cell_m or 2.0, progress=progress)
+    return {"rows": rows, "tighter_curves_need_more_speed": monotone_trend(rows),
+            "window": "min_uav_speed_mps: route known 2f beyond the deadline (lookahead_m, the "
+                      "default); min_uav_speed_literal_window_mps: the thesis's literal f"}
+
+
+#: The chapter-3 entries of ``aheadcover reproduce`` (listed in
+#: :data:`aheadcover.experiments.registry.MODULES`).
+ENTRIES = (
+    Entry("table-3.2", "minimum UAV speed per route type (Conformal; window 2f, and the "
+                       "thesis's literal f)", _table_3_2_entry, 2.0),
+    Entry("fig-3.6", "coverage against UAV speed, 15–40 m/s, per route type",
+          rows_of(fig_3_6, 2.0), 2.0),
+    Entry("fig-3.7", "coverage maps at increasing speed", rows_of(fig_3_7, 2.0), 2.0),
+    Entry("fig-3.8", "coverage maps at 25 m/s as the radius grows", rows_of(fig_3_8, 2.0), 2.0),
+    Entry("bounds-3.4", "closed forms (3.3), (3.7), (3.9) beside Conformal on their routes",
+          rows_of(bounds_3_4, 2.0), 4.0),
+)

@@ -26,11 +26,12 @@ import numpy as np
 from aheadcover.coverage import min_uav_speed
 from aheadcover.errors import ParameterError
 from aheadcover.experiments.chapter3 import FOOTPRINT_M, GV_SPEED_MPS, WIDTH_M, _corridor
+from aheadcover.experiments.entries import Entry, rows_of
 from aheadcover.geometry.corridor import Corridor
 from aheadcover.geometry.path import ArcPath
 from aheadcover.geometry.route import Route
 from aheadcover.io.tables import write_rows_csv
-from aheadcover.plans.base import Planner
+from aheadcover.plans.base import Planner, plans_by_speed
 from aheadcover.plans.conformal import ConformalPlanner
 from aheadcover.plans.refined import RefinedPlanner
 from aheadcover.plans.trimmed import TrimmedPlanner
@@ -123,11 +124,12 @@ def table_3_1(out: Path | None = None, cell_m: float = 2.0, progress: Progress =
     ras = rasterize(c, cell_m)
     planners: dict[str, Planner] = {"conformal": ConformalPlanner(), "trimmed": TrimmedPlanner(),
                                     "refined": RefinedPlanner()}
+    plan_at = {name: plans_by_speed(pl, c) for name, pl in planners.items()}
     rows = []
     for k, v in enumerate(speeds_mps):
         row: dict[str, Any] = {"route": route, "uav_speed_mps": float(v), "cell_m": cell_m}
-        for name, pl in planners.items():
-            plan = pl.plan(c, float(v))
+        for name in planners:
+            plan = plan_at[name](float(v))
             res = simulate(plan, ras)
             row[f"{name}_uav_distance_m"] = plan.distance_m
             row[f"{name}_flown_m"] = _flown_by_deadline_end_m(plan.distance_m, float(v),
@@ -177,20 +179,21 @@ def planner_comparison(out: Path | None = None, cell_m: float = 2.0,
         row: dict[str, Any] = {"route": name, "lower_bound_mps": lower, "cell_m": cell_m,
                                "required_fraction": required_fraction}
         for pname, pl in planners_:
+            at = plans_by_speed(pl, c)  # the speed-independent geometry is planned once
             res = min_uav_speed(pl, c, ras, required_fraction=required_fraction,
-                                tolerance_mps=tolerance_mps)
+                                tolerance_mps=tolerance_mps, plan_at=at)
             v = res.min_uav_speed_mps
             row[f"{pname}_min_uav_speed_mps"] = v
             row[f"{pname}_ratio_to_lower_bound"] = None if v is None else v / lower
             row[f"{pname}_coverage_fraction"] = res.coverage_fraction
-            row[f"{pname}_distance_m"] = pl.plan(c, 40.0).distance_m
-            row[f"{pname}_distance_at_min_m"] = None if v is None else pl.plan(c, v).distance_m
+            row[f"{pname}_distance_m"] = at(40.0).distance_m
+            row[f"{pname}_distance_at_min_m"] = None if v is None else at(v).distance_m
             if full_coverage:
-                fast = simulate(pl.plan(c, 2 * lower), ras).summary()
+                fast = simulate(at(2 * lower), ras).summary()
                 row[f"{pname}_cells_unseen"] = fast["cells_unseen"]
                 row[f"{pname}_cells_expired"] = fast["cells_expired"]
                 full = (min_uav_speed(pl, c, ras, required_fraction=1.0,
-                                      tolerance_mps=tolerance_mps)
+                                      tolerance_mps=tolerance_mps, plan_at=at)
                         if fast["cells_unseen"] == 0 else None)
                 row[f"{pname}_min_uav_speed_full_mps"] = (None if full is None
                                                           else full.min_uav_speed_mps)
@@ -201,3 +204,13 @@ def planner_comparison(out: Path | None = None, cell_m: float = 2.0,
         out.mkdir(parents=True, exist_ok=True)
         write_rows_csv(out / "planner-comparison.csv", rows)
     return rows
+
+
+#: The entries of ``aheadcover reproduce`` (listed in
+#: :data:`aheadcover.experiments.registry.MODULES`).
+ENTRIES = (
+    Entry("table-3.1", "Conformal vs the trimmed and refined planners on r200, 20-30 m/s",
+          rows_of(table_3_1, 2.0), 2.0),
+    Entry("planners-3.2", "minimum speed per route type: Conformal vs trimmed vs refined vs w/f·v_gv",
+          rows_of(planner_comparison, 2.0), 2.0),
+)

@@ -30,7 +30,15 @@ from typing import Any
 import numpy as np
 
 from aheadcover.coverage import bisect_speed
+from aheadcover.defaults import (
+    PREDICTIVE_D_MAP_M,
+    PREDICTIVE_FOOTPRINT_M,
+    PREDICTIVE_GV_SPEED_MPS,
+    PREDICTIVE_RHO_M,
+    PREDICTIVE_WIDTH_M,
+)
 from aheadcover.errors import ParameterError, check_positive
+from aheadcover.experiments.entries import Entry, rows_of
 from aheadcover.geometry.corridor import Corridor
 from aheadcover.geometry.grid import Grid
 from aheadcover.geometry.path import ArcPath
@@ -54,11 +62,14 @@ from aheadcover.theory.predictive import (
     necessary_uav_speed,
     r_lower,
     r_upper,
+    worked_example_ratio,
+    worked_example_rho,
 )
 
-GV_SPEED_MPS, D_MAP_M, WIDTH_M, FOOTPRINT_M = 5.66, 500.0, 300.0, 100.0
+GV_SPEED_MPS, D_MAP_M, WIDTH_M, FOOTPRINT_M = (PREDICTIVE_GV_SPEED_MPS, PREDICTIVE_D_MAP_M,
+                                               PREDICTIVE_WIDTH_M, PREDICTIVE_FOOTPRINT_M)
 #: GV minimum turning radius used for ch. 4.4 (not stated in the thesis) [m].
-RHO_M = 20.0
+RHO_M = PREDICTIVE_RHO_M
 #: Speed of the naive lawn mower in Fig. 4.4 [m/s].
 NAIVE_SPEED_MPS = 300.0
 #: Route length of the test routes [m] (the GV drives ``length - d_map`` of it).
@@ -311,7 +322,7 @@ def arc_speed_table(out: Path | None = None, cell_m: float = 10.0, progress: Pro
         below = run_case(ArcPolicyPlanner(), c, ras, 0.99 * sp["thesis_4_5_necessary_mps"])
         row: dict[str, Any] = {
             "route": name, "arc_min_speed_mps": v_min,
-            "arc_coverage_below_necessary": below.coverage_fraction,
+            "arc_coverage_below_thesis_4_5": below.coverage_fraction,
             "thesis_4_5_necessary_mps": sp["thesis_4_5_necessary_mps"],
             "thesis_4_8_sufficient_mps": sp["thesis_4_8_sufficient_mps"],
             "sufficient_gap_free_mps": sp["sufficient_gap_free_mps"],
@@ -384,3 +395,48 @@ def unmapped_possible_deadlines(plan: Plan, corridor: Corridor, times_s: Sequenc
                     "cells_unmapped": int(np.count_nonzero(bad)),
                     "max_unmapped_distance_m": float(dist.max()) if dist.size else float("nan")})
     return out
+
+
+# ------------------------------------------------------------------------------------------ entries
+def _fig_4(which: str) -> Callable[..., dict[str, Any]]:
+    def run(out: Path | None, cell_m: float | None, progress: Progress) -> dict[str, Any]:
+        from aheadcover.plotting import predictive
+
+        if out is None:
+            raise ValueError("unreachable")  # the CLI always gives a folder for figures
+        out.mkdir(parents=True, exist_ok=True)
+        path = out / f"{which}.png"
+        if which == "fig-4.1":
+            predictive.plot_shifted_deadlines(path=path)
+        else:
+            predictive.plot_sampled_deadlines(path=path)
+        return {"rows": [], "figure": str(path)}
+
+    return run
+
+
+def _ch4_example(out: Path | None, cell_m: float | None, progress: Progress) -> dict[str, Any]:
+    rows = []
+    for f in (50.0, 100.0, 150.0):
+        for rho in (10.0, 20.0, 50.0, None):
+            rows.append({"footprint_m": f, "rho_m": rho,
+                         "ratio_corrected": worked_example_ratio(f, rho),
+                         "ratio_printed": worked_example_ratio(f, rho, reading="printed")})
+    return {"rows": rows, "rho_reproducing_60_at_f100_m": worked_example_rho(100.0),
+            "note": "d_map = 500 m, w = 200 m; the thesis states ≈ 60·v_gv without f or rho"}
+
+
+#: The chapter-4 entries of ``aheadcover reproduce`` (listed in
+#: :data:`aheadcover.experiments.registry.MODULES`).
+ENTRIES = (
+    Entry("fig-4.1", "possible deadlines shifted by t_mov = 0.01, 0.1, 1, 10 s", _fig_4("fig-4.1"),
+          None),
+    Entry("fig-4.2", "deadlines of 5000 random vehicle paths with the bound arcs",
+          _fig_4("fig-4.2"), None),
+    Entry("fig-4.4", "unknown route: naive lawn mower vs the arc policy at two speeds",
+          rows_of(fig_4_4, 10.0), 10.0),
+    Entry("ch4-speeds", "smallest complete arc-policy speed per test route vs the bounds",
+          rows_of(arc_speed_table, 10.0), 10.0),
+    Entry("ch4-example", "the worked example of ch. 4.3 (≈ 60·v_gv) under both readings",
+          _ch4_example, None),
+)

@@ -29,6 +29,7 @@ multiple of 20, see ``docs/thesis-notes.md``).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
@@ -37,6 +38,7 @@ from typing import Any
 import numpy as np
 
 from aheadcover.errors import ParameterError, check_choice
+from aheadcover.experiments.entries import SWEEP_OPTIONS, Entry
 from aheadcover.experiments.sweeps import Sweep
 
 #: Method names (as :func:`aheadcover.selective.plan.plan_selective` takes them), in order.
@@ -207,8 +209,10 @@ def conformal_distance_m(res: Any) -> float:
 
 # ------------------------------------------------------------------------------ statistics
 def vertex_bin(vertices: int | float, width: int = BIN_VERTICES) -> int:
-    """The bin of a graph of ``vertices`` vertices: the nearest multiple of ``width``
-    (halves round up), so Table 5.1's row ``V`` holds ``[V - width/2, V + width/2)``."""
+    """The bin of a graph of ``vertices`` vertices: the nearest multiple of ``width``.
+
+    Halves round up, so Table 5.1's row ``V`` holds ``[V - width/2, V + width/2)``.
+    """
     return math.floor(float(vertices) / width + 0.5) * int(width)
 
 
@@ -291,8 +295,10 @@ def _csv(out: Path | None, name: str, rows: Sequence[dict[str, Any]]) -> str | N
 
 def table_5_1(rows: Sequence[Mapping[str, Any]], width: int = BIN_VERTICES
               ) -> list[dict[str, Any]]:
-    """Table 5.1: per vertex bin, mean max subgraph variables and solve time per method,
-    beside the thesis's numbers (``None`` where the thesis has no row)."""
+    """Table 5.1: per vertex bin, mean max subgraph variables and solve time per method.
+
+    Beside the thesis's numbers (``None`` where the thesis has no row).
+    """
     mr = method_rows(rows)
     var = {(b["method"], b["vertices"]): b for b in binned(mr, "max_subgraph_variables", width)}
     tim = {(b["method"], b["vertices"]): b for b in binned(mr, "solve_time_s", width)}
@@ -314,8 +320,11 @@ def table_5_1(rows: Sequence[Mapping[str, Any]], width: int = BIN_VERTICES
 
 
 def _ordering(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
-    """How often the per-trial ordering Optimal >= ExactDnC >= DnC30 >= DnC50 of the max
-    subgraph variables holds (Table 5.1 shows it for the bin means)."""
+    """How often the per-trial ordering of the max subgraph variables holds.
+
+    The ordering is Optimal >= ExactDnC >= DnC30 >= DnC50; Table 5.1 shows it for the bin
+    means.
+    """
     n = ok_opt_ex = ok_ex_30 = ok_30_50 = 0
     for r in rows:
         v = {m["method"]: m.get("max_subgraph_variables") for m in r.get("methods", [])}
@@ -387,8 +396,10 @@ def _frac(flags: Sequence[bool]) -> float | None:
 
 
 def reduce_fig_5_8(rows: Sequence[Mapping[str, Any]], out: Path | None) -> dict[str, Any]:
-    """Fig. 5.8: simulated covered cells per vertex bin, and the simulated / reward ratio
-    (the thesis: "consistently within 20 %" of the MILP reward)."""
+    """Fig. 5.8: simulated covered cells per vertex bin, and the simulated / reward ratio.
+
+    The thesis: the simulated coverage is "consistently within 20 %" of the MILP reward.
+    """
     mr = method_rows(rows)
     b = binned(mr, "simulated_covered")
     ratios = {m: [r["simulated_over_reward"] for r in mr if r["method"] == m] for m in METHODS}
@@ -484,8 +495,10 @@ REDUCTIONS: dict[str, Callable[[Sequence[Mapping[str, Any]], Path | None], dict[
 
 # ------------------------------------------------------------------------------ sweeps
 def _trial_time_limit_s(p: Mapping[str, Any]) -> float:
-    """Wall-clock limit of one trial: every method's budget with 50 % slack, plus 10 min for
-    the world, the plans and the simulation."""
+    """Wall-clock limit of one trial [s]: every method's budget with 50 % slack, plus 10 min.
+
+    The 10 min are for the world, the plans and the simulation.
+    """
     return 1.5 * len(p["methods"]) * float(p["solver_time_limit_s"]) + 600.0
 
 
@@ -532,11 +545,11 @@ def run_entry(name: str, out: Path | None, cell_m: float | None = None,
         settings share trials (``table-5.1`` and ``fig-5.6``–``fig-5.10`` use the same
         sweep), so one store for all of them runs each world once.
     executor, workers
-        As :func:`aheadcover.experiments.runner.run_sweep`.
+        Where the trials run (:class:`aheadcover.experiments.executors.ExecutorSpec`).
     overrides : mapping, optional
         Other trial parameters (:data:`THESIS_PARAMS` keys), e.g. ``obstacles_max``.
     """
-    from aheadcover.experiments.runner import run_sweep
+    from aheadcover.experiments.runner import ExecutorSpec, RunOptions, run_sweep
 
     check_choice("experiment", name, tuple(REDUCTIONS))
     wanted = "ch5-path-lengths" if name == "fig-5.11" else "ch5-selective"
@@ -552,9 +565,10 @@ def run_entry(name: str, out: Path | None, cell_m: float | None = None,
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
     Path(store).parent.mkdir(parents=True, exist_ok=True)
-    res = run_sweep(dataclasses.replace(sweep, reduce=REDUCTIONS[name]), store, trials=n,
-                    overrides=ov, executor=executor, workers=workers,
-                    time_limit_s=_trial_time_limit_s(fixed), out=out, progress=progress)
+    res = run_sweep(dataclasses.replace(sweep, reduce=REDUCTIONS[name]), store,
+                    run=RunOptions(trials=n, overrides=ov, time_limit_s=_trial_time_limit_s(fixed),
+                                   out=out),
+                    executor=ExecutorSpec(executor, workers=workers), progress=progress)
     table = res.pop("table") or {}
     return {**table, "sweep": {k: res[k] for k in ("experiment", "store", "trials", "already_done",
                                                     "ran", "totals", "complete", "failures",
@@ -562,3 +576,18 @@ def run_entry(name: str, out: Path | None, cell_m: float | None = None,
             "settings": {k: fixed[k] for k in ("obstacles_min", "obstacles_max", "cell_m",
                                                "uav_speed_mps", "solver_time_limit_s",
                                                "backend", "phases")}}
+
+
+#: The chapter-5 entries of ``aheadcover reproduce`` (listed in
+#: :data:`aheadcover.experiments.registry.MODULES`): each runs (or resumes) its sweep.
+ENTRIES = tuple(Entry(name, text, functools.partial(run_entry, name), 5.0, SWEEP_OPTIONS)
+                for name, text in (
+    ("table-5.1", "max subgraph variables and solve time per method vs vertices, beside the "
+                  "thesis"),
+    ("fig-5.6", "UAV distance: Conformal full corridor / hidden regions only"),
+    ("fig-5.7", "MILP solution time per method vs vertices"),
+    ("fig-5.8", "simulated covered cells per method vs vertices, simulated/reward"),
+    ("fig-5.9", "MILP reward per method vs vertices (and Prop. 5.4.2/5.4.3 checks)"),
+    ("fig-5.10", "max variables in a subgraph per method vs vertices"),
+    ("fig-5.11", "UAV path distance at V_uav = 20 m/s, t_total = 120 s (small default limit)"),
+))

@@ -1,5 +1,8 @@
-"""The ``noop`` sweep: trials that return their seed and a hash, for the executors' overhead
-benchmark and the runner's tests (optional work and injected faults)."""
+"""The ``noop`` sweep: trials that return their seed and a hash.
+
+For the executors' overhead benchmark and the runner's tests (optional work and injected
+faults).
+"""
 
 from __future__ import annotations
 

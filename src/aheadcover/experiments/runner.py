@@ -2,42 +2,20 @@
 
 A sweep (:mod:`aheadcover.experiments.sweeps`) expands into trials; each trial is a pure
 function of its parameters and seed. :func:`run_sweep` skips the trials already in the
-result store (:mod:`aheadcover.experiments.store`), runs the rest on an executor, stores
-each row as it arrives (one SQLite commit per trial), then reduces the finished rows into
-the sweep's tables and figures. Re-running the same command after Ctrl-C, ``kill -9``, a
-crashed worker or a reboot resumes where it stopped; every trial ends up in the store
-exactly once.
+result store (:mod:`aheadcover.experiments.store`), runs the rest on an executor
+(:mod:`aheadcover.experiments.executors`), stores each row as it arrives (one SQLite commit per
+trial), then reduces the finished rows into the sweep's tables and figures. Re-running the same
+command after Ctrl-C, ``kill -9``, a crashed worker or a reboot resumes where it stopped; every
+trial ends up in the store exactly once.
 
-Executors
----------
-``local`` (default)
-    ``concurrent.futures.ProcessPoolExecutor`` with ``workers`` processes (forkserver
-    start method where available).
-``dask``
-    An existing Dask distributed scheduler, ``scheduler="tcp://HOST:8786"`` (or
-    ``tls://…`` with a :func:`dask_security`), or an existing ``client``.
-``dask-local``
-    A ``distributed.LocalCluster`` of ``workers`` single-threaded worker processes on
-    the loopback interface, closed at the end.
-``inline``
-    The calling thread, one trial after another (debugging, baselines).
+What to run of the sweep is a :class:`RunOptions` (trials, seeds, limits, overrides, retries,
+the reduction), where to run it an :class:`~aheadcover.experiments.executors.ExecutorSpec`
+(its faults and limits are described in :mod:`aheadcover.experiments.executors`). The runner
+knows no chapter: it takes a :class:`~aheadcover.experiments.sweeps.Sweep`, and
+:func:`aheadcover.experiments.registry.get_sweep` finds one by name.
 
-Faults
-------
-* A trial that raises is stored with status ``error`` and its error text; the sweep goes
-  on. Failed trials are skipped on a re-run unless ``retry_failed``.
-* A worker process that dies mid-trial: the trial runs again elsewhere. Dask does this
-  itself (``distributed.scheduler.allowed-failures``); the local executor rebuilds its
-  pool and resubmits the trials that were in flight. A trial whose worker died more than
-  ``max_worker_failures`` times is stored as ``crashed``.
-* Wall-clock limit ``time_limit_s``: the worker interrupts the trial at the limit
-  (``SIGALRM`` in a process's main thread, an asynchronous exception in a Dask worker
-  thread) and the row is stored as ``timeout``. Code stuck in C that does not return to
-  the interpreter cannot be interrupted so; ``hard_grace_s`` later the local executor
-  kills the worker process and Dask restarts the worker (through its nanny), and the
-  row is stored as ``timeout`` all the same.
-* Solver time limits are trial parameters (the sweep's ``solver_time_limit_key``), so
-  every executor passes them alike; each row reports the limit it ran under.
+Solver time limits are trial parameters (the sweep's ``solver_time_limit_key``), so every
+executor passes them alike; each row reports the limit it ran under.
 
 Library code does not print: progress goes to the ``progress(fraction)`` callback and
 each stored row to ``on_record(record)``.
@@ -45,650 +23,109 @@ each stored row to ``on_record(record)``.
 
 from __future__ import annotations
 
-import concurrent.futures as cf
-import ctypes
-import functools
-import hashlib
-import importlib
-import multiprocessing
-import os
-import queue
-import re
-import signal
-import socket
-import sys
-import threading
 import time
-import traceback
-import uuid
-import warnings
-from collections import deque
-from collections.abc import Callable, Iterator, Mapping, Sequence
-from concurrent.futures.process import BrokenProcessPool
-from contextlib import contextmanager
-from datetime import UTC, datetime
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from types import MappingProxyType
+from typing import Any, Literal
 
-from aheadcover.errors import InputError, ParameterError, check_choice
+from aheadcover.errors import ParameterError, check_positive
+from aheadcover.experiments.executors import (
+    ExecutorSpec,
+    TrialSpec,
+    check_count,
+    code_version,
+    open_executor,
+    trial_spec,
+)
 from aheadcover.experiments.store import (
     FAILED_STATUSES,
     STATUSES,
     ResultStore,
     TrialRecord,
-    canonical_json,
     run_lock,
 )
 from aheadcover.experiments.sweeps import Sweep, Trial
-from aheadcover.io.jsonvalues import json_safe
+from aheadcover.limits import MAX_SEED
 
-#: Executor names accepted by :func:`run_sweep` (``--executor``).
-EXECUTORS = ("local", "dask", "dask-local", "inline")
-#: Worker deaths a trial survives before it is stored as ``crashed`` (as Dask's default).
-MAX_WORKER_FAILURES = 3
-_UNSET: Any = object()
+__all__ = ["ExecutorSpec", "RunOptions", "failure_summary", "run_sweep"]
 
 Progress = Callable[[float], None] | None
 OnRecord = Callable[[TrialRecord], None] | None
 
-
-class TrialTimeout(BaseException):
-    """Raised inside a trial at its wall-clock limit (a BaseException, so trial code's
-    ``except Exception`` does not swallow it)."""
+#: :func:`run_sweep`'s default executor: local processes, as many as CPUs.
+LOCAL = ExecutorSpec("local")
 
 
-# ---------------------------------------------------------------------- worker side
-@functools.lru_cache(maxsize=1)
-def code_version() -> str:
-    """``aheadcover`` version plus a short SHA-256 of its Python sources, e.g. ``0.1.0+1a2b…``."""
-    import aheadcover
-
-    root = Path(aheadcover.__file__).parent
-    h = hashlib.sha256()
-    for f in sorted(root.rglob("*.py")):
-        try:
-            data = f.read_bytes()
-        except OSError:  # pragma: no cover - a file removed while we scan
-            continue
-        h.update(f.relative_to(root).as_posix().encode())
-        h.update(b"\0")
-        h.update(data)
-    return f"{aheadcover.__version__}+{h.hexdigest()[:12]}"
-
-
-@functools.lru_cache(maxsize=64)
-def _resolve(ref: str) -> Callable[[Mapping[str, Any], int], Mapping[str, Any]]:
-    module, _, qualname = ref.partition(":")
-    obj: Any = importlib.import_module(module)
-    for part in qualname.split("."):
-        obj = getattr(obj, part)
-    if not callable(obj):
-        raise InputError(f"trial function {ref} is not callable")
-    fn: Callable[[Mapping[str, Any], int], Mapping[str, Any]] = obj
-    return fn
-
-
-def _set_async_exc(thread_id: int, exc: type[BaseException] | None) -> None:
-    fn = ctypes.pythonapi.PyThreadState_SetAsyncExc
-    fn.argtypes = (ctypes.c_ulong, ctypes.py_object)
-    fn.restype = ctypes.c_int
-    fn(ctypes.c_ulong(thread_id), ctypes.py_object(exc) if exc is not None else ctypes.py_object())
-
-
-@contextmanager
-def wall_clock_limit(limit_s: float | None) -> Iterator[None]:
-    """Raise :class:`TrialTimeout` in the calling thread after ``limit_s`` seconds.
-
-    In a process's main thread this is ``SIGALRM`` (which also interrupts sleeps and
-    blocking system calls); in any other thread (a Dask worker thread) an asynchronous
-    exception delivered at the next bytecode. Neither interrupts a long call into C;
-    the executors' hard limits cover that.
-
-    In a non-main thread that runs under a trace function (coverage, a debugger) the
-    soft limit is not armed, with a :class:`RuntimeWarning`: there an asynchronous
-    exception livelocks CPython 3.11's evaluation loop (measured: the traced thread spins
-    holding the GIL and the whole process hangs), so only the hard limits apply.
-    """
-    if limit_s is None:
-        yield
-        return
-    limit = float(limit_s)
-    if threading.current_thread() is threading.main_thread() and hasattr(signal, "setitimer"):
-        def on_alarm(signum: int, frame: Any) -> None:
-            raise TrialTimeout
-
-        old = signal.signal(signal.SIGALRM, on_alarm)
-        signal.setitimer(signal.ITIMER_REAL, max(limit, 1e-6))
-        try:
-            yield
-        finally:
-            signal.setitimer(signal.ITIMER_REAL, 0)
-            signal.signal(signal.SIGALRM, old)
-        return
-    if sys.gettrace() is not None:
-        warnings.warn("wall-clock limit not armed in a traced thread (coverage or a "
-                      "debugger); the executor's hard limit still applies", RuntimeWarning,
-                      stacklevel=3)
-        yield
-        return
-    tid = threading.get_ident()
-    lock = threading.Lock()
-    armed = [True]
-
-    def fire() -> None:
-        with lock:
-            if armed[0]:
-                _set_async_exc(tid, TrialTimeout)
-
-    timer = threading.Timer(limit, fire)
-    timer.daemon = True
-    timer.start()
-    try:
-        yield
-    finally:
-        with lock:
-            armed[0] = False
-        timer.cancel()
-        _set_async_exc(tid, None)  # clear a pending, undelivered TrialTimeout
-
-
-def _now() -> str:
-    return datetime.now(UTC).isoformat(timespec="milliseconds")
-
-
-def _error_text(exc: BaseException, limit: int = 4000) -> str:
-    tb = traceback.format_exception(type(exc), exc, exc.__traceback__, limit=-6)
-    text = f"{type(exc).__name__}: {exc}\n" + "".join(tb[1:-1])
-    return text[:limit]
-
-
-def execute_trial(spec: Mapping[str, Any]) -> dict[str, Any]:
-    """Run one trial under its wall-clock limit; returns the :class:`TrialRecord` as a dict.
-
-    This is what every executor runs on its workers. It never raises for a failing
-    trial: the failure is the record's status and error.
-    """
-    started_at, t0 = _now(), time.perf_counter()
-    limit = spec.get("time_limit_s")
-    status, result, error = "ok", None, None
-    try:
-        fn = _resolve(spec["trial_ref"])
-        try:
-            with wall_clock_limit(limit):
-                out = fn(dict(spec["params"]), int(spec["seed"]))
-        except TrialTimeout:
-            status, error = "timeout", f"stopped at the wall-clock limit of {limit:g} s"
-        else:
-            if not isinstance(out, Mapping):
-                raise InputError(f"trial returned {type(out).__name__}, not a dict")
-            result = json_safe(dict(out))
-            canonical_json(result)
-    except TrialTimeout:  # delivered just after the trial returned
-        status, result, error = "timeout", None, f"stopped at the wall-clock limit of {limit:g} s"
-    except Exception as exc:
-        status, result, error = "error", None, _error_text(exc)
-    return TrialRecord(
-        experiment=spec["experiment"], param_hash=spec["param_hash"], seed=int(spec["seed"]),
-        params=dict(spec["params"]), status=status, result=result, error=error,
-        code_version=f"{code_version()}/{spec['experiment']}@v{spec.get('version', 1)}",
-        wall_time_s=time.perf_counter() - t0, time_limit_s=limit,
-        solver_time_limit_s=spec.get("solver_time_limit_s"), attempts=int(spec.get("attempt", 1)),
-        worker=f"{socket.gethostname()}:{os.getpid()}", started_at=started_at,
-        finished_at=_now()).to_dict()
-
-
-def _synthetic(spec: Mapping[str, Any], status: str, error: str, wall_s: float = 0.0
-               ) -> TrialRecord:
-    """A record the coordinator writes for a trial whose worker could not report."""
-    return TrialRecord(
-        experiment=spec["experiment"], param_hash=spec["param_hash"], seed=int(spec["seed"]),
-        params=dict(spec["params"]), status=status, error=error,
-        code_version=f"{code_version()}/{spec['experiment']}@v{spec.get('version', 1)}",
-        wall_time_s=wall_s, time_limit_s=spec.get("time_limit_s"),
-        solver_time_limit_s=spec.get("solver_time_limit_s"), attempts=int(spec.get("attempt", 1)),
-        worker=None, started_at=None, finished_at=_now())
-
-
-# -- local pool workers
-_START_QUEUE: Any = None
-
-
-def _pool_init(start_queue: Any, coordinator_pid: int) -> None:
-    global _START_QUEUE
-    _START_QUEUE = start_queue
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the coordinator's to handle
-    # one process per core: keep BLAS/OpenMP single-threaded (as Dask's nanny does), set
-    # before any trial imports numpy
-    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-        os.environ.setdefault(var, "1")
-    threading.Thread(target=_exit_with_coordinator, args=(coordinator_pid, os.getppid()),
-                     daemon=True, name="aheadcover-orphan-watch").start()
-
-
-def _exit_with_coordinator(coordinator_pid: int, parent_pid: int, every_s: float = 0.25) -> None:
-    """End this pool worker once the runner is gone (``kill -9`` leaves workers blocked on a
-    queue whose other end they hold themselves, so they would never see end-of-file)."""
-    while True:
-        time.sleep(every_s)
-        try:
-            os.kill(coordinator_pid, 0)
-            alive = os.getppid() == parent_pid
-        except ProcessLookupError:
-            alive = False
-        except PermissionError:  # pragma: no cover - pid reused by another user's process
-            alive = False
-        if not alive:
-            os._exit(3)
-
-
-def _pool_entry(spec: Mapping[str, Any]) -> dict[str, Any]:
-    if _START_QUEUE is not None:
-        _START_QUEUE.put((spec["task_id"], os.getpid(), time.monotonic()))
-    return execute_trial(spec)
-
-
-# ---------------------------------------------------------------------- executors
-class _Backend:
-    name = "?"
-    slots = 1
-
-    def run(self, specs: Sequence[dict[str, Any]]) -> Iterator[TrialRecord]:
-        raise NotImplementedError
-
-    def close(self, abort: bool = False) -> None:
-        pass
-
-    def describe(self) -> dict[str, Any]:
-        return {"executor": self.name, "workers": self.slots}
-
-
-class _InlineBackend(_Backend):
-    name = "inline"
-
-    def run(self, specs: Sequence[dict[str, Any]]) -> Iterator[TrialRecord]:
-        for spec in specs:
-            yield TrialRecord.from_dict(execute_trial(spec))
-
-
-def _hard_grace(limit: float | None, grace: float | None) -> float:
-    if grace is not None:
-        return grace
-    return max(2.0, 0.25 * (limit or 0.0))
-
-
-class _LocalBackend(_Backend):
-    name = "local"
-
-    def __init__(self, workers: int, max_worker_failures: int, hard_grace_s: float | None) -> None:
-        self.slots = workers
-        self.max_failures = max_worker_failures
-        self.hard_grace_s = hard_grace_s
-        methods = multiprocessing.get_all_start_methods()
-        self._ctx = multiprocessing.get_context("forkserver" if "forkserver" in methods
-                                                else "spawn")
-        if self._ctx.get_start_method() == "forkserver":
-            self._ctx.set_forkserver_preload(["aheadcover.experiments.runner"])
-        self._pool: cf.ProcessPoolExecutor | None = None
-        self._pids: set[int] = set()
-        self.pool_rebuilds = 0
-
-    def _new_pool(self) -> tuple[cf.ProcessPoolExecutor, Any]:
-        # a SimpleQueue writes in the calling thread: a Queue's feeder thread would not get
-        # the GIL before a trial that is stuck in C, and its start would go unnoticed
-        q = self._ctx.SimpleQueue()
-        pool = cf.ProcessPoolExecutor(max_workers=self.slots, mp_context=self._ctx,
-                                      initializer=_pool_init, initargs=(q, os.getpid()))
-        self._pool = pool
-        return pool, q
-
-    def _kill_pool(self, pool: cf.ProcessPoolExecutor) -> None:
-        procs = getattr(pool, "_processes", None) or {}
-        pids = set(self._pids) | {p.pid for p in procs.values() if p.pid}
-        for pid in pids:
-            try:
-                os.kill(pid, signal.SIGKILL)
-            except (ProcessLookupError, PermissionError):
-                pass
-        pool.shutdown(wait=True, cancel_futures=True)
-        self._pids.clear()
-
-    def run(self, specs: Sequence[dict[str, Any]]) -> Iterator[TrialRecord]:
-        todo: deque[dict[str, Any]] = deque(specs)
-        failures: dict[int, int] = {}
-        window = 2 * self.slots
-        pool, startq = self._new_pool()
-        inflight: dict[cf.Future[dict[str, Any]], dict[str, Any]] = {}
-        started: dict[int, tuple[int, float]] = {}
-        # trials that were running when a worker died beside others: which one killed it is
-        # unknown, so each runs alone until it ends, and only a death while a trial runs
-        # alone counts against it (an innocent neighbour was once stored as crashed)
-        suspects: set[int] = set()
-
-        def drain() -> None:
-            while True:
-                try:
-                    if startq.empty():
-                        return
-                    tid, pid, t = startq.get()
-                except (OSError, EOFError, ValueError):
-                    return
-                started[tid] = (pid, t)
-                self._pids.add(pid)
-
-        while todo or inflight:
-            broken = False
-            while todo and len(inflight) < window and not broken:
-                alone = todo[0]["task_id"] in suspects
-                if (alone and inflight) or any(x["task_id"] in suspects
-                                               for x in inflight.values()):
-                    break  # a suspect runs alone
-                spec = todo.popleft()
-                try:
-                    inflight[pool.submit(_pool_entry, spec)] = spec
-                except BrokenProcessPool:
-                    todo.appendleft(spec)
-                    broken = True
-                if alone:
-                    break
-            timeout = 0.05 if any(s.get("time_limit_s") for s in inflight.values()) else 1.0
-            done, _ = cf.wait(inflight, timeout=timeout, return_when=cf.FIRST_COMPLETED)
-            drain()
-            for fut in done:
-                spec = inflight.pop(fut)
-                try:
-                    rec = fut.result()
-                except BrokenProcessPool:
-                    broken = True
-                    inflight[fut] = spec  # handled with the others below
-                    continue
-                except Exception as exc:  # e.g. the spec could not be sent
-                    yield _synthetic(spec, "error", f"could not run the trial: {_error_text(exc)}")
-                else:
-                    yield TrialRecord.from_dict(rec)
-                started.pop(spec["task_id"], None)
-                suspects.discard(spec["task_id"])
-            # hard wall-clock limits: kill the worker process of a trial stuck past its limit
-            killed: set[int] = set()
-            now = time.monotonic()
-            for spec in inflight.values():
-                lim = spec.get("time_limit_s")
-                st = started.get(spec["task_id"])
-                if lim and st and now > st[1] + lim + _hard_grace(lim, self.hard_grace_s):
-                    killed.add(spec["task_id"])
-                    try:
-                        os.kill(st[0], signal.SIGKILL)
-                    except ProcessLookupError:
-                        pass
-            if not (broken or killed):
-                continue
-            # the pool is (or will be) broken: everything in flight is lost; rebuild and resubmit
-            self._kill_pool(pool)
-            drain()
-            lost = list(inflight.values())
-            inflight.clear()
-            requeue = []
-            running = [x["task_id"] for x in lost if x["task_id"] in started]
-            for spec in lost:
-                tid = spec["task_id"]
-                st = started.pop(tid, None)
-                if tid in killed:
-                    lim = spec["time_limit_s"]
-                    yield _synthetic(spec, "timeout",
-                                     f"still running {_hard_grace(lim, self.hard_grace_s):g} s "
-                                     f"after the wall-clock limit of {lim:g} s: worker killed",
-                                     wall_s=now - st[1] if st else 0.0)
-                    continue
-                if st is not None and not killed and len(running) > 1:
-                    suspects.add(tid)  # running beside others: not yet to blame
-                elif st is not None and not killed:  # running alone when its worker died
-                    failures[tid] = failures.get(tid, 0) + 1
-                    if failures[tid] > self.max_failures:
-                        yield _synthetic(spec, "crashed", f"its worker process died "
-                                         f"{failures[tid]} times while running it")
-                        continue
-                if int(spec.get("attempt", 1)) > 2 * self.max_failures + 4:  # safety net
-                    yield _synthetic(spec, "crashed", f"lost {spec['attempt']} times when "
-                                     "worker processes died")
-                    continue
-                requeue.append({**spec, "attempt": int(spec.get("attempt", 1)) + 1})
-            todo.extendleft(reversed(requeue))
-            self.pool_rebuilds += 1
-            startq.close()
-            pool, startq = self._new_pool()
-        pool.shutdown(wait=True)
-        startq.close()
-        self._pool = None
-
-    def close(self, abort: bool = False) -> None:
-        if self._pool is not None:
-            if abort:
-                self._kill_pool(self._pool)
-            else:
-                self._pool.shutdown(wait=True, cancel_futures=True)
-            self._pool = None
-
-    def describe(self) -> dict[str, Any]:
-        return {"executor": self.name, "workers": self.slots,
-                "start_method": self._ctx.get_start_method(), "pool_rebuilds": self.pool_rebuilds}
-
-
-def dask_security(tls_ca_file: str | Path, tls_cert: str | Path, tls_key: str | Path) -> Any:
-    """A ``distributed.security.Security`` for a ``tls://`` scheduler (mutual TLS).
+@dataclass(frozen=True)
+class RunOptions:
+    """What :func:`run_sweep` runs of a sweep, and what it makes of the rows.
 
     Parameters
     ----------
-    tls_ca_file : path
-        The CA certificate that signed the scheduler's and workers' certificates.
-    tls_cert, tls_key : path
-        This client's certificate and private key (PEM).
+    trials : int, optional
+        Seeds per seeded parameter point (default: the sweep's).
+    overrides : mapping
+        New values for the sweep's parameters or grid axes (kept as a read-only copy).
+    first_seed : int
+        First seed (seeds are ``first_seed … first_seed + trials - 1``), 0 … ``MAX_SEED``.
+    time_limit_s : float, None or "sweep"
+        Wall-clock limit of one trial [s]; ``"sweep"`` (the default) the sweep's own;
+        ``None`` for none.
+    solver_time_limit_s : float, optional
+        The solver time limit handed to trials (sweeps with a ``solver_time_limit_key``).
+    retry_failed : bool
+        Run again the stored trials whose status is ``error``, ``timeout`` or ``crashed``.
+    out : path, optional
+        Folder for the sweep's figures and CSV.
+    reduce : bool
+        Compute the sweep's tables (off for benchmarks).
     """
-    from distributed import security
 
-    Security: Any = security.Security  # distributed is untyped
+    trials: int | None = None
+    overrides: Mapping[str, Any] = field(default_factory=dict)
+    first_seed: int = 0
+    time_limit_s: float | Literal["sweep"] | None = "sweep"
+    solver_time_limit_s: float | None = None
+    retry_failed: bool = False
+    out: str | Path | None = None
+    reduce: bool = True
 
-    for what, p in (("CA file", tls_ca_file), ("certificate", tls_cert), ("key", tls_key)):
-        if not Path(p).is_file():
-            raise ParameterError(f"TLS {what} {p} does not exist")
-    return Security(tls_ca_file=str(tls_ca_file), tls_client_cert=str(tls_cert),
-                    tls_client_key=str(tls_key), require_encryption=True)
+    def __post_init__(self) -> None:
+        if self.trials is not None:
+            check_count("trials", self.trials, 1)
+        check_count("first_seed", self.first_seed, 0, MAX_SEED)
+        if not isinstance(self.overrides, Mapping):
+            raise ParameterError(f"overrides must be a mapping of parameter names to values, "
+                                 f"got {type(self.overrides).__name__}")
+        object.__setattr__(self, "overrides", MappingProxyType(dict(self.overrides)))
+        if isinstance(self.time_limit_s, str):
+            if self.time_limit_s != "sweep":
+                raise ParameterError(f"time_limit_s must be a number of seconds, None or "
+                                     f"'sweep', got {self.time_limit_s!r}")
+        elif self.time_limit_s is not None:
+            object.__setattr__(self, "time_limit_s",
+                               check_positive("time_limit_s", self.time_limit_s))
+        if self.solver_time_limit_s is not None:
+            object.__setattr__(self, "solver_time_limit_s",
+                               check_positive("solver_time_limit_s", self.solver_time_limit_s))
 
+    def trials_of(self, sweep: Sweep) -> tuple[list[Trial], float | None]:
+        """The trials of ``sweep`` under these options and the wall-clock limit of one trial [s].
 
-class _DaskBackend(_Backend):
-    def __init__(self, executor: str, workers: int | None, scheduler: str | None, client: Any,
-                 security: Any, max_worker_failures: int, hard_grace_s: float | None,
-                 connect_timeout_s: float) -> None:
-        try:
-            import dask
-            import distributed
-        except ImportError:
-            raise ParameterError("the dask executors need dask[distributed] "
-                                 "(pip install 'dask[distributed]')") from None
-        Client: Any = distributed.Client  # distributed is untyped
-        LocalCluster: Any = distributed.LocalCluster
-        self.name = executor
-        self.hard_grace_s = hard_grace_s
-        self._cluster: Any = None
-        self._own_client = client is None
-        self.worker_restarts = 0
-        if client is not None:
-            self.client = client
-        elif executor == "dask-local":
-            with dask.config.set({"distributed.scheduler.allowed-failures": max_worker_failures}):
-                self._cluster = LocalCluster(n_workers=workers or _cpu_count(), threads_per_worker=1,
-                                             processes=True, dashboard_address=None,
-                                             host="127.0.0.1", silence_logs=40)
-            self.client = Client(self._cluster, set_as_default=False)
-        else:
-            if not scheduler:
-                raise ParameterError("executor 'dask' needs a scheduler address, "
-                                     "e.g. tcp://HOST:8786 (or use executor 'dask-local')")
-            check_scheduler_address(scheduler)
-            try:
-                self.client = Client(scheduler, security=security, timeout=connect_timeout_s,
-                                     set_as_default=False)
-            except Exception as exc:  # OSError, TimeoutError, distributed's own: all one line
-                raise InputError(f"cannot reach the Dask scheduler at {scheduler}: "
-                                 f"{type(exc).__name__}: {exc}") from None
-        if self._cluster is not None or workers:
-            self.client.wait_for_workers(1 if self._cluster is None else (workers or 1),
-                                         timeout=connect_timeout_s + 60)
-        self.slots = max(1, sum(self.client.nthreads().values()))
-        self._token = uuid.uuid4().hex[:8]
-
-    def run(self, specs: Sequence[dict[str, Any]]) -> Iterator[TrialRecord]:
-        from distributed import KilledWorker
-
-        todo: deque[dict[str, Any]] = deque(specs)
-        limited = any(s.get("time_limit_s") for s in specs)
-        # with a wall-clock limit keep no more in flight than threads, so a trial starts
-        # about when it is submitted and the hard limit can be timed from then
-        window = self.slots if limited else max(8, 2 * self.slots)
-        done_q: queue.Queue[Any] = queue.Queue()
-        inflight: dict[str, tuple[Any, dict[str, Any], float]] = {}
-        lost_tries: dict[int, int] = {}
-        try:
-            while todo or inflight:
-                while todo and len(inflight) < window:
-                    spec = todo.popleft()
-                    key = (f"aheadcover-{spec['experiment']}-{spec['param_hash'][:10]}-"
-                           f"{spec['seed']}-{self._token}-{spec.get('attempt', 1)}")
-                    fut = self.client.submit(execute_trial, spec, key=key, pure=False)
-                    inflight[key] = (fut, spec, time.monotonic())
-                    fut.add_done_callback(done_q.put)
-                batch: list[Any] = []
-                try:
-                    batch.append(done_q.get(timeout=0.1 if limited else 1.0))
-                    while True:
-                        batch.append(done_q.get_nowait())
-                except queue.Empty:
-                    pass
-                reruns = self._reruns([f.key for f in batch if f.status == "finished"
-                                       and f.key in inflight])
-                for fut in batch:
-                    entry = inflight.pop(fut.key, None)
-                    if entry is None:  # abandoned (hard limit) or duplicate callback
-                        continue
-                    _, spec, _t = entry
-                    if fut.status == "finished":
-                        out = fut.result()
-                        if reruns.get(fut.key):  # Dask re-ran it after a worker died
-                            out = {**out, "attempts": int(out.get("attempts", 1))
-                                   + int(reruns[fut.key])}
-                        yield TrialRecord.from_dict(out)
-                        continue
-                    exc = fut.exception() if fut.status == "error" else None
-                    if isinstance(exc, KilledWorker):
-                        yield _synthetic(spec, "crashed", f"Dask gave up on it: {exc}")
-                    elif exc is not None:
-                        yield _synthetic(spec, "error", f"could not run on Dask: {_error_text(exc)}")
-                    else:  # cancelled/lost (e.g. the scheduler restarted): try again, bounded
-                        tid = spec["task_id"]
-                        lost_tries[tid] = lost_tries.get(tid, 0) + 1
-                        if lost_tries[tid] > MAX_WORKER_FAILURES:
-                            yield _synthetic(spec, "crashed", f"lost by Dask {lost_tries[tid]} times")
-                        else:
-                            todo.appendleft({**spec, "attempt": int(spec.get("attempt", 1)) + 1})
-                if limited:
-                    yield from self._hard_limits(inflight)
-        finally:
-            if inflight:
-                self.client.cancel([f for f, _, _ in inflight.values()])
-
-    def _reruns(self, keys: list[str]) -> dict[str, int]:
-        """How often the scheduler re-ran each of ``keys`` because a worker running it died
-        (its ``suspicious`` count); {} if the scheduler cannot say."""
-        if not keys:
-            return {}
-        try:
-            return dict(self.client.run_on_scheduler(_suspicious_counts, keys))
-        except Exception:  # pragma: no cover - an old or unreachable scheduler: count 0
-            return {}
-
-    def _hard_limits(self, inflight: dict[str, tuple[Any, dict[str, Any], float]]
-                     ) -> Iterator[TrialRecord]:
-        now = time.monotonic()
-        stuck = [k for k, (_, s, t) in inflight.items() if s.get("time_limit_s")
-                 and now > t + s["time_limit_s"] + 2 * _hard_grace(s["time_limit_s"],
-                                                                     self.hard_grace_s)]
-        if not stuck:
-            return
-        try:
-            processing = self.client.processing()
-        except Exception:  # pragma: no cover - scheduler unreachable: the run will fail anyway
-            processing = {}
-        victims = {w for w, keys in processing.items() for k in keys if k in stuck}
-        for k in stuck:
-            fut, spec, t = inflight.pop(k)
-            fut.cancel()
-            lim = spec["time_limit_s"]
-            yield _synthetic(spec, "timeout", f"still running well past the wall-clock limit of "
-                             f"{lim:g} s: worker restarted", wall_s=now - t)
-        if victims:
-            try:
-                self.client.restart_workers(sorted(victims), raise_for_error=False)
-                self.worker_restarts += len(victims)
-            except Exception:  # pragma: no cover - workers without a nanny cannot restart
-                pass
-
-    def close(self, abort: bool = False) -> None:
-        if self._own_client:
-            self.client.close()
-        if self._cluster is not None:
-            self._cluster.close()
-            self._cluster = None
-
-    def describe(self) -> dict[str, Any]:
-        return {"executor": self.name, "workers": self.slots,
-                "scheduler": getattr(self.client.scheduler, "address", None),
-                "worker_restarts": self.worker_restarts}
-
-
-def _cpu_count() -> int:
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:  # pragma: no cover - not Linux
-        return max(1, os.cpu_count() or 1)
-
-
-_SCHEDULER = re.compile(r"^(?:(?P<scheme>tcp|tls|ucx|ws|wss)://)?"
-                        r"(?P<host>\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9](?:[A-Za-z0-9._-]*[A-Za-z0-9])?)"
-                        r":(?P<port>\d{1,5})$")
-
-
-def check_scheduler_address(address: str) -> None:
-    """Refuse a Dask scheduler address that is not ``[SCHEME://]HOST:PORT`` before connecting
-    (``--scheduler 'not a url'`` waited 60 s and ended in a traceback)."""
-    m = _SCHEDULER.match(address.strip())
-    if m is None or not 1 <= int(m.group("port")) <= 65535:
-        raise ParameterError(f"not a Dask scheduler address: {address!r}; expected "
-                             "tcp://HOST:PORT or tls://HOST:PORT (e.g. tcp://10.0.0.5:8786)")
-
-
-def open_executor(executor: str = "local", workers: int | None = None, scheduler: str | None = None,
-                  client: Any = None, security: Any = None,
-                  max_worker_failures: int = MAX_WORKER_FAILURES, hard_grace_s: float | None = None,
-                  connect_timeout_s: float = 30.0) -> _Backend:
-    """Start the executor :func:`run_sweep` uses (see the module docstring for the names)."""
-    check_choice("executor", executor, EXECUTORS)
-    if workers is not None and int(workers) < 1:
-        raise ParameterError(f"workers must be >= 1, got {workers!r}")
-    if client is not None and executor != "dask":
-        raise ParameterError("a Dask client can only be given with executor 'dask'")
-    if executor == "inline":
-        return _InlineBackend()
-    if executor == "local":
-        return _LocalBackend(int(workers or _cpu_count()), max_worker_failures, hard_grace_s)
-    return _DaskBackend(executor, workers, scheduler, client, security, max_worker_failures,
-                        hard_grace_s, connect_timeout_s)
-
-
-# ---------------------------------------------------------------------- the runner
-def _spec(sweep: Sweep, t: Trial, task_id: int, time_limit_s: float | None) -> dict[str, Any]:
-    key = sweep.solver_time_limit_key
-    return {"experiment": sweep.name, "trial_ref": sweep.trial_ref, "version": sweep.version,
-            "params": t.params, "seed": t.seed, "param_hash": t.param_hash, "task_id": task_id,
-            "time_limit_s": time_limit_s, "attempt": 1,
-            "solver_time_limit_s": t.params.get(key) if key else None}
+        Each key once, in the sweep's order.
+        """
+        ov = dict(self.overrides)
+        if self.solver_time_limit_s is not None:
+            if sweep.solver_time_limit_key is None:
+                raise ParameterError(f"sweep {sweep.name} has no solver time limit")
+            ov[sweep.solver_time_limit_key] = float(self.solver_time_limit_s)
+        limit = sweep.time_limit_s if self.time_limit_s == "sweep" else self.time_limit_s
+        if limit is not None and not float(limit) > 0:
+            raise ParameterError(f"time limit must be > 0 s, got {limit!r}")
+        trials = sweep.expand(self.trials, ov, self.first_seed)
+        return list({t.key: t for t in trials}.values()), None if limit is None else float(limit)
 
 
 def failure_summary(r: TrialRecord) -> dict[str, Any]:
@@ -698,65 +135,57 @@ def failure_summary(r: TrialRecord) -> dict[str, Any]:
             "worker": r.worker, "wall_time_s": r.wall_time_s}
 
 
-def run_sweep(
-    sweep: Sweep,
-    store: str | Path = "results.sqlite",
-    *,
-    trials: int | None = None,
-    overrides: Mapping[str, Any] | None = None,
-    first_seed: int = 0,
-    executor: str = "local",
-    workers: int | None = None,
-    scheduler: str | None = None,
-    client: Any = None,
-    security: Any = None,
-    retry_failed: bool = False,
-    time_limit_s: float | None = _UNSET,
-    solver_time_limit_s: float | None = None,
-    max_worker_failures: int = MAX_WORKER_FAILURES,
-    hard_grace_s: float | None = None,
-    out: str | Path | None = None,
-    reduce: bool = True,
-    progress: Progress = None,
-    on_record: OnRecord = None,
-) -> dict[str, Any]:
+@dataclass
+class _Ran:
+    """What one run did: records per status, their summed trial time, the executor's description."""
+
+    counts: dict[str, int]
+    trial_time_s: float
+    executor: dict[str, Any]
+
+
+def _execute(specs: Sequence[TrialSpec], st: ResultStore, spec: ExecutorSpec,
+             n_done: int, n_total: int, progress: Progress, on_record: OnRecord) -> _Ran:
+    """Run ``specs`` on the executor of ``spec``, storing each record as it arrives."""
+    ran = _Ran(dict.fromkeys(STATUSES, 0), 0.0, {"executor": spec.name, "workers": None})
+    if not specs:
+        if progress is not None:
+            progress(1.0)
+        return ran
+    executor = open_executor(spec)
+    ok = False
+    try:
+        for rec in executor.run(specs):
+            st.record(rec)
+            ran.counts[rec.status] += 1
+            ran.trial_time_s += rec.wall_time_s
+            n_done += 1
+            if on_record is not None:
+                on_record(rec)
+            if progress is not None:
+                progress(n_done / n_total)
+        ok = True
+    finally:
+        ran.executor = executor.describe()
+        executor.close(abort=not ok)
+    return ran
+
+
+def run_sweep(sweep: Sweep, store: str | Path = "results.sqlite", *,
+              run: RunOptions = RunOptions(), executor: ExecutorSpec = LOCAL,
+              progress: Progress = None, on_record: OnRecord = None) -> dict[str, Any]:
     """Run the trials of ``sweep`` not yet in ``store``; reduce all finished ones.
 
     Parameters
     ----------
-    sweep : str or Sweep
+    sweep : Sweep
         The sweep (by name: :func:`aheadcover.experiments.registry.get_sweep`).
     store : path
         SQLite result store (created if missing).
-    trials : int, optional
-        Seeds per seeded parameter point (default: the sweep's).
-    overrides : mapping, optional
-        New values for the sweep's parameters or grid axes.
-    first_seed : int
-        First seed (seeds are ``first_seed … first_seed + trials - 1``).
-    executor : {"local", "dask", "dask-local", "inline"}
-    workers : int, optional
-        Local processes / LocalCluster workers (default: the CPUs available).
-    scheduler : str, optional
-        Dask scheduler address (``tcp://HOST:8786`` or ``tls://…``) for ``dask``.
-    client : distributed.Client, optional
-        An existing Dask client (with ``executor="dask"``); not closed here.
-    security : distributed.security.Security, optional
-        TLS settings for the scheduler (:func:`dask_security`).
-    retry_failed : bool
-        Run again the stored trials whose status is ``error``, ``timeout`` or ``crashed``.
-    time_limit_s : float or None, optional
-        Wall-clock limit of one trial [s]; default the sweep's; ``None`` for none.
-    solver_time_limit_s : float, optional
-        The solver time limit handed to trials (sweeps with a ``solver_time_limit_key``).
-    max_worker_failures : int
-        Worker deaths one trial may cause before it is stored as ``crashed``.
-    hard_grace_s : float, optional
-        How long past the limit a stuck trial's worker is killed (default max(2 s, limit/4)).
-    out : path, optional
-        Folder for the sweep's figures and CSV.
-    reduce : bool
-        Compute the sweep's tables (off for benchmarks).
+    run : RunOptions
+        Trials, seeds, limits, overrides, retries and the reduction.
+    executor : ExecutorSpec
+        Where the trials run (``ExecutorSpec("dask", scheduler="tcp://HOST:8786")`` …).
     progress : callable, optional
         ``progress(fraction)`` after each stored trial.
     on_record : callable, optional
@@ -765,61 +194,29 @@ def run_sweep(
     Returns
     -------
     dict
-        ``experiment``, ``store``, ``executor``, counts (``trials``, ``already_done``,
-        ``ran``, ``this_run`` and ``totals`` per status), ``complete``, ``failures`` (the
-        first 50: seed, params, status, first error line), ``wall_time_s``,
-        ``trial_time_s`` (sum over this run), ``code_version`` and ``table`` (the sweep's
-        reduction of the ``ok`` rows).
+        ``experiment``, ``store``, ``executor`` (and what the executor reports about itself),
+        counts (``trials``, ``already_done``, ``ran``, ``this_run`` and ``totals`` per status),
+        ``complete``, ``failures`` (the first 50: seed, params, status, first error line),
+        ``wall_time_s``, ``trial_time_s`` (sum over this run), ``code_version`` and ``table``
+        (the sweep's reduction of the ``ok`` rows).
     """
     if not isinstance(sweep, Sweep):  # the runner knows no chapter: resolve names outside it
         raise ParameterError(f"run_sweep takes a Sweep (aheadcover.experiments.registry."
                              f"get_sweep({sweep!r})), got {type(sweep).__name__}")
-    sw = sweep
-    ov = dict(overrides or {})
-    if solver_time_limit_s is not None:
-        if sw.solver_time_limit_key is None:
-            raise ParameterError(f"sweep {sw.name} has no solver time limit")
-        ov[sw.solver_time_limit_key] = float(solver_time_limit_s)
-    limit = sw.time_limit_s if time_limit_s is _UNSET else time_limit_s
-    if limit is not None and not float(limit) > 0:
-        raise ParameterError(f"time limit must be > 0 s, got {limit!r}")
-    if max_worker_failures < 0:
-        raise ParameterError("max_worker_failures must be >= 0")
-    all_trials = list({t.key: t for t in sw.expand(trials, ov, first_seed)}.values())
+    if not isinstance(run, RunOptions) or not isinstance(executor, ExecutorSpec):
+        raise ParameterError("run_sweep takes run=RunOptions(…) and executor=ExecutorSpec(…)")
+    all_trials, limit = run.trials_of(sweep)
     t_start = time.perf_counter()
-    counts = dict.fromkeys(STATUSES, 0)
-    trial_time = 0.0
     with run_lock(store), ResultStore(store) as st:
-        done = st.finished(sw.name)
+        done = st.finished(sweep.name)
         todo = [t for t in all_trials if t.key not in done
-                or (retry_failed and done[t.key] in FAILED_STATUSES)]
-        n_total, n_done = len(all_trials), len(all_trials) - len(todo)
-        specs = [_spec(sw, t, i, None if limit is None else float(limit))
-                 for i, t in enumerate(todo)]
-        info: dict[str, Any] = {"executor": executor, "workers": None}
-        if specs:
-            backend = open_executor(executor, workers, scheduler, client, security,
-                                    max_worker_failures, hard_grace_s)
-            ok = False
-            try:
-                for rec in backend.run(specs):
-                    st.record(rec)
-                    counts[rec.status] += 1
-                    trial_time += rec.wall_time_s
-                    n_done += 1
-                    if on_record is not None:
-                        on_record(rec)
-                    if progress is not None:
-                        progress(n_done / n_total)
-                ok = True
-            finally:
-                info = backend.describe()
-                backend.close(abort=not ok)
-        elif progress is not None:
-            progress(1.0)
+                or (run.retry_failed and done[t.key] in FAILED_STATUSES)]
+        n_total = len(all_trials)
+        specs = [trial_spec(sweep, t, i, limit) for i, t in enumerate(todo)]
+        ran = _execute(specs, st, executor, n_total - len(todo), n_total, progress, on_record)
         wall = time.perf_counter() - t_start
         wanted = {t.key for t in all_trials}
-        recs = {r.key: r for r in st.records(sw.name) if r.key in wanted}
+        recs = {r.key: r for r in st.records(sweep.name) if r.key in wanted}
     order = {t.key: i for i, t in enumerate(all_trials)}
     finished = sorted(recs.values(), key=lambda r: order[r.key])
     totals = dict.fromkeys(STATUSES, 0)
@@ -827,22 +224,16 @@ def run_sweep(
         totals[r.status] += 1
     failed = [r for r in finished if r.status != "ok"]
     table: dict[str, Any] | None = None
-    if reduce and sw.reduce is not None:
+    if run.reduce and sweep.reduce is not None:
         rows = [{**r.params, "seed": r.seed, **(r.result or {})}
                 for r in finished if r.status == "ok"]
-        table = sw.reduce(rows, None if out is None else Path(out))
+        table = sweep.reduce(rows, None if run.out is None else Path(run.out))
     return {
-        "experiment": sw.name, "store": str(store), **info,
-        "trials": n_total, "already_done": n_total - len(todo), "ran": sum(counts.values()),
-        "this_run": counts, "totals": totals, "complete": len(finished) == n_total,
+        "experiment": sweep.name, "store": str(store), **ran.executor,
+        "trials": n_total, "already_done": n_total - len(todo), "ran": sum(ran.counts.values()),
+        "this_run": ran.counts, "totals": totals, "complete": len(finished) == n_total,
         "failures_total": len(failed), "failures": [failure_summary(r) for r in failed[:50]],
-        "retry_failed_hint": bool(failed) and not retry_failed,
-        "wall_time_s": wall, "trial_time_s": trial_time, "time_limit_s": limit,
+        "retry_failed_hint": bool(failed) and not run.retry_failed,
+        "wall_time_s": wall, "trial_time_s": ran.trial_time_s, "time_limit_s": limit,
         "code_version": code_version(), "table": table,
     }
-
-
-def _suspicious_counts(keys: list[str], dask_scheduler: Any = None) -> dict[str, int]:
-    """Run on the Dask scheduler: times each task was on a worker that died."""
-    tasks = dask_scheduler.tasks if dask_scheduler is not None else {}
-    return {k: int(getattr(tasks.get(k), "suspicious", 0) or 0) for k in keys}

@@ -203,9 +203,11 @@ class StoreSummary:
 
     @property
     def total(self) -> int:
+        """The number of trials stored, every status."""
         return sum(self.counts.values())
 
     def to_dict(self) -> dict[str, Any]:
+        """The summary as plain values: the trials, the count per status, the code versions."""
         return {"experiment": self.experiment, "trials": self.total,
                 **{s: self.counts.get(s, 0) for s in STATUSES},
                 "wall_time_s": self.wall_time_s, "code_versions": self.code_versions,

@@ -18,7 +18,7 @@ module-level ``SWEEPS`` tuple, and :mod:`aheadcover.experiments.registry` names 
                     grid={"method": ["exact", "heuristic"]},
                     solver_time_limit_key="solver_time_limit_s", default_trials=20),)
 
-(then one line in ``registry.SWEEP_MODULES``), or, for a sweep of your own outside the package,
+(then its name in the module's line of ``registry.MODULES``), or, for a sweep of your own outside the package,
 :func:`aheadcover.experiments.registry.register`.
 
 The trial function must be importable by name on every worker (a top-level function of
@@ -53,6 +53,7 @@ class Trial:
 
     @property
     def key(self) -> tuple[str, int]:
+        """``(param_hash, seed)``: the trial's key within its experiment."""
         return (self.param_hash, self.seed)
 
 

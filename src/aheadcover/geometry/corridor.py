@@ -92,6 +92,7 @@ class Corridor:
 
     @property
     def length_m(self) -> float:
+        """Length of the route [m]."""
         return self.route.length_m
 
     @property

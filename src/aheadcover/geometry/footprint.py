@@ -1,4 +1,4 @@
-"""When does a square footprint flown along a line or an arc first contain a point?
+"""When a square footprint flown along a line or an arc first contains a point.
 
 The UAV carries a square ``f × f`` footprint centred on it, oriented along its
 heading (``'heading'``, the default) or fixed north-up (``'north'``). For a piece

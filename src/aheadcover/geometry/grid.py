@@ -21,8 +21,11 @@ FA = NDArray[np.float64]
 
 @dataclass(frozen=True)
 class Grid:
-    """Square cells of side ``cell_m``; cell ``(i, j)`` has centre
-    ``(x0 + (i + 0.5)·cell_m, y0 + (j + 0.5)·cell_m)``; flat index ``j·nx + i``."""
+    """Square cells of side ``cell_m`` [m], ``nx`` by ``ny``, from the corner ``(x0, y0)``.
+
+    Cell ``(i, j)`` has centre ``(x0 + (i + 0.5)·cell_m, y0 + (j + 0.5)·cell_m)``; flat index
+    ``j·nx + i``.
+    """
 
     x0: float
     y0: float
@@ -42,6 +45,7 @@ class Grid:
 
     @property
     def size(self) -> int:
+        """Number of cells, ``nx·ny``."""
         return self.nx * self.ny
 
     def centres(self, flat: IntArray) -> tuple[NDArray[np.float64], NDArray[np.float64]]:

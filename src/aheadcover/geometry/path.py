@@ -151,6 +151,7 @@ class ArcPath:
     # ------------------------------------------------------------------ queries
     @property
     def n_pieces(self) -> int:
+        """Number of pieces (lines and arcs)."""
         return int(self.length.size)
 
     @property
@@ -196,6 +197,7 @@ class ArcPath:
         return float(x), float(y), float(h)
 
     def start_pose(self) -> tuple[float, float, float]:
+        """Pose ``(x, y, heading)`` at the start of the path."""
         return float(self.x0[0]), float(self.y0[0]), float(self.heading0[0])
 
     def piece_ends(self) -> FloatArray:
@@ -276,65 +278,11 @@ class ArcPath:
                 float(pts[:, 0].max() + pad), float(pts[:, 1].max() + pad))
 
     def simplified(self, tol_m: float = 0.002) -> ArcPath:
-        """Merge runs of tangent-continuous pieces into single arcs within ``tol_m`` [m].
+        """The path with runs of tangent-continuous pieces merged within ``tol_m`` [m].
 
-        A run of pieces is replaced by one arc of the same total length and total
-        turning (so headings at run ends are exact) when the merged arc stays within
-        ``tol_m`` of the original at every original piece join. Corners are kept.
-        Greedy, longest run first from the start; O(n log n) vectorised checks.
+        See :func:`simplify_path`.
         """
-        n = self.n_pieces
-        if n == 1:
-            return self
-        ends = self.piece_ends()
-        dh = np.angle(np.exp(1j * (self.heading0[1:] - ends[:-1, 2])))
-        smooth_join = np.abs(dh) <= 1e-9  # join i (between piece i and i+1) is G1
-        turn = self.curvature * self.length
-        cum_turn = np.concatenate([[0.0], np.cumsum(turn)])
-        cum_len = np.concatenate([[0.0], np.cumsum(self.length)])
-        joins = np.concatenate([np.stack([self.x0, self.y0], -1), ends[-1:, :2]])  # n+1 points
-
-        def run_ok(i: int, j: int) -> bool:  # merge pieces i..j-1
-            total = cum_len[j] - cum_len[i]
-            k = (cum_turn[j] - cum_turn[i]) / total
-            ds = cum_len[i + 1:j + 1] - cum_len[i]
-            x, y, _ = advance(self.x0[i], self.y0[i], self.heading0[i], k, ds)
-            err = np.hypot(x - joins[i + 1:j + 1, 0], y - joins[i + 1:j + 1, 1])
-            return bool(np.all(err <= tol_m))
-
-        # max run end allowed by corners: next corner after i
-        corner_after = np.full(n + 1, n)
-        idx = np.flatnonzero(~smooth_join)
-        for c in idx[::-1]:
-            corner_after[: c + 1] = np.where(corner_after[: c + 1] > c + 1, c + 1,
-                                             corner_after[: c + 1])
-        lengths: list[float] = []
-        curvs: list[float] = []
-        starts: list[int] = []
-        i = 0
-        while i < n:
-            limit = int(corner_after[i])
-            good = i + 1
-            step = 1
-            while good + step <= limit and run_ok(i, good + step):
-                good += step
-                step *= 2
-            step //= 2
-            while step >= 1:
-                if good + step <= limit and run_ok(i, good + step):
-                    good += step
-                step //= 2
-            total = cum_len[good] - cum_len[i]
-            starts.append(i)
-            lengths.append(float(total))
-            curvs.append(float((cum_turn[good] - cum_turn[i]) / total))
-            i = good
-        if not np.all(smooth_join):
-            st = np.asarray(starts)
-            return ArcPath(self.x0[st], self.y0[st], self.heading0[st], np.asarray(curvs),
-                           np.asarray(lengths))
-        # smooth path: rebuild so the pieces join exactly (drift <= runs × tol)
-        return ArcPath.from_lengths_curvatures(lengths, curvs, self.start_pose())
+        return simplify_path(self, tol_m)
 
     def split_for_raster(self, max_turn_rad: float, max_len_m: float) -> ArcPath:
         """Same curve with pieces subdivided to turn <= ``max_turn_rad`` and be <= ``max_len_m``."""
@@ -365,3 +313,65 @@ class ArcPath:
         x, y, h = advance(self.x0[piece], self.y0[piece], self.heading0[piece],
                           self.curvature[piece], ds)
         return ArcPath(x, y, h, self.curvature[piece].copy(), sub_len), piece
+
+
+def simplify_path(path: ArcPath, tol_m: float = 0.002) -> ArcPath:
+    """Merge runs of tangent-continuous pieces into single arcs within ``tol_m`` [m].
+
+    A run of pieces is replaced by one arc of the same total length and total
+    turning (so headings at run ends are exact) when the merged arc stays within
+    ``tol_m`` of the original at every original piece join. Corners are kept.
+    Greedy, longest run first from the start; O(n log n) vectorised checks.
+    """
+    n = path.n_pieces
+    if n == 1:
+        return path
+    ends = path.piece_ends()
+    dh = np.angle(np.exp(1j * (path.heading0[1:] - ends[:-1, 2])))
+    smooth_join = np.abs(dh) <= 1e-9  # join i (between piece i and i+1) is G1
+    turn = path.curvature * path.length
+    cum_turn = np.concatenate([[0.0], np.cumsum(turn)])
+    cum_len = np.concatenate([[0.0], np.cumsum(path.length)])
+    joins = np.concatenate([np.stack([path.x0, path.y0], -1), ends[-1:, :2]])  # n+1 points
+
+    def run_ok(i: int, j: int) -> bool:  # merge pieces i..j-1
+        total = cum_len[j] - cum_len[i]
+        k = (cum_turn[j] - cum_turn[i]) / total
+        ds = cum_len[i + 1:j + 1] - cum_len[i]
+        x, y, _ = advance(path.x0[i], path.y0[i], path.heading0[i], k, ds)
+        err = np.hypot(x - joins[i + 1:j + 1, 0], y - joins[i + 1:j + 1, 1])
+        return bool(np.all(err <= tol_m))
+
+    # max run end allowed by corners: next corner after i
+    corner_after = np.full(n + 1, n)
+    idx = np.flatnonzero(~smooth_join)
+    for c in idx[::-1]:
+        corner_after[: c + 1] = np.where(corner_after[: c + 1] > c + 1, c + 1,
+                                         corner_after[: c + 1])
+    lengths: list[float] = []
+    curvs: list[float] = []
+    starts: list[int] = []
+    i = 0
+    while i < n:
+        limit = int(corner_after[i])
+        good = i + 1
+        step = 1
+        while good + step <= limit and run_ok(i, good + step):
+            good += step
+            step *= 2
+        step //= 2
+        while step >= 1:
+            if good + step <= limit and run_ok(i, good + step):
+                good += step
+            step //= 2
+        total = cum_len[good] - cum_len[i]
+        starts.append(i)
+        lengths.append(float(total))
+        curvs.append(float((cum_turn[good] - cum_turn[i]) / total))
+        i = good
+    if not np.all(smooth_join):
+        st = np.asarray(starts)
+        return ArcPath(path.x0[st], path.y0[st], path.heading0[st], np.asarray(curvs),
+                       np.asarray(lengths))
+    # smooth path: rebuild so the pieces join exactly (drift <= runs × tol)
+    return ArcPath.from_lengths_curvatures(lengths, curvs, path.start_pose())

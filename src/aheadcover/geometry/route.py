@@ -62,6 +62,7 @@ class CurvatureViolation:
         return self.max_curvature_per_m / self.limit_per_m
 
     def describe(self) -> str:
+        """One line for a message: the stretch [m], its worst curvature and radius, and the limit."""
         return (f"s = {self.s_start_m:.1f}–{self.s_end_m:.1f} m: |curvature| up to "
                 f"{self.max_curvature_per_m:.4g} 1/m (radius {1 / self.max_curvature_per_m:.1f} m), "
                 f"{self.excess_ratio:.2f}× the limit 2/w = {self.limit_per_m:.4g} 1/m")
@@ -227,9 +228,11 @@ class Route:
         return np.stack([x, y], -1), np.stack([c, si], -1), np.stack([-si, c], -1)
 
     def max_abs_curvature(self) -> float:
+        """Largest |curvature| along the route [1/m]."""
         return float(np.max(np.abs(self.path.curvature)))
 
     def subroute(self, s_a: float, s_b: float) -> Route:
+        """The part of the route between arc lengths ``s_a < s_b`` [m] (within the route)."""
         return Route(self.path.subpath(s_a, s_b))
 
     def sample(self, spacing_m: float) -> FloatArray:

@@ -85,10 +85,12 @@ class Camera:
     # ------------------------------------------------------------------ queries
     @property
     def hfov_deg(self) -> float:
+        """Horizontal field of view [deg]."""
         return math.degrees(self.hfov_rad)
 
     @property
     def vfov_deg(self) -> float:
+        """Vertical field of view [deg]."""
         return math.degrees(self.vfov_rad)
 
     def footprint_m(self, altitude_m: ArrayLike) -> tuple[FloatArray, FloatArray]:

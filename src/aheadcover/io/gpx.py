@@ -4,92 +4,27 @@ Reading takes the track points (``trk/trkseg/trkpt``) if the file has any, else
 the route points (``rte/rtept``), each in document order; several segments or
 tracks are joined into one line (a logger that lost the signal splits a drive
 into segments). Elevations are ignored: plans are 2-D. Files are parsed with
-:func:`parse_xml_file` (DOCTYPE/entities rejected).
+:func:`aheadcover.io.safe_xml.parse_xml_file` (DOCTYPE/entities rejected).
 
 Writing produces GPX 1.1 (``http://www.topografix.com/GPX/1/1``) with one track
 segment or one route, atomically.
-
-This module also holds the careful XML parsing shared with :mod:`aheadcover.io.kml`:
-:mod:`xml.etree.ElementTree` never fetches external entities, but it does expand
-internal ones (the "billion laughs" attack). Route files have no business
-declaring either, so a first pass with a bare expat parser rejects any DOCTYPE or
-ENTITY declaration (what ``defusedxml`` does), then ElementTree builds the tree.
 """
 
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
 from pathlib import Path
-from xml.parsers import expat
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from aheadcover.errors import FileFormatError, check_choice
 from aheadcover.io.atomic import write_text_atomic
-from aheadcover.io.geodetic import DEG_DECIMALS, validate_lonlat
-from aheadcover.io.inputs import read_input_bytes
+from aheadcover.io.frame import DEG_DECIMALS, validate_lonlat
+from aheadcover.io.safe_xml import iter_local, local_name, parse_xml_file, serialise
 
 GPX_NS = "http://www.topografix.com/GPX/1/1"
 GPX_NAMESPACES = (GPX_NS, "http://www.topografix.com/GPX/1/0")
-
-
-# ---------------------------------------------------------------------- safe XML
-class _Forbidden(Exception):
-    pass
-
-
-def _forbid(*_args: object) -> None:
-    raise _Forbidden
-
-
-def parse_xml_file(path: Path, what: str) -> ET.Element:
-    """Parse ``path`` safely and return its root element.
-
-    Raises :class:`FileFormatError` for a missing or unreadable file, malformed
-    XML, or any DOCTYPE/ENTITY declaration.
-    """
-    data = read_input_bytes(path, what)
-    if not data.strip():
-        raise FileFormatError(f"{path}: empty {what} file")
-    check = expat.ParserCreate()
-    check.StartDoctypeDeclHandler = _forbid
-    check.EntityDeclHandler = _forbid
-    check.ExternalEntityRefHandler = _forbid  # type: ignore[assignment]
-    try:
-        check.Parse(data, True)
-    except _Forbidden:
-        raise FileFormatError(f"{path}: DOCTYPE/ENTITY declarations are not accepted in "
-                              f"{what} files") from None
-    except expat.ExpatError as exc:
-        raise FileFormatError(f"{path} is not well-formed XML: "
-                              f"{expat.ErrorString(exc.code)} at line {exc.lineno}") from None
-    except (LookupError, ValueError) as exc:  # e.g. <?xml encoding="nan-8"?>
-        raise FileFormatError(f"{path} is not readable XML: {exc}") from None
-    try:
-        return ET.fromstring(data)
-    except (ET.ParseError, LookupError, ValueError) as exc:  # pragma: no cover - expat accepted it
-        raise FileFormatError(f"{path} is not well-formed XML: {exc}") from None
-
-
-def local_name(tag: str) -> str:
-    """``'{namespace}name'`` → ``'name'``."""
-    return tag.rsplit("}", 1)[-1]
-
-
-def iter_local(root: ET.Element, name: str) -> list[ET.Element]:
-    """All descendants (document order) whose local tag name is ``name``."""
-    return [e for e in root.iter() if isinstance(e.tag, str) and local_name(e.tag) == name]
-
-
-def serialise(root: ET.Element) -> str:
-    """Indented XML text with an XML declaration."""
-    ET.indent(root, space="  ")
-    return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="unicode") \
-        + "\n"
-
-
-# ---------------------------------------------------------------------- GPX
 
 
 def read_gpx_lonlat(path: str | Path, kind: str = "auto") -> NDArray[np.float64]:

@@ -1,5 +1,7 @@
-"""Plain JSON values from what the library computes: the one sanitiser of the package (store
-rows, graph parameters and the command line's ``--json`` all go through it)."""
+"""Plain JSON values from what the library computes: the one sanitiser of the package.
+
+Store rows, graph parameters and the command line's ``--json`` all go through it.
+"""
 
 from __future__ import annotations
 

@@ -3,8 +3,8 @@
 KML ``<coordinates>`` hold whitespace-separated ``lon,lat[,alt]`` tuples (OGC KML
 2.2, §16.9). Reading requires exactly one ``<LineString>`` in the file (so that
 a route is never picked silently from several); elevations are ignored.
-Files are parsed with :func:`aheadcover.io.gpx.parse_xml_file` (DOCTYPE and
-entities rejected). Writing produces KML 2.2 (``http://www.opengis.net/kml/2.2``),
+Files are parsed with :func:`aheadcover.io.safe_xml.parse_xml_file` (DOCTYPE
+and entities rejected). Writing produces KML 2.2 (``http://www.opengis.net/kml/2.2``),
 atomically.
 """
 
@@ -19,8 +19,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from aheadcover.errors import FileFormatError, check_choice
 from aheadcover.io.atomic import write_text_atomic
-from aheadcover.io.geodetic import DEG_DECIMALS, validate_lonlat
-from aheadcover.io.gpx import iter_local, local_name, parse_xml_file, serialise
+from aheadcover.io.frame import DEG_DECIMALS, validate_lonlat
+from aheadcover.io.safe_xml import iter_local, local_name, parse_xml_file, serialise
 
 KML_NS = "http://www.opengis.net/kml/2.2"
 #: KML altitude modes (OGC KML 2.2 ``kml:altitudeModeEnumType``).
@@ -116,9 +116,11 @@ class KmlDocument:
             ll, None if alt_m is None else np.asarray([alt_m], float))
 
     def text(self) -> str:
+        """The document as indented KML text with an XML declaration."""
         return serialise(self.root)
 
     def write(self, path: str | Path) -> None:
+        """Write :meth:`text` to ``path`` atomically."""
         write_text_atomic(path, self.text())
 
 

@@ -10,19 +10,26 @@ from pathlib import Path
 from typing import Any
 
 from aheadcover.io.atomic import write_text_atomic
+from aheadcover.io.jsonvalues import json_safe
 
 
 def _cell(v: Any) -> Any:
-    """A list or dict cell as compact JSON with sorted keys (readable back); others as they are."""
+    """A list or dict cell as compact standard JSON with sorted keys (readable back).
+
+    Other cells are written as they are. The JSON is :func:`json_safe`'s: numpy numbers as
+    numbers, NaN and ±inf as ``null``.
+    """
     if isinstance(v, list | tuple | dict):
-        return json.dumps(v, sort_keys=True, separators=(",", ":"), ensure_ascii=False,
-                          default=str)
+        return json.dumps(json_safe(v), sort_keys=True, separators=(",", ":"), ensure_ascii=False,
+                          allow_nan=False)
     return v
 
 
 def write_rows_csv(path: str | Path, rows: Sequence[Mapping[str, Any]]) -> None:
-    """Write ``rows`` as CSV with a header row of every key (first-seen order); list and dict
-    cells as JSON."""
+    """Write ``rows`` as CSV with a header row of every key (first-seen order).
+
+    List and dict cells are written as JSON.
+    """
     fields: list[str] = []
     for r in rows:  # keep first-seen order of every key
         fields += [k for k in r if k not in fields]

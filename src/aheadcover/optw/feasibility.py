@@ -58,38 +58,9 @@ class RouteEvaluation:
         return not self.violations
 
 
-def evaluate_route(inst: OPTWInstance, route: Sequence[int],
-                   start_times: ArrayLike | None = None,
-                   tol: float = TIME_TOL) -> RouteEvaluation:
-    """Evaluate ``route`` on ``inst`` and list every violated constraint.
-
-    Parameters
-    ----------
-    inst : OPTWInstance
-    route : sequence of int
-        Vertex indices; must start at 0 and end at a finish vertex.
-    start_times : array_like, optional
-        Service start times to check instead of the earliest-start schedule. They must
-        respect the windows and ``start[k] >= start[k-1] + s + t``.
-    tol : float
-        Absolute tolerance [s] on every time comparison.
-
-    Returns
-    -------
-    RouteEvaluation
-    """
-    r = [int(v) for v in route]
+def _structure_violations(inst: OPTWInstance, r: list[int], finishes: set[int]) -> list[str]:
+    """What is wrong with the vertex sequence itself: its ends, repeats and sweep lines."""
     viol: list[str] = []
-    n = inst.n
-    empty = np.zeros(0)
-    if len(r) < 2:
-        return RouteEvaluation(tuple(r), empty, empty, 0.0, 0.0, math.nan,
-                               ("a route needs at least the start and a finish",))
-    bad = [v for v in r if not 0 <= v < n]
-    if bad:
-        return RouteEvaluation(tuple(r), empty, empty, 0.0, 0.0, math.nan,
-                               (f"vertex {bad[0]} does not exist (n = {n})",))
-    finishes = set(inst.finish)
     if r[0] != 0:
         viol.append(f"route starts at {r[0]}, not at the start vertex 0")
     if r[-1] not in finishes:
@@ -110,13 +81,19 @@ def evaluate_route(inst: OPTWInstance, route: Sequence[int],
                 viol.append(f"line {p} flown twice (vertices {lines[p]} and {v})")
             lines.setdefault(p, v)
 
+    return viol
+
+
+def _schedule(inst: OPTWInstance, r: list[int], finishes: set[int], given: np.ndarray | None,
+              tol: float, viol: list[str]) -> tuple[np.ndarray, np.ndarray, float]:
+    """Arrival and service-start times along ``r`` and its travel + service length [s].
+
+    ``given`` start times are checked instead of the earliest-start schedule; every violated
+    time constraint is appended to ``viol``.
+    """
     m = len(r)
     arrival = np.empty(m)
     start = np.empty(m)
-    given = None if start_times is None else np.asarray(start_times, dtype=float)
-    if given is not None and given.shape != (m,):
-        viol.append(f"start_times has shape {given.shape}, expected ({m},)")
-        given = None
     arrival[0] = inst.start_time
     start[0] = inst.start_time
     if given is not None and abs(given[0] - inst.start_time) > tol:
@@ -148,6 +125,46 @@ def evaluate_route(inst: OPTWInstance, route: Sequence[int],
         elif start[k] > float(inst.close[b]) + tol:
             viol.append(f"vertex {b}: service starts at {start[k]:.6g} after close "
                         f"{inst.close[b]:.6g}")
+    return arrival, start, length
+
+
+def evaluate_route(inst: OPTWInstance, route: Sequence[int],
+                   start_times: ArrayLike | None = None,
+                   tol: float = TIME_TOL) -> RouteEvaluation:
+    """Evaluate ``route`` on ``inst`` and list every violated constraint.
+
+    Parameters
+    ----------
+    inst : OPTWInstance
+    route : sequence of int
+        Vertex indices; must start at 0 and end at a finish vertex.
+    start_times : array_like, optional
+        Service start times to check instead of the earliest-start schedule. They must
+        respect the windows and ``start[k] >= start[k-1] + s + t``.
+    tol : float
+        Absolute tolerance [s] on every time comparison.
+
+    Returns
+    -------
+    RouteEvaluation
+    """
+    r = [int(v) for v in route]
+    n = inst.n
+    empty = np.zeros(0)
+    if len(r) < 2:
+        return RouteEvaluation(tuple(r), empty, empty, 0.0, 0.0, math.nan,
+                               ("a route needs at least the start and a finish",))
+    bad = [v for v in r if not 0 <= v < n]
+    if bad:
+        return RouteEvaluation(tuple(r), empty, empty, 0.0, 0.0, math.nan,
+                               (f"vertex {bad[0]} does not exist (n = {n})",))
+    finishes = set(inst.finish)
+    viol = _structure_violations(inst, r, finishes)
+    given = None if start_times is None else np.asarray(start_times, dtype=float)
+    if given is not None and given.shape != (len(r),):
+        viol.append(f"start_times has shape {given.shape}, expected ({len(r)},)")
+        given = None
+    arrival, start, length = _schedule(inst, r, finishes, given, tol, viol)
     reward = float(sum(inst.reward[v] for v in set(r)))
     return RouteEvaluation(tuple(r), arrival, start, reward, length, float(start[-1]),
                            tuple(viol))

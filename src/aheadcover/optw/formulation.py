@@ -240,9 +240,12 @@ def _grouped_rows(b: _Builder, keys: NDArray[Any], arc_sel: NDArray[np.intp], ar
                   arc_cols: NDArray[Any], arc_vals: NDArray[Any], key_cols: NDArray[Any],
                   key_val: float, lb: NDArray[Any], ub: NDArray[Any], tag: str,
                   skip_empty: bool = False) -> None:
-    """One row per key ``k`` of ``keys`` (in that order): ``key_val`` × column ``key_cols[k]``
-    plus ``arc_vals`` × the columns of the selected arcs whose ``arc_key`` is ``k``; rows of
-    keys without arcs are left out when ``skip_empty``."""
+    """Add to ``b`` one row per key ``k`` of ``keys``, in that order.
+
+    Row ``k`` is ``key_val`` × column ``key_cols[k]`` plus ``arc_vals`` × the columns of the
+    selected arcs whose ``arc_key`` is ``k``; rows of keys without arcs are left out when
+    ``skip_empty``.
+    """
     pos = np.full(int(max(keys.max(initial=-1), arc_key.max(initial=-1))) + 1, -1, dtype=np.int64)
     pos[keys] = np.arange(len(keys))
     kk = arc_key[arc_sel]
@@ -296,8 +299,10 @@ def _structure(inst: OPTWInstance, kind: str) -> tuple[NDArray[np.float64], NDAr
 
 
 def column_count(inst: OPTWInstance, kind: str) -> int:
-    """Columns of the ``kind`` MILP of ``inst`` without building its rows (what
-    :func:`build_model` gives as ``lp.n_cols``, in O(n^2) instead of the rows' cost)."""
+    """Columns of the ``kind`` MILP of ``inst``, counted without building its rows.
+
+    Equals what :func:`build_model` gives as ``lp.n_cols``, in O(n^2) instead of the rows' cost.
+    """
     _, _, cust, fin, tail, _ = _structure(inst, check_choice("formulation", kind, FORMULATIONS))
     return int(len(cust) + len(fin) + len(tail) + 1 + len(cust) + len(fin))
 
@@ -473,8 +478,10 @@ class OPTWModel:
     # -------------------------------------------------------- route <-> columns
     def encode(self, route: Sequence[int],
                start_times: Sequence[float] | NDArray[Any]) -> NDArray[Any] | None:
-        """Column values of a route with the given service start times, None if the
-        route uses an arc or vertex the model does not have."""
+        """Column values of a route with the given service start times.
+
+        None if the route uses an arc or vertex the model does not have.
+        """
         x = np.where(self.lp.integer, 0.0, self.lp.lb)  # unvisited: u at its window open
         r = [int(v) for v in route]
         if len(r) > 1:

@@ -150,43 +150,7 @@ class OPTWInstance:
             t_max = float(self.close[list(finish)].max()) if finish else math.nan
         setv(self, "t_max", t_max)
         setv(self, "start_time", float(self.start_time))
-        self._validate()
-
-    def _validate(self) -> None:
-        n = self.n
-        fin = self.finish
-        if len(set(fin)) != len(fin):
-            raise InputError(f"finish vertices must be distinct, got {fin}")
-        if any(f <= 0 or f >= n for f in fin):
-            raise InputError(f"finish vertices must be in 1..{n - 1}, got {fin}")
-        for nm in ("open", "close", "service", "reward"):
-            arr = getattr(self, nm)
-            if not np.all(np.isfinite(arr)):
-                raise InputError(f"{nm} must be finite, got a non-finite value at vertex "
-                                 f"{int(np.flatnonzero(~np.isfinite(arr))[0])}")
-        if np.any(self.service < 0):
-            raise InputError(f"service times must be >= 0 (vertex {int(np.argmin(self.service))})")
-        if np.any(self.reward < 0):
-            raise InputError(f"rewards must be >= 0 (vertex {int(np.argmin(self.reward))})")
-        cust = self.customers
-        bad = cust[self.open[cust] > self.close[cust]]
-        if bad.size:
-            raise InputError(f"vertex {int(bad[0])} opens after it closes "
-                             f"({self.open[bad[0]]} > {self.close[bad[0]]})")
-        off = ~np.eye(n, dtype=bool)
-        if np.any(np.isnan(self.travel)) or np.any(self.travel[off] < 0):
-            raise InputError("travel times must be >= 0 (inf for a missing edge), not NaN")
-        ends = [0, *fin]
-        if np.any(self.reward[ends] != 0):
-            raise InputError("start and finish vertices must have reward 0")
-        if np.any(self.pair[ends] != -1):
-            raise InputError("start and finish vertices must have pair -1")
-        if np.any(self.pair < -1):
-            raise InputError("pair indices must be >= -1")
-        if not math.isfinite(self.t_max) or not math.isfinite(self.start_time):
-            raise InputError("t_max and start_time must be finite")
-        if self.t_max < self.start_time:
-            raise InputError(f"t_max ({self.t_max}) is before start_time ({self.start_time})")
+        _validate(self)
 
     # ------------------------------------------------------------------ structure
     @property
@@ -328,45 +292,7 @@ class OPTWInstance:
         cached = self._tight_cache.get(max_rounds)
         if cached is not None:
             return cached
-        n = self.n
-        cust = self.customers
-        fin = list(self.finish)
-        o = self.open.astype(float).copy()
-        c = self.close.astype(float).copy()
-        o[0] = c[0] = self.start_time
-        c[fin] = np.minimum(c[fin], self.t_max)
-        tail = self.completion_times()
-        fclose = c[fin]
-        latest = np.max(fclose[None, :] - tail, axis=1)
-        c[cust] = np.minimum(c[cust], latest[cust])
-        alive = np.ones(n, dtype=bool)
-        st = self.service[:, None] + self.travel
-        for _ in range(max_rounds):
-            alive[cust] &= o[cust] <= c[cust] + TIME_TOL
-            adm = self.admissible_edges(o, c) & alive[:, None] & alive[None, :]
-            with np.errstate(invalid="ignore"):
-                earliest = np.where(adm, o[:, None] + st, np.inf).min(axis=0)
-                latest_succ = np.where(adm, c[None, :] - st, -np.inf).max(axis=1)
-            new_o = o.copy()
-            new_c = c.copy()
-            new_o[cust] = np.maximum(o[cust], earliest[cust])
-            new_c[cust] = np.minimum(c[cust], latest_succ[cust])
-            new_o[fin] = np.maximum(o[fin], earliest[fin])
-            alive[cust] &= np.isfinite(new_o[cust]) & np.isfinite(new_c[cust])
-            new_o[~alive] = o[~alive]
-            new_c[~alive] = c[~alive]
-            if np.allclose(new_o, o, rtol=0, atol=1e-9) and np.allclose(new_c, c, rtol=0,
-                                                                        atol=1e-9):
-                break
-            o, c = new_o, new_c
-        alive[cust] &= o[cust] <= c[cust] + TIME_TOL
-        fin_arr = np.asarray(fin, dtype=np.int64)
-        dead_f = ~np.isfinite(o[fin_arr]) | (o[fin_arr] > c[fin_arr] + TIME_TOL)
-        alive[fin_arr] = ~dead_f
-        o[fin_arr[dead_f]] = np.minimum(self.open[fin_arr[dead_f]], c[fin_arr[dead_f]])
-        for a in (o, c, alive):
-            a.setflags(write=False)
-        tw = TightWindows(open=o, close=c, alive=alive)
+        tw = _propagate_windows(self, max_rounds)
         self._tight_cache[max_rounds] = tw
         return tw
 
@@ -418,6 +344,90 @@ class OPTWInstance:
         except json.JSONDecodeError as exc:
             raise FileFormatError(f"{path}: invalid JSON ({exc.msg} at line {exc.lineno})") from None
         return cls.from_dict(data)
+
+
+def _validate(inst: OPTWInstance) -> None:
+    """Raise :class:`InputError` unless ``inst`` is a well-formed instance.
+
+    Its fields are already converted by ``__post_init__``.
+    """
+    n = inst.n
+    fin = inst.finish
+    if len(set(fin)) != len(fin):
+        raise InputError(f"finish vertices must be distinct, got {fin}")
+    if any(f <= 0 or f >= n for f in fin):
+        raise InputError(f"finish vertices must be in 1..{n - 1}, got {fin}")
+    for nm in ("open", "close", "service", "reward"):
+        arr = getattr(inst, nm)
+        if not np.all(np.isfinite(arr)):
+            raise InputError(f"{nm} must be finite, got a non-finite value at vertex "
+                             f"{int(np.flatnonzero(~np.isfinite(arr))[0])}")
+    if np.any(inst.service < 0):
+        raise InputError(f"service times must be >= 0 (vertex {int(np.argmin(inst.service))})")
+    if np.any(inst.reward < 0):
+        raise InputError(f"rewards must be >= 0 (vertex {int(np.argmin(inst.reward))})")
+    cust = inst.customers
+    bad = cust[inst.open[cust] > inst.close[cust]]
+    if bad.size:
+        raise InputError(f"vertex {int(bad[0])} opens after it closes "
+                         f"({inst.open[bad[0]]} > {inst.close[bad[0]]})")
+    off = ~np.eye(n, dtype=bool)
+    if np.any(np.isnan(inst.travel)) or np.any(inst.travel[off] < 0):
+        raise InputError("travel times must be >= 0 (inf for a missing edge), not NaN")
+    ends = [0, *fin]
+    if np.any(inst.reward[ends] != 0):
+        raise InputError("start and finish vertices must have reward 0")
+    if np.any(inst.pair[ends] != -1):
+        raise InputError("start and finish vertices must have pair -1")
+    if np.any(inst.pair < -1):
+        raise InputError("pair indices must be >= -1")
+    if not math.isfinite(inst.t_max) or not math.isfinite(inst.start_time):
+        raise InputError("t_max and start_time must be finite")
+    if inst.t_max < inst.start_time:
+        raise InputError(f"t_max ({inst.t_max}) is before start_time ({inst.start_time})")
+
+
+def _propagate_windows(inst: OPTWInstance, max_rounds: int) -> TightWindows:
+    """The propagation of :meth:`OPTWInstance.tightened_windows` (uncached)."""
+    n = inst.n
+    cust = inst.customers
+    fin = list(inst.finish)
+    o = inst.open.astype(float).copy()
+    c = inst.close.astype(float).copy()
+    o[0] = c[0] = inst.start_time
+    c[fin] = np.minimum(c[fin], inst.t_max)
+    tail = inst.completion_times()
+    fclose = c[fin]
+    latest = np.max(fclose[None, :] - tail, axis=1)
+    c[cust] = np.minimum(c[cust], latest[cust])
+    alive = np.ones(n, dtype=bool)
+    st = inst.service[:, None] + inst.travel
+    for _ in range(max_rounds):
+        alive[cust] &= o[cust] <= c[cust] + TIME_TOL
+        adm = inst.admissible_edges(o, c) & alive[:, None] & alive[None, :]
+        with np.errstate(invalid="ignore"):
+            earliest = np.where(adm, o[:, None] + st, np.inf).min(axis=0)
+            latest_succ = np.where(adm, c[None, :] - st, -np.inf).max(axis=1)
+        new_o = o.copy()
+        new_c = c.copy()
+        new_o[cust] = np.maximum(o[cust], earliest[cust])
+        new_c[cust] = np.minimum(c[cust], latest_succ[cust])
+        new_o[fin] = np.maximum(o[fin], earliest[fin])
+        alive[cust] &= np.isfinite(new_o[cust]) & np.isfinite(new_c[cust])
+        new_o[~alive] = o[~alive]
+        new_c[~alive] = c[~alive]
+        if np.allclose(new_o, o, rtol=0, atol=1e-9) and np.allclose(new_c, c, rtol=0,
+                                                                    atol=1e-9):
+            break
+        o, c = new_o, new_c
+    alive[cust] &= o[cust] <= c[cust] + TIME_TOL
+    fin_arr = np.asarray(fin, dtype=np.int64)
+    dead_f = ~np.isfinite(o[fin_arr]) | (o[fin_arr] > c[fin_arr] + TIME_TOL)
+    alive[fin_arr] = ~dead_f
+    o[fin_arr[dead_f]] = np.minimum(inst.open[fin_arr[dead_f]], c[fin_arr[dead_f]])
+    for a in (o, c, alive):
+        a.setflags(write=False)
+    return TightWindows(open=o, close=c, alive=alive)
 
 
 def _decimal_scale(values: NDArray[Any], max_digits: int) -> int | None:

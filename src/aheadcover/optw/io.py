@@ -161,8 +161,11 @@ def read_optw(path: str | Path, decimals: int | None = None) -> OPTWInstance:
 
 
 def benchmark_record(inst: OPTWInstance, sol: Solution) -> dict[str, Any]:
-    """The benchmark view of a solution: ``score``, ``status``, ``bound``, ``gap``,
-    ``runtime_s``, ``route`` (file vertex ids, depot 0 first and last), ``arrival_times``."""
+    """The benchmark view of a solution.
+
+    Keys ``score``, ``status``, ``bound``, ``gap``, ``runtime_s``, ``route`` (file vertex ids,
+    depot 0 first and last), ``arrival_times``.
+    """
     depot_copy = inst.n - 1
     route = [0 if v == depot_copy else int(v) for v in sol.route]
     return {
@@ -175,8 +178,10 @@ def benchmark_record(inst: OPTWInstance, sol: Solution) -> dict[str, Any]:
 
 
 def instance_format(path: str | Path, fmt: str = "auto") -> str:
-    """``fmt``, or for ``"auto"`` the format of ``path`` by its suffix: JSON for ``.json``, else
-    the benchmark text format."""
+    """``fmt``, or for ``"auto"`` the format of ``path`` by its suffix.
+
+    ``"auto"`` gives JSON for ``.json``, else the benchmark text format.
+    """
     from aheadcover.errors import check_choice
 
     check_choice("OPTW file format", fmt, FORMATS)

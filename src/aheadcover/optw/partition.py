@@ -32,7 +32,7 @@ import itertools
 import math
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -44,6 +44,7 @@ from aheadcover.optw.formulation import PHASES
 from aheadcover.optw.instance import TIME_TOL, OPTWInstance
 from aheadcover.optw.sizes import model_sizes, partition_info
 from aheadcover.optw.solution import PhaseRecord, Solution
+from aheadcover.optw.solve import solve
 
 __all__ = [
     "Cut", "TimeBudget", "candidate_cuts", "cut_is_exact", "min_max_cuts", "solve_exact_dnc",
@@ -342,10 +343,46 @@ def _piece(inst: OPTWInstance, w: _Windows, members: Sequence[int] | NDArray[np.
     return sub, vmap.astype(np.int64)
 
 
-def _solve_piece(sub: OPTWInstance, time_limit_s: float, kw: dict[str, Any]) -> Solution:
-    from aheadcover.optw.solve import solve
+@dataclass
+class _PieceLog:
+    """The subgraphs of one partitioned solve so far.
 
+    Their phases and model sizes, and what a failed one reports (``extra``: more keys of its
+    :attr:`Solution.info`).
+    """
+
+    backend: str
+    method: str
+    planned: int
+    t0: float
+    extra: dict[str, Any] = field(default_factory=dict)
+    records: list[PhaseRecord] = field(default_factory=list)
+    sizes: list[dict[str, int]] = field(default_factory=list)
+
+
+def _solve_piece(sub: OPTWInstance, time_limit_s: float, kw: dict[str, Any]) -> Solution:
     return solve(sub, time_limit_s=max(time_limit_s, 0.05), **kw)
+
+
+def _solve_piece_recorded(log: _PieceLog, i: int, sub: OPTWInstance, time_limit_s: float,
+                          kw: dict[str, Any]) -> tuple[Solution, Solution | None]:
+    """Solve piece ``i`` and record its phases (``piece{i}:...``) and sizes in ``log``.
+
+    Returns the piece's solution and, if it has no route, the error solution of the whole
+    partitioned solve (the later pieces are not built), else None.
+    """
+    sol = _solve_piece(sub, time_limit_s, kw)
+    log.sizes.append(_piece_sizes(sol, sub))
+    log.records.extend(PhaseRecord(f"piece{i}:{p.name}", p.status, p.objective, p.bound,
+                                   p.runtime_s) for p in sol.phases)
+    if sol.feasible:
+        return sol, None
+    return sol, Solution.from_evaluation(
+        None, status="error", bound=math.inf, runtime_s=time.monotonic() - log.t0,
+        backend=log.backend, method=log.method, phases=tuple(log.records),
+        message=f"subgraph {i}: {sol.status} {sol.message}",
+        info=partition_info(log.sizes, complete=False, planned_subgraphs=log.planned,
+                            **log.extra))
 
 
 def _check_method_args(time_limit_s: float, phases: Sequence[str]) -> tuple[str, ...]:
@@ -369,8 +406,9 @@ def _finish(inst: OPTWInstance, route: list[int], status: str, bound: float, t0:
 def solve_exact_dnc(inst: OPTWInstance, backend: str = "highs", time_limit_s: float = 60.0,
                     phases: Sequence[str] = ("reward",), tighten: bool = True,
                     **solve_kw: Any) -> Solution:
-    """Exact Divide and Conquer of 5.4.1: cut at every exact close time, solve the
-    subgraphs independently, concatenate (Proposition 5.4.2: the reward is optimal).
+    """Exact Divide and Conquer of 5.4.1 (Proposition 5.4.2: the reward is optimal).
+
+    Cuts at every exact close time, solves the subgraphs independently and concatenates them.
 
     The path length of the concatenation is optimal only within each subgraph (the
     connecting arc depends on both sides), so with ``"length"`` among ``phases`` the
@@ -388,8 +426,7 @@ def solve_exact_dnc(inst: OPTWInstance, backend: str = "highs", time_limit_s: fl
     budget = TimeBudget([len(g) + 2 for g in groups], time_limit_s)
     route = [0]
     all_opt, total_bound = True, 0.0
-    records: list[PhaseRecord] = []
-    sizes: list[dict[str, int]] = []
+    log = _PieceLog(backend, "dnc-exact", len(groups), t0)
     for i, g in enumerate(groups):
         last = i == len(groups) - 1
         if i == 0:
@@ -404,18 +441,10 @@ def solve_exact_dnc(inst: OPTWInstance, backend: str = "highs", time_limit_s: fl
                 frow = np.array([0.0 if _all_reach(inst, w, bounds[i], f) else np.inf
                                  for f in inst.finish])
         sub, vmap = _piece(inst, w, g, row, st, ss, real_finish=last, finish_row=frow)
-        sol = _solve_piece(sub, budget.allot(i), dict(backend=backend, phases=ph, **solve_kw))
-        sizes.append(_piece_sizes(sol, sub))
-        records.extend(PhaseRecord(f"piece{i}:{p.name}", p.status, p.objective, p.bound,
-                                   p.runtime_s) for p in sol.phases)
-        if not sol.feasible:
-            return Solution.from_evaluation(None, status="error", bound=math.inf,
-                                            runtime_s=time.monotonic() - t0, backend=backend,
-                                            method="dnc-exact", phases=tuple(records),
-                                            message=f"subgraph {i}: {sol.status} "
-                                                    f"{sol.message}",
-                                            info=partition_info(sizes, complete=False,
-                                                                planned_subgraphs=len(groups)))
+        sol, failed = _solve_piece_recorded(log, i, sub, budget.allot(i),
+                                            dict(backend=backend, phases=ph, **solve_kw))
+        if failed is not None:
+            return failed
         all_opt &= sol.status == "optimal"
         total_bound += sol.bound
         route.extend(int(vmap[v]) for v in sol.route[1:-1])
@@ -426,8 +455,8 @@ def solve_exact_dnc(inst: OPTWInstance, backend: str = "highs", time_limit_s: fl
     if all_opt and ph != ("reward",):
         status = "feasible"
         msg += "; reward optimal (Prop. 5.4.2), path length optimal per subgraph only"
-    return _finish(inst, route, status, total_bound, t0, backend, "dnc-exact", records, msg,
-                   partition_info(sizes, cuts=[float(c.time) for c in cuts]))
+    return _finish(inst, route, status, total_bound, t0, backend, "dnc-exact", log.records,
+                   msg, partition_info(log.sizes, cuts=[float(c.time) for c in cuts]))
 
 
 def _lower(inst: OPTWInstance, w: _Windows, t: float) -> NDArray[np.int64]:
@@ -470,73 +499,25 @@ def solve_limited_loss(inst: OPTWInstance, rho: float, backend: str = "highs",
         raise ParameterError(f"rho must be in [0, 1), got {rho}")
     t0 = time.monotonic()
     w = _windows(inst, tighten)
-    cust = _live_customers(inst, w)
-    cuts = candidate_cuts(inst, marking, tighten)
-    if not cuts:
-        chosen: tuple[int, ...] = ()
-    else:
-        chosen, _ = min_max_cuts([c.count for c in cuts], [c.loss for c in cuts],
-                                 float(rho) * inst.reward_total, scale)
-    sel = [cuts[j - 1] for j in chosen]
-    times = [-math.inf, *[c.time for c in sel], math.inf]
-    # a marked vertex joins the subgraph right after the first chosen cut that marked it
-    placed: dict[int, int] = {}
-    for i, c in enumerate(sel, start=1):
-        for m in c.marked:
-            placed.setdefault(int(m), i)
-    groups: list[list[int]] = [[] for _ in range(len(sel) + 1)]
-    for v in cust.tolist():
-        if v in placed:
-            groups[placed[v]].append(v)
-        else:
-            i = int(np.searchsorted(times[1:-1], w.close[v], side="left"))
-            groups[i].append(v)
+    sel, groups, placed = _limited_loss_groups(inst, w, rho, marking, tighten, scale)
     dropped = _unsplit_lines(inst, groups, placed)
-    wc = w.close.copy()
-    if guard_marked:
-        for m, i in placed.items():
-            if i == len(groups) - 1:
-                continue  # the last subgraph: no later subgraph to protect
-            later = [v for j in range(i + 1, len(groups)) for v in groups[j]
-                     if v not in placed]
-            lim = float(wc[m])
-            if later:
-                t_ml = inst.travel[m, later]
-                fin = np.isfinite(t_ml)
-                if fin.any():
-                    lim = min(lim, float(np.min(w.open[later][fin] - inst.service[m]
-                                                - t_ml[fin])))
-            for f in inst.finish:
-                if _all_reach(inst, w, times[i + 1], f):
-                    lim = min(lim, inst.finish_close(f) - float(inst.service[m])
-                              - float(inst.travel[m, f]))
-            wc[m] = lim
+    wc = _guarded_closes(inst, w, sel, groups, placed) if guard_marked else w.close.copy()
     wg = _Windows(w.open, wc, w.alive & (wc >= w.open - TIME_TOL))
     budget = TimeBudget([len(g) + 2 for g in groups], time_limit_s)
     route = [0]
     cur_v, cur_t = 0, inst.start_time
     all_opt = True
-    records: list[PhaseRecord] = []
-    sizes: list[dict[str, int]] = []
+    log = _PieceLog(backend, "dnc-limited-loss", len(groups), t0, {"rho": float(rho)})
     for i, g in enumerate(groups):
         last = i == len(groups) - 1
         flown = {int(inst.pair[v]) for v in route if inst.pair[v] >= 0}
         g_ok = [v for v in g if wg.alive[v] and int(inst.pair[v]) not in flown]
         sub, vmap = _piece(inst, wg, g_ok, inst.travel[cur_v], cur_t,
                            float(inst.service[cur_v]), real_finish=last)
-        sol = _solve_piece(sub, budget.allot(i), dict(backend=backend, phases=ph, **solve_kw))
-        sizes.append(_piece_sizes(sol, sub))
-        records.extend(PhaseRecord(f"piece{i}:{p.name}", p.status, p.objective, p.bound,
-                                   p.runtime_s) for p in sol.phases)
-        if not sol.feasible:
-            return Solution.from_evaluation(None, status="error", bound=math.inf,
-                                            runtime_s=time.monotonic() - t0, backend=backend,
-                                            method="dnc-limited-loss", phases=tuple(records),
-                                            message=f"subgraph {i}: {sol.status} "
-                                                    f"{sol.message}",
-                                            info=partition_info(sizes, complete=False,
-                                                                planned_subgraphs=len(groups),
-                                                                rho=float(rho)))
+        sol, failed = _solve_piece_recorded(log, i, sub, budget.allot(i),
+                                            dict(backend=backend, phases=ph, **solve_kw))
+        if failed is not None:
+            return failed
         all_opt &= sol.status == "optimal"
         visits = [int(vmap[v]) for v in sol.route[1:-1]]
         route.extend(visits)
@@ -549,10 +530,73 @@ def solve_limited_loss(inst: OPTWInstance, rho: float, backend: str = "highs",
     bound = ev.reward + loss if all_opt and ev.feasible else math.inf
     msg = (f"{len(groups)} subgraphs, cuts at {[round(c.time, 3) for c in sel]}, "
            f"potential loss {loss:g} <= rho*R_T = {rho * inst.reward_total:g}")
-    return _finish(inst, route, "feasible", bound, t0, backend, "dnc-limited-loss", records,
-                   msg, partition_info(sizes, rho=float(rho), cuts=[float(c.time) for c in sel],
-                                       potential_loss=loss, marked=sorted(placed),
+    return _finish(inst, route, "feasible", bound, t0, backend, "dnc-limited-loss", log.records,
+                   msg, partition_info(log.sizes, rho=float(rho),
+                                       cuts=[float(c.time) for c in sel], potential_loss=loss,
+                                       marked=sorted(placed),
                                        dropped_split_line_vertices=sorted(dropped)))
+
+
+def _limited_loss_groups(inst: OPTWInstance, w: _Windows, rho: float, marking: str,
+                         tighten: bool, scale: int
+                         ) -> tuple[list[Cut], list[list[int]], dict[int, int]]:
+    """The cuts, customer groups and marked-vertex placements of the min-max DP of 5.4.3.
+
+    The cuts chosen within the loss budget ``rho R_T``, the live customers grouped between them,
+    and the group each marked vertex is placed in (the one right after the first chosen cut that
+    marked it).
+    """
+    cust = _live_customers(inst, w)
+    cuts = candidate_cuts(inst, marking, tighten)
+    if not cuts:
+        chosen: tuple[int, ...] = ()
+    else:
+        chosen, _ = min_max_cuts([c.count for c in cuts], [c.loss for c in cuts],
+                                 float(rho) * inst.reward_total, scale)
+    sel = [cuts[j - 1] for j in chosen]
+    times = [-math.inf, *[c.time for c in sel], math.inf]
+    placed: dict[int, int] = {}
+    for i, c in enumerate(sel, start=1):
+        for m in c.marked:
+            placed.setdefault(int(m), i)
+    groups: list[list[int]] = [[] for _ in range(len(sel) + 1)]
+    for v in cust.tolist():
+        if v in placed:
+            groups[placed[v]].append(v)
+        else:
+            i = int(np.searchsorted(times[1:-1], w.close[v], side="left"))
+            groups[i].append(v)
+    return sel, groups, placed
+
+
+def _guarded_closes(inst: OPTWInstance, w: _Windows, sel: list[Cut], groups: list[list[int]],
+                    placed: dict[int, int]) -> NDArray[np.float64]:
+    """Close times with each marked vertex's lowered by the guard of Proposition 5.4.3.
+
+    The lowered close makes leaving the marked vertex still satisfy (5.15) towards the unmarked
+    vertices of the later subgraphs and the finishes they reach (the guard that makes
+    Proposition 5.4.3 hold).
+    """
+    times = [-math.inf, *[c.time for c in sel], math.inf]
+    wc = w.close.copy()
+    for m, i in placed.items():
+        if i == len(groups) - 1:
+            continue  # the last subgraph: no later subgraph to protect
+        later = [v for j in range(i + 1, len(groups)) for v in groups[j]
+                 if v not in placed]
+        lim = float(wc[m])
+        if later:
+            t_ml = inst.travel[m, later]
+            fin = np.isfinite(t_ml)
+            if fin.any():
+                lim = min(lim, float(np.min(w.open[later][fin] - inst.service[m]
+                                            - t_ml[fin])))
+        for f in inst.finish:
+            if _all_reach(inst, w, times[i + 1], f):
+                lim = min(lim, inst.finish_close(f) - float(inst.service[m])
+                          - float(inst.travel[m, f]))
+        wc[m] = lim
+    return wc
 
 
 def _unsplit_lines(inst: OPTWInstance, groups: list[list[int]], placed: dict[int, int]

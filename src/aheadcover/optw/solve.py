@@ -12,10 +12,19 @@ import numpy as np
 from aheadcover import resources
 from aheadcover.errors import ParameterError, SolverError, check_choice, check_positive
 from aheadcover.optw.feasibility import evaluate_route
-from aheadcover.optw.formulation import PHASES
+from aheadcover.optw.formulation import FORMULATIONS, PHASES, column_count
 from aheadcover.optw.instance import OPTWInstance, reward_resolution
+from aheadcover.optw.sizes import model_sizes, partition_info
 from aheadcover.optw.solution import Solution
-from aheadcover.optw.solvers.base import ProgressFn, SolveRequest
+from aheadcover.optw.solvers import heuristic
+from aheadcover.optw.solvers.base import (
+    WARM_START_OPTIONS,
+    BackendOutcome,
+    ProgressFn,
+    SolveRequest,
+    check_options,
+)
+from aheadcover.optw.solvers.heuristic import iterated_local_search
 from aheadcover.optw.solvers.registry import BACKENDS, load_backend
 
 __all__ = ["solve"]
@@ -90,7 +99,9 @@ def solve(instance: OPTWInstance, backend: str = "highs", formulation: str | Non
     progress : callable, optional
         Receives one dict per event (phase start/end, incumbents).
     **options
-        Backend-specific options (e.g. ``ils_time_s``).
+        Backend-specific options, each declared in the backend's ``OPTIONS`` (e.g.
+        ``ils_time_s``, ``dssr_init``); an unknown one is a :class:`ParameterError` that
+        lists those the backend accepts.
 
     Returns
     -------
@@ -99,6 +110,41 @@ def solve(instance: OPTWInstance, backend: str = "highs", formulation: str | Non
         the route is always re-evaluated by :func:`~aheadcover.optw.feasibility.evaluate_route`
         and an infeasible one is reported as ``"error"``, never returned as a solution.
     """
+    time_limit_s = _check_arguments(instance, backend, time_limit_s, threads, seed)
+    ph = _check_phases(phases)
+    t0 = time.monotonic()
+    module = load_backend(backend)
+    formulation = formulation or module.DEFAULT_FORMULATION
+    check_choice(f"formulation for backend {backend!r}", formulation, module.FORMULATIONS)
+    options = check_options(backend, options, module.OPTIONS)
+    deadline = t0 + time_limit_s if deadline is None else min(float(deadline), t0 + time_limit_s)
+    _check_presolve(instance, backend, deadline - time.monotonic())
+    warm = None
+    if warm_start and backend != "heuristic":
+        warm = _warm_start(instance, options, seed, time_limit_s, deadline, progress, t0)
+    if backend in MILP_COST_PER_COLUMN:
+        skip = _check_milp(instance, backend, formulation, deadline - time.monotonic())
+        if skip:  # the heuristic searches the time the MILP could not use
+            return _heuristic_instead(instance, skip, SolveRequest(
+                formulation="lns", time_limit_s=time_limit_s, phases=ph, seed=int(seed),
+                threads=int(threads), deadline=deadline, warm_route=warm, progress=progress,
+                options={}), t0)
+    req = SolveRequest(formulation=formulation, time_limit_s=time_limit_s, phases=ph,
+                       seed=int(seed), threads=int(threads), deadline=deadline,
+                       warm_route=warm, progress=progress, options=options)
+    try:
+        out = module.solve(instance, req)
+    except SolverError as exc:
+        return Solution.from_evaluation(None, status="error", bound=math.inf,
+                                        runtime_s=time.monotonic() - t0, backend=backend,
+                                        method=formulation, message=str(exc),
+                                        info=_whole_graph_info(instance))
+    return _checked_solution(instance, backend, out, warm, t0)
+
+
+def _check_arguments(instance: OPTWInstance, backend: str, time_limit_s: float, threads: int,
+                     seed: int) -> float:
+    """Check the arguments of :func:`solve` that need no backend; the time limit as float."""
     if not isinstance(instance, OPTWInstance):
         raise ParameterError(f"instance must be an OPTWInstance, got {type(instance).__name__}")
     check_choice("backend", backend, tuple(BACKENDS))
@@ -107,55 +153,46 @@ def solve(instance: OPTWInstance, backend: str = "highs", formulation: str | Non
         raise ParameterError(f"threads must be >= 1, got {threads}")
     if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool) or not 0 <= seed < 2**31:
         raise ParameterError(f"seed must be an integer in [0, 2^31), got {seed!r}")
-    ph = _check_phases(phases)
-    t0 = time.monotonic()
-    module = load_backend(backend)
-    formulation = formulation or module.DEFAULT_FORMULATION
-    check_choice(f"formulation for backend {backend!r}", formulation, module.FORMULATIONS)
-    deadline = t0 + time_limit_s if deadline is None else min(float(deadline), t0 + time_limit_s)
-    _check_presolve(instance, backend, deadline - time.monotonic())
-    warm = None
-    if warm_start and backend != "heuristic":
-        from aheadcover.optw.solvers.heuristic import iterated_local_search
+    return time_limit_s
 
-        ils_s = float(options.get("ils_time_s", min(2.0, 0.1 * time_limit_s)))
-        warm = iterated_local_search(instance, time_limit_s=ils_s, seed=seed,
-                                     hard_deadline=deadline,
-                                     max_no_improve=int(options.get("max_no_improve", 150)))
-        if warm is not None and not evaluate_route(instance, warm).feasible:
-            warm = None  # pragma: no cover - the heuristic only builds feasible routes
-        if warm is not None and progress is not None:
-            progress({"event": "warm-start", "reward": evaluate_route(instance, warm).reward,
-                      "runtime_s": time.monotonic() - t0})
-    if backend in MILP_COST_PER_COLUMN:
-        skip = _check_milp(instance, backend, formulation, deadline - time.monotonic())
-        if skip:  # the heuristic searches the time the MILP could not use
-            from aheadcover.optw.solvers import heuristic
 
-            _check_presolve(instance, "heuristic", math.inf)  # its memory, not its time
+def _warm_start(instance: OPTWInstance, options: dict[str, Any], seed: int, time_limit_s: float,
+                deadline: float, progress: ProgressFn | None, t0: float) -> tuple[int, ...] | None:
+    """The ILS route the backend starts from (options of :data:`WARM_START_OPTIONS`)."""
+    ils_s = float(options.get("ils_time_s", min(2.0, 0.1 * time_limit_s)))
+    no_improve = options.get("max_no_improve", WARM_START_OPTIONS["max_no_improve"].default)
+    warm = iterated_local_search(instance, time_limit_s=ils_s, seed=seed,
+                                 hard_deadline=deadline, max_no_improve=int(no_improve))
+    if warm is not None and not evaluate_route(instance, warm).feasible:
+        warm = None  # pragma: no cover - the heuristic only builds feasible routes
+    if warm is not None and progress is not None:
+        progress({"event": "warm-start", "reward": evaluate_route(instance, warm).reward,
+                  "runtime_s": time.monotonic() - t0})
+    return warm
 
-            hreq = SolveRequest(formulation="lns", time_limit_s=time_limit_s, phases=ph,
-                                seed=int(seed), threads=int(threads), deadline=deadline,
-                                warm_route=warm, progress=progress, options={})
-            found = heuristic.solve(instance, hreq).route or warm
-            ev = evaluate_route(instance, found) if found is not None else None
-            if ev is not None and not ev.feasible:  # pragma: no cover - heuristics stay feasible
-                ev = None
-            return Solution.from_evaluation(
-                ev, status="feasible" if ev is not None else "error", bound=math.inf,
-                runtime_s=time.monotonic() - t0, backend="heuristic", method="lns",
-                message=skip + "; the heuristic searched the time left instead",
-                info=_whole_graph_info(instance))
-    req = SolveRequest(formulation=formulation, time_limit_s=time_limit_s, phases=ph,
-                       seed=int(seed), threads=int(threads), deadline=deadline,
-                       warm_route=warm, progress=progress, options=dict(options))
-    try:
-        out = module.solve(instance, req)
-    except SolverError as exc:
-        return Solution.from_evaluation(None, status="error", bound=math.inf,
-                                        runtime_s=time.monotonic() - t0, backend=backend,
-                                        method=formulation, message=str(exc),
-                                        info=_whole_graph_info(instance))
+
+def _heuristic_instead(instance: OPTWInstance, skip: str, hreq: SolveRequest,
+                       t0: float) -> Solution:
+    """The heuristic's solution for the time a MILP that ``skip`` says is not built left."""
+    _check_presolve(instance, "heuristic", math.inf)  # its memory, not its time
+    found = heuristic.solve(instance, hreq).route or hreq.warm_route
+    ev = evaluate_route(instance, found) if found is not None else None
+    if ev is not None and not ev.feasible:  # pragma: no cover - heuristics stay feasible
+        ev = None
+    return Solution.from_evaluation(
+        ev, status="feasible" if ev is not None else "error", bound=math.inf,
+        runtime_s=time.monotonic() - t0, backend="heuristic", method="lns",
+        message=skip + "; the heuristic searched the time left instead",
+        info=_whole_graph_info(instance))
+
+
+def _checked_solution(instance: OPTWInstance, backend: str, out: BackendOutcome,
+                      warm: tuple[int, ...] | None, t0: float) -> Solution:
+    """The :class:`Solution` of a backend's outcome, with its route checked.
+
+    The route is the warm start's if the outcome has none; a claim of optimality below the
+    backend's own bound is an error.
+    """
     route = out.route
     status, message = out.status, out.message
     if route is None and warm is not None and status in ("feasible-time-limit", "error"):
@@ -196,10 +233,10 @@ def _check_presolve(instance: OPTWInstance, backend: str, seconds_left: float) -
 
 def _check_milp(instance: OPTWInstance, backend: str, formulation: str,
                 seconds_left: float) -> str:
-    """Refuse a MILP that would not fit the memory; the reason to skip it when building it
-    would not end in time, else ''."""
-    from aheadcover.optw.formulation import FORMULATIONS, column_count
+    """Refuse a MILP that would not fit the memory, else return the reason to skip it.
 
+    The reason is given when building the model would not end in time, else ''.
+    """
     cols = column_count(instance, formulation if formulation in FORMULATIONS else "strong")
     per_byte, per_s = MILP_COST_PER_COLUMN[backend]
     build_s = per_s * cols
@@ -217,6 +254,4 @@ def _check_milp(instance: OPTWInstance, backend: str, formulation: str,
 
 def _whole_graph_info(instance: OPTWInstance) -> dict[str, Any]:
     """:attr:`Solution.info` of an unpartitioned solve: one subgraph, the whole graph."""
-    from aheadcover.optw.sizes import model_sizes, partition_info
-
     return partition_info([model_sizes(instance)])

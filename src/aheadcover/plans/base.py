@@ -4,9 +4,11 @@ Every planner turns a :class:`~aheadcover.geometry.corridor.Corridor` and a UAV
 speed into a :class:`~aheadcover.plans.plan.Plan`. *Online* planners (thesis
 ch. 3.2, Algorithm 1) only ever see the route through a :class:`RouteWindow`
 that raises :class:`~aheadcover.errors.WindowError` when asked about the route
-beyond what is known; :func:`run_online` advances the window as the deadline
-moves and times every committed segment no earlier than the moment the
-information it was built from became available.
+beyond what is known; :func:`collect_commitments` advances the window as the
+deadline moves, and :func:`timed_plan` times every committed segment no earlier than
+the moment the information it was built from became available.
+:class:`CorridorPlanner` is the base of the known-route planners (options only, one
+:class:`OnlineRun` per plan, so every planner is re-entrant).
 
 Window: at time ``t`` the UAV knows the route up to ``s_D(t) + lookahead_m``
 (``s_D`` = deadline arc length). The thesis gives the UAV the window
@@ -16,14 +18,15 @@ see ``docs/thesis-notes.md`` for why the project's default is larger.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from abc import ABC, abstractmethod
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from aheadcover.errors import WindowError, check_nonnegative
+from aheadcover.errors import WindowError, check_choice, check_nonnegative, check_positive
 from aheadcover.geometry.corridor import Corridor
 from aheadcover.geometry.path import ArcPath
 from aheadcover.geometry.route import Route
@@ -38,8 +41,9 @@ class Planner(Protocol):
 
     name: str
 
-    def plan(self, corridor: Corridor, uav_speed_mps: float) -> Plan:
-        """A plan for ``corridor`` flown at ``uav_speed_mps`` [m/s]."""
+    def plan(self, corridor: Corridor, uav_speed_mps: float,
+             progress: Callable[[float], None] | None = None) -> Plan:
+        """A plan for ``corridor`` flown at ``uav_speed_mps`` [m/s] (``progress(fraction)``)."""
         ...
 
 
@@ -73,6 +77,7 @@ class RouteWindow:
         return self._route.length_m
 
     def advance_to(self, known_m: float) -> None:
+        """Extend the known route to ``known_m`` [m] (never back, never past the route's end)."""
         self.known_m = max(self.known_m, min(float(known_m), self._route.length_m))
 
     def _check(self, s: ArrayLike) -> FloatArray:
@@ -89,9 +94,11 @@ class RouteWindow:
         return self._route.frame(self._check(s))
 
     def position(self, s: ArrayLike) -> FloatArray:
+        """Position at ``s`` [m] (must be within the window)."""
         return self._route.position(self._check(s))
 
     def curvature(self, s: ArrayLike) -> FloatArray:
+        """Signed curvature at ``s`` [1/m] (must be within the window)."""
         return self._route.curvature(self._check(s))
 
     def subpath(self, s_a: float, s_b: float) -> ArcPath:
@@ -116,21 +123,18 @@ class Commitment:
     route_s: float | None = None
 
 
-class OnlinePlanner(Protocol):
-    """A planner that extends its plan as the window advances (Algorithm 1, step 5)."""
+class OnlineRun(Protocol):
+    """One plan in progress: extended as the window advances (Algorithm 1, step 5).
 
-    name: str
+    A run holds all the state of one plan; the planner that starts it holds only options,
+    so a planner can run any number of plans at once (on several threads, interleaved).
+    """
 
-    def reset(self, corridor: Corridor) -> None:
-        """Start a new plan (parameters only; no route access)."""
-        ...
+    #: How far the window should advance between updates [m].
+    step_m: float
 
     def update(self, window: RouteWindow) -> list[Commitment]:
         """New commitments given the current window (at the end: the final ones)."""
-        ...
-
-    def step_m(self, corridor: Corridor) -> float:
-        """How far the window should advance between updates [m]."""
         ...
 
 
@@ -141,43 +145,141 @@ def info_time_s(corridor: Corridor, s: ArrayLike, lookahead_m: float) -> FloatAr
     return np.where(s <= lookahead_m, 0.0, t)
 
 
-def run_online(
-    planner: OnlinePlanner,
-    corridor: Corridor,
-    uav_speed_mps: float,
-    lookahead_m: float,
-    progress: Callable[[float], None] | None = None,
-) -> Plan:
-    """Drive an online planner over the corridor and time its commitments.
+def collect_commitments(run: OnlineRun, corridor: Corridor, lookahead_m: float,
+                        progress: Callable[[float], None] | None = None,
+                        name: str = "planner") -> list[Commitment]:
+    """Drive an online run over the corridor: every commitment, with the information it needed.
 
-    The window grows from ``lookahead_m`` (what is known at ``t = 0``) to the route
-    end in steps of ``planner.step_m``; every commitment starts no earlier than
-    :func:`info_time_s` of its ``info_s``, so the plan never flies a segment before
-    the information it was built from existed.
+    The window grows from ``lookahead_m`` (what is known at ``t = 0``) to the route end in
+    steps of ``run.step_m``; :func:`timed_plan` then flies the commitments no earlier than
+    the information each was built from existed.
     """
     lookahead = check_nonnegative("lookahead_m", lookahead_m)
-    planner.reset(corridor)
     L = corridor.length_m
     window = RouteWindow(corridor.route, min(lookahead, L))
-    step = planner.step_m(corridor)
     commits: list[Commitment] = []
     while True:
-        commits.extend(planner.update(window))
+        commits.extend(run.update(window))
         if progress is not None:
             progress(window.known_m / L)
         if window.is_complete:
             break
-        window.advance_to(window.known_m + step)
+        window.advance_to(window.known_m + run.step_m)
     if not commits:
-        raise WindowError(f"planner {planner.name!r} committed nothing")
-    return timed_plan(commits, corridor, uav_speed_mps, lookahead, planner.name)
+        raise WindowError(f"planner {name!r} committed nothing")
+    return commits
 
 
-def timed_plan(commits: list[Commitment], corridor: Corridor, uav_speed_mps: float,
-               lookahead_m: float, planner: str) -> Plan:
-    """Fly ``commits`` back to back, none before the information it was built from existed."""
+def timed_plan(commits: Sequence[Commitment], corridor: Corridor, uav_speed_mps: float,
+               lookahead_m: float, planner: str, info: Mapping[str, Any] | None = None) -> Plan:
+    """Fly ``commits`` back to back, none before the information it was built from existed.
+
+    ``info`` is what the planner reports with the plan (:attr:`Plan.info`).
+    """
     # info availability can only move forward along the plan
-    info = np.maximum.accumulate(np.array([c.info_s for c in commits]))
-    earliest = info_time_s(corridor, info, lookahead_m).tolist()
+    known = np.maximum.accumulate(np.array([c.info_s for c in commits]))
+    earliest = info_time_s(corridor, known, lookahead_m).tolist()
     return Plan.from_segments([c.segment for c in commits], [c.label for c in commits],
-                              uav_speed_mps, earliest, planner=planner)
+                              uav_speed_mps, earliest, planner=planner, info=info)
+
+
+#: The sides of the corridor a plan may start on.
+SIDES = ("left", "right")
+
+
+class CorridorPlanner(ABC):
+    """A known-route planner: the options every one shares, and :meth:`plan`.
+
+    A planner holds options only; each plan is computed from them and the corridor, so the
+    same planner may plan any number of corridors, in any order or on several threads.
+    Everything a planner reports about a plan is in the plan (:attr:`Plan.info`).
+
+    Parameters
+    ----------
+    start_side : {'left', 'right'}
+        Side of the corridor the first traversal starts from (the thesis's simulations
+        start on the left).
+    lookahead_m : float, optional
+        Route known beyond the deadline [m]; default ``2·f`` (see the module docstring and
+        ``docs/thesis-notes.md``).
+    search_step_m : float, optional
+        Step of the window and of the position searches [m]; default ``min(f, w)/50``.
+    """
+
+    name: str
+
+    def __init__(self, start_side: str = "left", lookahead_m: float | None = None,
+                 search_step_m: float | None = None) -> None:
+        self.start_side = check_choice("start side", start_side, SIDES)
+        self.lookahead_m = (None if lookahead_m is None
+                            else check_nonnegative("lookahead_m", lookahead_m))
+        self.search_step_m = (None if search_step_m is None
+                              else check_positive("search step", search_step_m))
+
+    def default_lookahead_m(self, corridor: Corridor) -> float:
+        """The window beyond the deadline [m]: ``2·f`` unless given."""
+        return 2.0 * corridor.footprint_m if self.lookahead_m is None else self.lookahead_m
+
+    def search_step(self, corridor: Corridor) -> float:
+        """Step of the window and of the position searches [m]: ``min(f, w)/50`` unless given."""
+        if self.search_step_m is not None:
+            return self.search_step_m
+        return min(corridor.footprint_m, corridor.width_m) / 50.0
+
+    def plan(self, corridor: Corridor, uav_speed_mps: float,
+             progress: Callable[[float], None] | None = None) -> Plan:
+        """The plan over ``corridor`` flown at ``uav_speed_mps`` [m/s]."""
+        return self.plans_by_speed(corridor, progress)(uav_speed_mps)
+
+    @abstractmethod
+    def plans_by_speed(self, corridor: Corridor, progress: Callable[[float], None] | None = None
+                       ) -> Callable[[float], Plan]:
+        """The plan over ``corridor`` at any UAV speed: ``at(v)`` returns the plan at ``v``.
+
+        What does not depend on the speed is computed once, so a bisection over the speed
+        (:func:`aheadcover.coverage.min_uav_speed`) plans the geometry once.
+        """
+
+
+class WindowPlanner(CorridorPlanner):
+    """An online planner whose geometry the window alone fixes (Algorithm 1's family).
+
+    :meth:`start` begins one plan (an :class:`OnlineRun`); :meth:`commitments` drives it
+    over the corridor; the plan at a speed only times the commitments (:func:`timed_plan`),
+    so they are computed once for all speeds.
+    """
+
+    @abstractmethod
+    def start(self, corridor: Corridor) -> OnlineRun:
+        """A new plan over ``corridor`` (parameters only; no route access yet)."""
+
+    def commitments(self, corridor: Corridor,
+                    progress: Callable[[float], None] | None = None) -> list[Commitment]:
+        """The segments of the plan over ``corridor`` with the information each needed."""
+        return collect_commitments(self.start(corridor), corridor,
+                                   self.default_lookahead_m(corridor), progress, self.name)
+
+    def plans_by_speed(self, corridor: Corridor, progress: Callable[[float], None] | None = None
+                       ) -> Callable[[float], Plan]:
+        """``at(v)``: the :meth:`commitments`, computed once, timed at speed ``v`` [m/s]."""
+        commits = self.commitments(corridor, progress)
+        lookahead = self.default_lookahead_m(corridor)
+
+        def at(uav_speed_mps: float) -> Plan:
+            return timed_plan(commits, corridor, uav_speed_mps, lookahead, self.name)
+
+        return at
+
+
+def plans_by_speed(planner: Planner, corridor: Corridor,
+                   progress: Callable[[float], None] | None = None) -> Callable[[float], Plan]:
+    """``at(v)``: the plan of any planner at speed ``v``, reusing what the speed does not change.
+
+    A :class:`CorridorPlanner` (or a wrapper with ``plans_by_speed``) computes its geometry
+    once; any other :class:`Planner` plans again at each speed.
+    """
+    family = getattr(planner, "plans_by_speed", None)
+    if callable(family):
+        out: Callable[[float], Plan] = family(corridor, progress)
+        return out
+    return lambda v: planner.plan(corridor, v)

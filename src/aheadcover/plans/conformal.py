@@ -19,6 +19,7 @@ If ``f ≥ w`` the thesis's answer applies: fly along the route itself.
 from __future__ import annotations
 
 import itertools
+from collections.abc import Callable
 
 import numpy as np
 from scipy.optimize import brentq
@@ -27,14 +28,13 @@ from aheadcover.errors import ParameterError, RouteError, check_choice, check_po
 from aheadcover.geometry.corridor import Corridor
 from aheadcover.geometry.path import ArcPath
 from aheadcover.limits import MAX_UAVS
-from aheadcover.plans.base import Commitment, RouteWindow, run_online
-from aheadcover.plans.plan import Plan, TeamPlan
+from aheadcover.plans.base import Commitment, RouteWindow, WindowPlanner
+from aheadcover.plans.plan import TeamPlan
 
-SIDES = ("left", "right")
 SPACING_AT = ("edge", "traversal-end")
 
 
-class ConformalPlanner:
+class ConformalPlanner(WindowPlanner):
     """Algorithm 1, online.
 
     Parameters
@@ -66,52 +66,40 @@ class ConformalPlanner:
     def __init__(self, start_side: str = "left", spacing_at: str = "edge",
                  lookahead_m: float | None = None, search_step_m: float | None = None,
                  band: tuple[float, float] | None = None) -> None:
-        self.start_side = check_choice("start side", start_side, SIDES)
+        super().__init__(start_side, lookahead_m, search_step_m)
         self.spacing_at = check_choice("spacing reference", spacing_at, SPACING_AT)
-        self.lookahead_m = None if lookahead_m is None else float(lookahead_m)
-        self.search_step_m = search_step_m
         if band is not None and not (float(band[0]) < float(band[1])):
             raise ParameterError(f"band must be (a, b) with a < b, got {band!r}")
         self.band = None if band is None else (float(band[0]), float(band[1]))
-        self._reset_state()
 
-    # ---------------------------------------------------------------- Planner API
-    def default_lookahead_m(self, corridor: Corridor) -> float:
-        return 2.0 * corridor.footprint_m if self.lookahead_m is None else self.lookahead_m
-
-    def plan(self, corridor: Corridor, uav_speed_mps: float) -> Plan:
-        """Run Algorithm 1 online over ``corridor`` at ``uav_speed_mps``."""
-        return run_online(self, corridor, uav_speed_mps, self.default_lookahead_m(corridor))
-
-    # ---------------------------------------------------------------- online API
-    def _reset_state(self) -> None:
-        self._w = self._f = self._c = 0.0
-        self._last_s: float | None = None
-        self._side = 1.0  # lateral sign of the UAV's current end (+1 left)
-        self._search_from = 0.0
-        self._done = False
-        self._follow = False
-
-    def reset(self, corridor: Corridor) -> None:
-        self._reset_state()
+    def start(self, corridor: Corridor) -> _ConformalRun:
+        """A new run of Algorithm 1 over ``corridor`` (or over :attr:`band` of it)."""
         a, b = self.band if self.band is not None else (-corridor.width_m / 2,
                                                          corridor.width_m / 2)
         h = corridor.width_m / 2
         if a < -h - 1e-9 or b > h + 1e-9:
             raise ParameterError(f"band ({a:g}, {b:g}) leaves the corridor [-{h:g}, {h:g}]")
-        self._w = b - a  # the band's width: Algorithm 1 covers [c - w/2, c + w/2]
-        self._c = 0.5 * (a + b)
-        self._f = corridor.footprint_m
-        self._follow = self._f >= self._w - 1e-9
-        self._side = 1.0 if self.start_side == "left" else -1.0
+        # the band's width w: Algorithm 1 covers [c - w/2, c + w/2]
+        w, f = b - a, corridor.footprint_m
+        step = (self.search_step_m if self.search_step_m is not None else min(f, w) / 50.0)
+        return _ConformalRun(w=w, f=f, c=0.5 * (a + b), step_m=step,
+                             side=1.0 if self.start_side == "left" else -1.0,
+                             edge_spacing=self.spacing_at == "edge")
 
-    def step_m(self, corridor: Corridor) -> float:
-        return self._step()
 
-    def _step(self) -> float:
-        if self.search_step_m is not None:
-            return check_positive("search step", self.search_step_m)
-        return min(self._f, self._w) / 50.0
+class _ConformalRun:
+    """One plan of Algorithm 1 in progress (all of its state)."""
+
+    def __init__(self, w: float, f: float, c: float, step_m: float, side: float,
+                 edge_spacing: bool) -> None:
+        self._w, self._f, self._c = w, f, c
+        self.step_m = step_m
+        self._side = side  # lateral sign of the UAV's current end (+1 left)
+        self._edge_spacing = edge_spacing
+        self._follow = f >= w - 1e-9
+        self._last_s: float | None = None
+        self._search_from = 0.0
+        self._done = False
 
     @property
     def _half_fly(self) -> float:
@@ -119,9 +107,10 @@ class ConformalPlanner:
 
     @property
     def _half_spacing(self) -> float:
-        return 0.5 * self._w if self.spacing_at == "edge" else self._half_fly
+        return 0.5 * self._w if self._edge_spacing else self._half_fly
 
     def update(self, window: RouteWindow) -> list[Commitment]:
+        """New commitments given the current window (at the end: the final ones)."""
         if self._done:
             return []
         if self._follow:
@@ -147,7 +136,7 @@ class ConformalPlanner:
     # ---------------------------------------------------------------- Algorithm 1
     def _spacing_excess(self, window: RouteWindow, s: np.ndarray, ends_prev: np.ndarray
                         ) -> np.ndarray:
-        """max over both sides of (endpoint distance to the previous traversal) − f."""
+        """Maximum over both sides of (endpoint distance to the previous traversal) − f [m]."""
         p, _, n = window.frame(s)
         h = self._half_spacing
         d_left = np.linalg.norm(p + (self._c + h) * n - ends_prev[0], axis=-1)
@@ -164,7 +153,7 @@ class ConformalPlanner:
         p, _, n = window.frame(self._last_s)
         h = self._half_spacing
         ends_prev = np.stack([p + (self._c + h) * n, p + (self._c - h) * n])
-        step = self._step()
+        step = self.step_m
         a = self._search_from
         grid = np.arange(a, known, step)
         grid = np.append(grid[grid > self._last_s], known)
@@ -213,7 +202,7 @@ class ConformalPlanner:
         return out
 
     def _update_follow(self, window: RouteWindow) -> list[Commitment]:
-        """f >= w: fly along the route (thesis ch. 3.2)."""
+        """Fly along the route, for f >= w (thesis ch. 3.2)."""
         start = self._last_s or 0.0
         known = window.known_m
         if window.is_complete:
@@ -253,6 +242,25 @@ class TeamPlanner:
         self.options = options
         self.name = f"conformal-x{self.n_uavs}"
 
-    def plan(self, corridor: Corridor, uav_speed_mps: float) -> TeamPlan:
+    def plan(self, corridor: Corridor, uav_speed_mps: float,
+             progress: Callable[[float], None] | None = None) -> TeamPlan:
+        """The team's plans over ``corridor``, every UAV at ``uav_speed_mps`` [m/s]."""
+        return self.plans_by_speed(corridor, progress)(uav_speed_mps)
+
+    def plans_by_speed(self, corridor: Corridor, progress: Callable[[float], None] | None = None
+                       ) -> Callable[[float], TeamPlan]:
+        """The team's plans at any speed (each lane's geometry computed once)."""
         planners = lane_planners(corridor.width_m, self.n_uavs, **self.options)
-        return TeamPlan(tuple(p.plan(corridor, uav_speed_mps) for p in planners), self.name)
+        n = len(planners)
+
+        def lane_progress(k: int) -> Callable[[float], None] | None:
+            if progress is None:
+                return None
+            return lambda x: progress((k + x) / n)
+
+        lanes = [p.plans_by_speed(corridor, lane_progress(k)) for k, p in enumerate(planners)]
+
+        def at(uav_speed_mps: float) -> TeamPlan:
+            return TeamPlan(tuple(lane(uav_speed_mps) for lane in lanes), self.name)
+
+        return at

@@ -12,13 +12,15 @@ on a curved one it wastes effort on everything the strip holds beyond the corrid
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 import shapely
 
 from aheadcover.errors import check_choice
 from aheadcover.geometry.corridor import Corridor
 from aheadcover.geometry.path import ArcPath
-from aheadcover.plans.conformal import SIDES
+from aheadcover.plans.base import SIDES
 from aheadcover.plans.plan import Plan
 
 
@@ -58,7 +60,18 @@ class LawnmowerPlanner:
         pv = (outline - origin) @ v
         return origin, u, v, (float(pu.min()), float(pu.max()), float(pv.min()), float(pv.max()))
 
-    def plan(self, corridor: Corridor, uav_speed_mps: float) -> Plan:
+    def plan(self, corridor: Corridor, uav_speed_mps: float,
+             progress: Callable[[float], None] | None = None) -> Plan:
+        """The boustrophedon over the corridor's strip, flown at ``uav_speed_mps`` [m/s]."""
+        return self.plans_by_speed(corridor, progress)(uav_speed_mps)
+
+    def plans_by_speed(self, corridor: Corridor, progress: Callable[[float], None] | None = None
+                       ) -> Callable[[float], Plan]:
+        """The plan at any speed (the geometry does not depend on it)."""
+        segments, labels = self._segments(corridor)
+        return lambda v: Plan.from_segments(segments, labels, v, planner=self.name)
+
+    def _segments(self, corridor: Corridor) -> tuple[list[ArcPath], list[str]]:
         f = corridor.footprint_m
         origin, u, v, (u0, u1, v0, v1) = self.strip(corridor)
         length = u1 - u0
@@ -72,7 +85,7 @@ class LawnmowerPlanner:
             c = 0.5 * (v0 + v1)
             segments.append(ArcPath.line(origin + (u0 + f / 2) * u + c * v,
                                          origin + (u1 - f / 2) * u + c * v))
-            return Plan.from_segments(segments, ["traversal"], uav_speed_mps, planner=self.name)
+            return segments, ["traversal"]
         # the route's left at its start is +v when the route starts along +u
         left_first = self.start_side == "left"
         ends = (b, a) if left_first else (a, b)
@@ -87,4 +100,4 @@ class LawnmowerPlanner:
             segments.append(ArcPath.line(p0, p1))
             labels.append("traversal")
             prev = p1
-        return Plan.from_segments(segments, labels, uav_speed_mps, planner=self.name)
+        return segments, labels

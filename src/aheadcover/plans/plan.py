@@ -8,8 +8,9 @@ piece; a gap between a piece's end and the next start is a wait at that point.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from dataclasses import dataclass
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -39,6 +40,9 @@ class Plan:
         What each piece is (``'traversal'``, ``'transit'``, …).
     planner : str
         Name of the planner that made it.
+    info : mapping
+        What the planner reports about this plan (e.g. the refined planner's ``"cuts"``);
+        empty for most planners. The plan keeps its own copy (a plain dict, so plans pickle).
     """
 
     path: ArcPath
@@ -46,6 +50,7 @@ class Plan:
     start_time_s: FloatArray
     labels: tuple[str, ...]
     planner: str = ""
+    info: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         v = check_positive("UAV speed", self.speed_mps)
@@ -58,6 +63,7 @@ class Plan:
             raise ParameterError("plan pieces overlap in time")
         st.setflags(write=False)
         object.__setattr__(self, "start_time_s", st)
+        object.__setattr__(self, "info", dict(self.info))  # a copy: the plan owns it
 
     @classmethod
     def from_segments(
@@ -67,6 +73,7 @@ class Plan:
         speed_mps: float,
         earliest_start_s: Sequence[float] | None = None,
         planner: str = "",
+        info: Mapping[str, Any] | None = None,
     ) -> Plan:
         """Fly ``segments`` back to back, each starting no earlier than its earliest start.
 
@@ -86,7 +93,8 @@ class Plan:
             starts.append(t + np.concatenate([[0.0], np.cumsum(dur)[:-1]]))
             t += float(dur.sum())
             labs.extend([lab] * seg.n_pieces)
-        return cls(ArcPath.from_pieces(segments), v, np.concatenate(starts), tuple(labs), planner)
+        return cls(ArcPath.from_pieces(segments), v, np.concatenate(starts), tuple(labs), planner,
+                   {} if info is None else info)
 
     # ------------------------------------------------------------------ summary
     @property
@@ -110,6 +118,7 @@ class Plan:
         return 0.0 if abs(w) <= 1e-9 * max(1.0, self.end_time_s) else w
 
     def piece_end_time_s(self) -> FloatArray:
+        """Time each piece ends [s]."""
         return self.start_time_s + self.path.length / self.speed_mps
 
     def distance_flown_by(self, t: ArrayLike) -> FloatArray:
@@ -145,6 +154,7 @@ class Plan:
         return np.stack([t, x, y, np.angle(np.exp(1j * h))], axis=-1)
 
     def summary(self) -> dict[str, float | str | int]:
+        """Plain values: planner, UAV speed [m/s], distance [m], duration and wait [s], pieces."""
         return {
             "planner": self.planner,
             "uav_speed_mps": self.speed_mps,
@@ -163,8 +173,11 @@ class Plan:
 
 @dataclass(frozen=True, eq=False)
 class TeamPlan:
-    """Plans of several UAVs flown together (thesis 6.2.1); a cell counts as seen as soon
-    as any of them sees it. Exposes the summary figures of :class:`Plan`."""
+    """Plans of several UAVs flown together (thesis 6.2.1).
+
+    A cell counts as seen as soon as any of them sees it. Exposes the summary figures of
+    :class:`Plan`.
+    """
 
     plans: tuple[Plan, ...]
     planner: str = ""
@@ -175,6 +188,7 @@ class TeamPlan:
 
     @property
     def speed_mps(self) -> float:
+        """Speed of the fastest UAV [m/s]."""
         return max(p.speed_mps for p in self.plans)
 
     @property
@@ -184,12 +198,15 @@ class TeamPlan:
 
     @property
     def total_distance_m(self) -> float:
+        """Distance flown by all the UAVs together [m]."""
         return sum(p.distance_m for p in self.plans)
 
     @property
     def wait_s(self) -> float:
+        """Longest total hover time of any UAV [s]."""
         return max(p.wait_s for p in self.plans)
 
     @property
     def end_time_s(self) -> float:
+        """Time the last UAV's plan ends [s]."""
         return max(p.end_time_s for p in self.plans)

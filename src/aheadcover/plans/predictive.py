@@ -165,17 +165,24 @@ class VehicleHistory:
         return _wrap(h1 - h0) / b
 
 
-class PastStatePlanner(Protocol):
-    """A planner that decides from the vehicle's history only (driven by :func:`run_past_only`)."""
-
-    name: str
-
-    def reset(self, params: MissionParameters) -> None:
-        """Start a new plan (parameters only; no route access)."""
-        ...
+class PastStateRun(Protocol):
+    """One plan of a past-only planner in progress (all its state)."""
 
     def update(self, history: VehicleHistory, time_s: float) -> list[TimedSegment]:
         """Segments to commit at decision time ``time_s`` [s], each starting at ``>= time_s``."""
+        ...
+
+
+class PastStatePlanner(Protocol):
+    """A planner that decides from the vehicle's history only (driven by :func:`run_past_only`).
+
+    The planner holds options; :meth:`start` begins one plan, so a planner is re-entrant.
+    """
+
+    name: str
+
+    def start(self, params: MissionParameters) -> PastStateRun:
+        """Start a new plan (parameters only; no route access)."""
         ...
 
 
@@ -227,14 +234,14 @@ def run_past_only(
     t_end = corridor.end_time_s
     window = RouteWindow(corridor.route, 0.0)
     history = VehicleHistory(window)
-    planner.reset(MissionParameters(corridor.width_m, corridor.footprint_m, corridor.d_map_m,
-                                    corridor.gv_speed_mps, v_uav, dt))
+    run = planner.start(MissionParameters(corridor.width_m, corridor.footprint_m,
+                                          corridor.d_map_m, corridor.gv_speed_mps, v_uav, dt))
     n_steps = max(1, math.ceil((t_end - t0) / dt - 1e-9))
     segments: list[TimedSegment] = []
     for k in range(n_steps + 1):
         t = t0 + k * dt
         window.advance_to(max(0.0, float(corridor.gv_s(t))))
-        new = planner.update(history, t)
+        new = run.update(history, t)
         for seg in new:
             if seg.earliest_start_s < t - 1e-9:
                 raise WindowError(f"planner {planner.name!r} committed a segment starting at "
@@ -308,14 +315,12 @@ class ArcPolicyPlanner:
         self.turn_rate_baseline_m = (None if turn_rate_baseline_m is None
                                      else check_positive("turn_rate_baseline_m",
                                                          turn_rate_baseline_m))
-        self._params: MissionParameters | None = None
-        self._q: tuple[float, float] | None = None
-        self._sigma = 1.0
 
     # ------------------------------------------------------------------ Planner API
-    def plan(self, corridor: Corridor, uav_speed_mps: float) -> Plan:
+    def plan(self, corridor: Corridor, uav_speed_mps: float,
+             progress: Callable[[float], None] | None = None) -> Plan:
         """Fly the arc policy over ``corridor`` at ``uav_speed_mps`` [m/s] (see :func:`run_past_only`)."""
-        return run_past_only(self, corridor, uav_speed_mps, self.step_s)
+        return run_past_only(self, corridor, uav_speed_mps, self.step_s, progress)
 
     def arc_radius_m(self, params: MissionParameters) -> float:
         """The arc radius ``R`` [m] for these parameters."""
@@ -337,22 +342,30 @@ class ArcPolicyPlanner:
         return boustrophedon_revisit_factor() * math.pi * params.gv_speed_mps / f_eff
 
     # ------------------------------------------------------------------ past-only API
-    def reset(self, params: MissionParameters) -> None:
+    def start(self, params: MissionParameters) -> _ArcPolicyRun:
+        """Start a new plan (parameters only; no route access)."""
+        return _ArcPolicyRun(self, params)
+
+
+class _ArcPolicyRun:
+    """One flight of the arc policy in progress: the UAV's point and its sweep direction."""
+
+    def __init__(self, policy: ArcPolicyPlanner, params: MissionParameters) -> None:
+        self._policy = policy
         self._params = params
-        self._q = None
-        self._sigma = 1.0 if self.start_side == "right" else -1.0
+        self._q: tuple[float, float] | None = None
+        self._sigma = 1.0 if policy.start_side == "right" else -1.0
 
     def update(self, history: VehicleHistory, time_s: float) -> list[TimedSegment]:
+        """The chord flown towards the arc's point at the desired angle during the next step."""
         par = self._params
-        if par is None:
-            raise ParameterError("call reset() before update()")
-        R = self.arc_radius_m(par)
+        R = self._policy.arc_radius_m(par)
         dt = par.step_s
         x, y, h = history.current_pose()
         if self._q is None:  # start at the end of the arc, on the arc
             a0 = -0.5 * math.pi * self._sigma
             self._q = (x + R * math.cos(h + a0), y + R * math.sin(h + a0))
-        baseline = self.turn_rate_baseline_m or par.gv_speed_mps * dt
+        baseline = self._policy.turn_rate_baseline_m or par.gv_speed_mps * dt
         kappa = history.turn_rate_per_m(baseline)
         # predicted GV pose one step ahead (constant turn rate)
         ds = par.gv_speed_mps * dt
@@ -365,7 +378,7 @@ class ArcPolicyPlanner:
         alpha_now = _wrap(math.atan2(qy - y, qx - x) - h)
         half_pi = 0.5 * math.pi
         alpha_des = min(half_pi, max(-half_pi,
-                                     alpha_now + self._sigma * self.sweep_rate_rad_s(par) * dt))
+                                     alpha_now + self._sigma * self._policy.sweep_rate_rad_s(par) * dt))
         reach = par.uav_speed_mps * dt
         dx, dy = qx - xp, qy - yp
         d = math.hypot(dx, dy)
@@ -426,28 +439,32 @@ class NaiveLawnmowerPlanner:
     def __init__(self, step_s: float = DEFAULT_STEP_S, start_side: str = "left") -> None:
         self.step_s = check_positive("step_s", step_s)
         self.start_side = check_choice("start side", start_side, ("left", "right"))
-        self._params: MissionParameters | None = None
-        self._next_row_s = 0.0
-        self._side = 1.0
-        self._q: tuple[float, float] | None = None
 
-    def plan(self, corridor: Corridor, uav_speed_mps: float) -> Plan:
+    def plan(self, corridor: Corridor, uav_speed_mps: float,
+             progress: Callable[[float], None] | None = None) -> Plan:
         """Fly the naive lawn mower over ``corridor`` at ``uav_speed_mps`` [m/s]."""
-        return run_past_only(self, corridor, uav_speed_mps, self.step_s)
+        return run_past_only(self, corridor, uav_speed_mps, self.step_s, progress)
 
-    def reset(self, params: MissionParameters) -> None:
+    def start(self, params: MissionParameters) -> _NaiveLawnmowerRun:
+        """Start a new plan (parameters only; no route access)."""
         if params.footprint_m >= params.width_m:
             raise ParameterError(f"footprint_m ({params.footprint_m:g}) must be smaller than "
                                  f"width_m ({params.width_m:g}) for a lawn mower")
+        return _NaiveLawnmowerRun(params, 1.0 if self.start_side == "left" else -1.0)
+
+
+class _NaiveLawnmowerRun:
+    """One naive lawn mower in progress: the next row's position, the side, the UAV's end."""
+
+    def __init__(self, params: MissionParameters, side: float) -> None:
         self._params = params
         self._next_row_s = 0.0
-        self._side = 1.0 if self.start_side == "left" else -1.0
-        self._q = None
+        self._side = side
+        self._q: tuple[float, float] | None = None
 
     def update(self, history: VehicleHistory, time_s: float) -> list[TimedSegment]:
+        """A transit and a traversal each time the GV has advanced another ``f``."""
         par = self._params
-        if par is None:
-            raise ParameterError("call reset() before update()")
         if history.known_m + 1e-9 < self._next_row_s:
             return []
         x, y, h = history.current_pose()

@@ -33,7 +33,7 @@ inside it), decides *at that moment* whether it can turn earlier:
   them less to give; measured no better, so off by default — docs/planners.md, "Session 6").
 
 The connection's information (``info_s``) becomes the window end the decision used, so
-:func:`~aheadcover.plans.base.run_online`'s rule holds: no segment starts before its
+:func:`~aheadcover.plans.base.timed_plan`'s rule holds: no segment starts before its
 information exists, and the refinement never introduces waiting. Unlike the trimmed
 plan, the refined plan depends on the UAV speed (the decision instants and the
 deadlines do).
@@ -41,7 +41,7 @@ deadlines do).
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -51,7 +51,7 @@ from aheadcover.errors import check_nonnegative, check_positive
 from aheadcover.geometry.corridor import Corridor
 from aheadcover.geometry.footprint import first_contact
 from aheadcover.geometry.path import ArcPath
-from aheadcover.plans.base import Commitment, info_time_s, timed_plan
+from aheadcover.plans.base import Commitment, CorridorPlanner, info_time_s, timed_plan
 from aheadcover.plans.plan import Plan
 from aheadcover.plans.trimmed import TrimmedPlanner
 
@@ -64,8 +64,9 @@ def schedule(segments: list[ArcPath], info_s: list[float], corridor: Corridor, s
              lookahead_m: float) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Start times, cumulative information and earliest starts of segments flown back to back.
 
-    As :meth:`Plan.from_segments` with :func:`run_online`'s earliest starts: segment ``i``
-    starts at the later of the previous end and the time its (cumulative) information exists.
+    As :meth:`Plan.from_segments` with :func:`~aheadcover.plans.base.timed_plan`'s earliest
+    starts: segment ``i`` starts at the later of the previous end and the time its
+    (cumulative) information exists.
     """
     cum = np.maximum.accumulate(np.asarray(info_s, dtype=float))
     earliest = info_time_s(corridor, cum, lookahead_m)
@@ -80,8 +81,11 @@ def schedule(segments: list[ArcPath], info_s: list[float], corridor: Corridor, s
 
 def seen_times(px: FloatArray, py: FloatArray, segments: list[ArcPath], which: range | list[int],
                starts: FloatArray, speed_mps: float, half_m: float) -> FloatArray:
-    """Earliest time [s] a square footprint of half-side ``half_m`` flown along the segments
-    ``which`` (starting at ``starts``) contains each point; ``inf`` where none does."""
+    """Earliest time [s] a square footprint flown along the segments ``which`` contains each point.
+
+    The footprint has half-side ``half_m`` [m]; the segments start at ``starts`` [s]. ``inf``
+    where none does.
+    """
     best = np.full(px.shape, np.inf)
     if px.size == 0:
         return best
@@ -126,7 +130,7 @@ class Cut:
     known_m: float  #: route known at the decision instant (the connection's ``info_s``) [m]
 
 
-class RefinedPlanner:
+class RefinedPlanner(CorridorPlanner):
     """The trimmed plan with tooth-pair tips raised online against the union of swaths.
 
     Parameters
@@ -144,6 +148,9 @@ class RefinedPlanner:
         Weight of the area only later segments cover, in metres of flight per ``f`` of
         area, when cuts are ranked; default 0 (length alone: no weight tried did better,
         docs/planners.md, "Session 6").
+
+    The plan's :attr:`~aheadcover.plans.plan.Plan.info` holds its ``"cuts"`` (a tuple of
+    :class:`Cut`).
     """
 
     name = "refined"
@@ -152,47 +159,59 @@ class RefinedPlanner:
                  lookahead_m: float | None = None, sample_m: float = 1.0,
                  cut_step_m: float = 2.0, time_margin_s: float = 0.1,
                  debt_weight: float = 0.0) -> None:
+        super().__init__(start_side, lookahead_m)
         self.trimmed = TrimmedPlanner(start_side=start_side, trim_step_m=trim_step_m,
                                       lookahead_m=lookahead_m)
         self.sample_m = check_positive("sample spacing", sample_m)
         self.cut_step_m = check_positive("cut step", cut_step_m)
         self.time_margin_s = check_nonnegative("time margin", time_margin_s)
         self.debt_weight = check_nonnegative("debt weight", debt_weight)
-        #: the cuts of the last plan (for reports and tests)
-        self.cuts: list[Cut] = []
-
-    def default_lookahead_m(self, corridor: Corridor) -> float:
-        return self.trimmed.default_lookahead_m(corridor)
 
     # ---------------------------------------------------------------- Planner API
-    def plan(self, corridor: Corridor, uav_speed_mps: float,
-             progress: Callable[[float], None] | None = None) -> Plan:
-        """Plan online over ``corridor`` for a UAV flying at ``uav_speed_mps`` [m/s]."""
-        v = check_positive("UAV speed", uav_speed_mps)
-        if corridor.footprint_m >= corridor.width_m:
-            self.cuts = []
-            return self.trimmed.plan(corridor, v, progress)
-        return timed_plan(self.commitments(corridor, v, progress), corridor, v,
-                          self.default_lookahead_m(corridor), self.name)
+    def plans_by_speed(self, corridor: Corridor, progress: Callable[[float], None] | None = None
+                       ) -> Callable[[float], Plan]:
+        """The plan at any speed: the trimmed plan is computed once, the cuts at each speed.
 
-    def commitments(self, corridor: Corridor, uav_speed_mps: float,
-                    progress: Callable[[float], None] | None = None) -> list[Commitment]:
-        """The trimmed planner's commitments with the tooth pairs cut (:attr:`cuts`)."""
-        v = check_positive("UAV speed", uav_speed_mps)
+        The cuts depend on the speed (the decision instants and the deadlines do).
+        """
+        if corridor.footprint_m >= corridor.width_m:
+            return self.trimmed.plans_by_speed(corridor, progress)
         lookahead = self.default_lookahead_m(corridor)
         base = self.trimmed.commitments(
             corridor, None if progress is None else (lambda x: progress(0.8 * x)))
+
+        def at(uav_speed_mps: float) -> Plan:
+            v = check_positive("UAV speed", uav_speed_mps)
+            commits, cuts = self.refine(base, corridor, v, progress)
+            return timed_plan(commits, corridor, v, lookahead, self.name,
+                              info={"cuts": tuple(cuts)})
+
+        return at
+
+    def commitments(self, corridor: Corridor, uav_speed_mps: float,
+                    progress: Callable[[float], None] | None = None) -> list[Commitment]:
+        """The trimmed planner's commitments with the tooth pairs cut for ``uav_speed_mps``."""
+        base = self.trimmed.commitments(
+            corridor, None if progress is None else (lambda x: progress(0.8 * x)))
+        return self.refine(base, corridor, uav_speed_mps, progress)[0]
+
+    def refine(self, base: Sequence[Commitment], corridor: Corridor, uav_speed_mps: float,
+               progress: Callable[[float], None] | None = None
+               ) -> tuple[list[Commitment], list[Cut]]:
+        """``base`` (the trimmed commitments) with its tooth pairs cut, and the cuts made."""
+        v = check_positive("UAV speed", uav_speed_mps)
+        lookahead = self.default_lookahead_m(corridor)
         segs = [c.segment for c in base]
         info = [float(c.info_s) for c in base]
         labels = [c.label for c in base]
-        self.cuts = []
+        cuts: list[Cut] = []
         for c in range(1, len(segs) - 1):
             if progress is not None:
                 progress(0.8 + 0.2 * c / len(segs))
             if not (labels[c] == "transit" and labels[c - 1] == labels[c + 1] == "traversal"
                     and _is_line(segs[c - 1]) and _is_line(segs[c]) and _is_line(segs[c + 1])):
                 continue
-            cut = self._cut_pair(segs, info, c, corridor, v, lookahead)
+            cut = _ToothPair(self, segs, info, c, corridor, v, lookahead).decide()
             if cut is None:
                 continue
             a, b = c - 1, c + 1
@@ -203,33 +222,75 @@ class RefinedPlanner:
             segs[a], segs[c], segs[b] = ArcPath.line(A0, a1), ArcPath.line(a1, b0), ArcPath.line(b0, B1)
             info[c] = max(info[c], cut.known_m)
             info[b] = max(info[b], info[c])
-            self.cuts.append(cut)
+            cuts.append(cut)
         if progress is not None:
             progress(1.0)
-        return [Commitment(s, lab, i, cm.route_s)
-                for s, lab, i, cm in zip(segs, labels, info, base, strict=True)]
+        return ([Commitment(s, lab, i, cm.route_s)
+                 for s, lab, i, cm in zip(segs, labels, info, base, strict=True)], cuts)
 
-    # ---------------------------------------------------------------- one tooth pair
-    def _cut_pair(self, segs: list[ArcPath], info: list[float], c: int, corridor: Corridor,
-                  v: float, lookahead: float) -> Cut | None:
-        """The cut the UAV makes at the tip of the pair around connection ``c``, or None."""
-        f = corridor.footprint_m
-        d = self.sample_m
-        m = d / np.sqrt(2.0) + 1e-6
-        h_in, h_out = 0.5 * f - m, 0.5 * f + m
-        tm = self.time_margin_s
-        L = corridor.length_m
-        a, b = c - 1, c + 1
-        starts, cum, earliest = schedule(segs, info, corridor, v, lookahead)
-        A0, A1 = _ends(segs[a])
-        B0, B1 = _ends(segs[b])
-        LA, LB = segs[a].total_length, segs[b].total_length
-        uA, uB = (A0 - A1) / LA, (B1 - B0) / LB  # from each tip towards the rim
-        max_a, max_b = LA - d, LB - d
-        if max_a <= 0 or max_b <= 0:
+
+class _ToothPair:
+    """The decision the UAV makes at the tip of the tooth pair around connection ``c``.
+
+    ``A = c − 1`` and ``B = c + 1`` are the two teeth; :meth:`decide` returns the cut, or None
+    (the module docstring gives the rules).
+    """
+
+    def __init__(self, planner: RefinedPlanner, segs: list[ArcPath], info: list[float], c: int,
+                 corridor: Corridor, v: float, lookahead: float) -> None:
+        self.segs, self.c, self.corridor, self.v, self.lookahead = segs, c, corridor, v, lookahead
+        self.f = f = corridor.footprint_m
+        self.d = d = planner.sample_m
+        self.m = d / np.sqrt(2.0) + 1e-6
+        self.h_in, self.h_out = 0.5 * f - self.m, 0.5 * f + self.m
+        self.tm = planner.time_margin_s
+        self.debt_weight = planner.debt_weight
+        self.cut_step_m = planner.cut_step_m
+        self.a, self.b = c - 1, c + 1
+        self.starts, self.cum, self.earliest = schedule(segs, info, corridor, v, lookahead)
+        self.A0, self.A1 = _ends(segs[self.a])
+        self.B0, self.B1 = _ends(segs[self.b])
+        self.LA, self.LB = segs[self.a].total_length, segs[self.b].total_length
+        # from each tip towards the rim
+        self.uA, self.uB = (self.A0 - self.A1) / self.LA, (self.B1 - self.B0) / self.LB
+        self.max_a, self.max_b = self.LA - d, self.LB - d
+        self.base_cost = self.cost(0.0, 0.0)
+        self.states: dict[int, tuple[FloatArray, FloatArray, FloatArray, float]] = {}
+        self.scores: dict[tuple[int, float], tuple[float, float | None]] = {}
+
+    def decide(self) -> Cut | None:
+        """The cut made at this tooth pair, or None (the UAV flies the trimmed tips)."""
+        if self.max_a <= 0 or self.max_b <= 0 or not self._sample():
             return None
-        # grid points around the three old swaths (a heading-aligned square reaches h·√2 from
-        # its centre at a corner of the path); keep those a cut could uncover
+        corridor, L = self.corridor, self.corridor.length_m
+        # the UAV flies down A: shallow cuts come first in time
+        grid = np.arange(np.floor(self.max_a / self.cut_step_m) * self.cut_step_m, -1e-9,
+                         -self.cut_step_m)
+        for i, da in enumerate(grid):
+            da = float(da)
+            t_turn = self.starts[self.a] + (self.LA - da) / self.v
+            known = float(corridor.deadline_s(t_turn)) + self.lookahead
+            st = self._state(np.inf if known >= L else known)
+            if st is None:
+                continue
+            J, E, S, slack = st
+            score, db = self._best_for(J, da, E, S, slack)
+            if db is None:
+                continue
+            deeper = min((self._best_for(J, float(x), E, S, slack)[0] for x in grid[i + 1:]),
+                         default=np.inf)
+            if score <= deeper + 1e-9:
+                return Cut(self.c, da, db, self.base_cost - self.cost(da, db), min(known, L))
+        return None
+
+    def _sample(self) -> bool:
+        """The grid points a cut could uncover, with their old seen times and expiries.
+
+        Grid points around the three old swaths (a heading-aligned square reaches ``h·√2``
+        from its centre at a corner of the path). False if there are none.
+        """
+        segs, a, c, b, d, m, f = self.segs, self.a, self.c, self.b, self.d, self.m, self.f
+        h_in, h_out, v = self.h_in, self.h_out, self.v
         pts = np.concatenate([segs[i].position(segs[i].sample(2.0)) for i in (a, c, b)])
         pad = h_out * np.sqrt(2.0) + d
         lo = np.floor((pts.min(0) - pad) / d) * d
@@ -241,129 +302,118 @@ class RefinedPlanner:
             rx, ry = X - P[0], Y - P[1]
             return rx * u[0] + ry * u[1], np.abs(-rx * u[1] + ry * u[0])
 
-        alA, acA = frame(A1, uA)
-        alB, acB = frame(B0, uB)
-        in_c = np.isfinite(seen_times(X, Y, segs, [c], starts, v, h_out))
-        keep = (in_c | ((acA <= h_out) & (alA >= -h_out) & (alA <= max_a - 0.5 * f + m))
-                | ((acB <= h_out) & (alB >= -h_out) & (alB <= max_b - 0.5 * f + m)))
+        alA, acA = frame(self.A1, self.uA)
+        alB, acB = frame(self.B0, self.uB)
+        in_c = np.isfinite(seen_times(X, Y, segs, [c], self.starts, v, h_out))
+        keep = (in_c | ((acA <= h_out) & (alA >= -h_out) & (alA <= self.max_a - 0.5 * f + m))
+                | ((acB <= h_out) & (alB >= -h_out) & (alB <= self.max_b - 0.5 * f + m)))
         X, Y, alA, acA, alB, acB, in_c = (q[keep] for q in (X, Y, alA, acA, alB, acB, in_c))
         if X.size == 0:
-            return None
-        t_old = seen_times(X, Y, segs, [a, c, b], starts, v, h_out)
-        s_star, _ = corridor.sweep(np.column_stack([X, Y]))
-        expiry = corridor.time_of_deadline_at(s_star)  # inf outside the corridor
+            return False
+        self.X, self.Y, self.in_c = X, Y, in_c
+        self.alA, self.acA, self.alB, self.acB = alA, acA, alB, acB
+        self.t_old = seen_times(X, Y, segs, [a, c, b], self.starts, v, h_out)
+        self.s_star, _ = self.corridor.sweep(np.column_stack([X, Y]))
+        self.expiry = self.corridor.time_of_deadline_at(self.s_star)  # inf outside the corridor
         # tooth A (flown rim -> tip) and B (tip -> rim), narrowed, as closed forms
-        tA = starts[a] + (LA - np.minimum(LA, alA + h_in)) / v
-        okA = (acA <= h_in) & (alA <= LA + h_in)
-        okB = (acB <= h_in) & (alB <= LB + h_in)
+        self.tA = self.starts[a] + (self.LA - np.minimum(self.LA, alA + h_in)) / v
+        self.okA = (acA <= h_in) & (alA <= self.LA + h_in)
+        self.okB = (acB <= h_in) & (alB <= self.LB + h_in)
+        return True
 
-        def conn_len(da: float, db: float) -> float:
-            return float(np.hypot(*((B0 + db * uB) - (A1 + da * uA))))
+    def conn_len(self, da: float, db: float) -> float:
+        """Length of the connection from ``da`` short of A's tip to ``db`` short of B's [m]."""
+        return float(np.hypot(*((self.B0 + db * self.uB) - (self.A1 + da * self.uA))))
 
-        def cost(da: float, db: float) -> float:
-            return (LA - da) + (LB - db) + conn_len(da, db)
+    def cost(self, da: float, db: float) -> float:
+        """Flight over the pair with the cut ``(da, db)`` [m]."""
+        return (self.LA - da) + (self.LB - db) + self.conn_len(da, db)
 
-        base_cost = cost(0.0, 0.0)
-        states: dict[int, tuple[FloatArray, FloatArray, FloatArray, float]] = {}
+    def _state(self, known: float) -> tuple[int, FloatArray, _Need, float] | None:
+        """What the UAV knows with the route known up to ``known`` [m].
 
-        def state(known: float) -> tuple[int, FloatArray, _Need, float] | None:
-            J = int(np.searchsorted(cum, known + 1e-9, side="right")) - 1
-            if J < b:
-                return None
-            # unknown points expire no earlier than the window's end; once the whole route is
-            # known, points outside the corridor (s* = inf) never matter
-            if known >= L:
-                E = np.where(np.isfinite(s_star), expiry, -np.inf)
+        The last known segment, the expiries, the points needing cover, and the slack of the
+        later segments.
+        """
+        J = int(np.searchsorted(self.cum, known + 1e-9, side="right")) - 1
+        if J < self.b:
+            return None
+        X, Y, segs, starts, v = self.X, self.Y, self.segs, self.starts, self.v
+        # unknown points expire no earlier than the window's end; once the whole route is
+        # known, points outside the corridor (s* = inf) never matter
+        if known >= self.corridor.length_m:
+            E = np.where(np.isfinite(self.s_star), self.expiry, -np.inf)
+        else:
+            E = np.where(self.s_star <= known, self.expiry,
+                         float(self.corridor.time_of_deadline_at(np.array(known))))
+        if J not in self.states:
+            before, after = range(self.a), range(self.b + 1, J + 1)
+            t_out = np.minimum(seen_times(X, Y, segs, before, starts, v, self.h_out),
+                               seen_times(X, Y, segs, after, starts, v, self.h_out))
+            slack = min((starts[j] - self.earliest[j] for j in after), default=np.inf)
+            self.states[J] = (t_out, seen_times(X, Y, segs, before, starts, v, self.h_in),
+                              seen_times(X, Y, segs, after, starts, v, self.h_in), float(slack))
+        t_out, t_bef, t_aft, slack = self.states[J]
+        needed = np.minimum(self.t_old, t_out) <= E + self.tm
+        return J, E, (needed, t_bef, t_aft), slack
+
+    def _check(self, da: float, db: float, E: FloatArray, S: _Need,
+               slack: float) -> tuple[bool, int]:
+        """Does the cut keep every needed point seen in time; how many only later segments see."""
+        f, m, h_in, h_out, v = self.f, self.m, self.h_in, self.h_out, self.v
+        alA, acA, alB, acB = self.alA, self.acA, self.alB, self.acB
+        needed, t_bef, t_aft = S
+        shift = min(max(0.0, self.base_cost - self.cost(da, db)) / v, slack)
+        zone = (self.in_c | ((acA <= h_out) & (alA >= -h_out) & (alA <= da - 0.5 * f + m))
+                | ((acB <= h_out) & (alB >= -h_out) & (alB <= db - 0.5 * f + m)))
+        due = E - self.tm
+        by_before = t_bef <= due
+        by_after = t_aft - shift <= due
+        req = np.flatnonzero(needed & zone & ~by_before & ~by_after)
+        debt = int(np.count_nonzero(needed & zone & ~by_before & by_after))
+        if req.size == 0:
+            return True, debt
+        t_c = self.starts[self.a] + (self.LA - da) / v
+        lc = self.conn_len(da, db)
+        t_b = t_c + lc / v
+        seen = self.okA[req] & (alA[req] >= da - h_in) & (self.tA[req] <= due[req])
+        seen |= self.okB[req] & (alB[req] >= db - h_in) & (
+            t_b + (np.maximum(db, alB[req] - h_in) - db) / v <= due[req])
+        rest = req[~seen]
+        if rest.size == 0:
+            return True, debt
+        if lc < 1e-6:
+            return False, debt
+        a1, b0 = self.A1 + da * self.uA, self.B0 + db * self.uB
+        n = rest.size
+        tau = first_contact(self.X[rest], self.Y[rest], np.full(n, a1[0]), np.full(n, a1[1]),
+                            np.full(n, np.arctan2(b0[1] - a1[1], b0[0] - a1[0])),
+                            np.zeros(n), np.full(n, lc), h_in, v)
+        return bool(np.all(~np.isnan(tau) & (t_c + tau <= due[rest]))), debt
+
+    def _best_for(self, J: int, da: float, E: FloatArray, S: _Need,
+                  slack: float) -> tuple[float, float | None]:
+        """Score and the largest passing cut of B (cost falls with it; bisection)."""
+        key = (J, da)
+        if key in self.scores:
+            return self.scores[key]
+        d, max_b = self.d, self.max_b
+        db: float | None = None
+        if self._check(da, 0.0, E, S, slack)[0]:
+            if self._check(da, max_b, E, S, slack)[0]:
+                db = max_b
             else:
-                E = np.where(s_star <= known, expiry,
-                             float(corridor.time_of_deadline_at(np.array(known))))
-            if J not in states:
-                before, after = range(a), range(b + 1, J + 1)
-                t_out = np.minimum(seen_times(X, Y, segs, before, starts, v, h_out),
-                                   seen_times(X, Y, segs, after, starts, v, h_out))
-                slack = min((starts[j] - earliest[j] for j in after), default=np.inf)
-                states[J] = (t_out, seen_times(X, Y, segs, before, starts, v, h_in),
-                             seen_times(X, Y, segs, after, starts, v, h_in), float(slack))
-            t_out, t_bef, t_aft, slack = states[J]
-            needed = np.minimum(t_old, t_out) <= E + tm
-            return J, E, (needed, t_bef, t_aft), slack
-
-        def check(da: float, db: float, E: FloatArray, S: _Need,
-                  slack: float) -> tuple[bool, int]:
-            """Does the cut keep every needed point seen in time; how many only later segments see."""
-            needed, t_bef, t_aft = S
-            shift = min(max(0.0, base_cost - cost(da, db)) / v, slack)
-            zone = (in_c | ((acA <= h_out) & (alA >= -h_out) & (alA <= da - 0.5 * f + m))
-                    | ((acB <= h_out) & (alB >= -h_out) & (alB <= db - 0.5 * f + m)))
-            due = E - tm
-            by_before = t_bef <= due
-            by_after = t_aft - shift <= due
-            req = np.flatnonzero(needed & zone & ~by_before & ~by_after)
-            debt = int(np.count_nonzero(needed & zone & ~by_before & by_after))
-            if req.size == 0:
-                return True, debt
-            t_c = starts[a] + (LA - da) / v
-            lc = conn_len(da, db)
-            t_b = t_c + lc / v
-            seen = okA[req] & (alA[req] >= da - h_in) & (tA[req] <= due[req])
-            seen |= okB[req] & (alB[req] >= db - h_in) & (
-                t_b + (np.maximum(db, alB[req] - h_in) - db) / v <= due[req])
-            rest = req[~seen]
-            if rest.size == 0:
-                return True, debt
-            if lc < 1e-6:
-                return False, debt
-            a1, b0 = A1 + da * uA, B0 + db * uB
-            n = rest.size
-            tau = first_contact(X[rest], Y[rest], np.full(n, a1[0]), np.full(n, a1[1]),
-                                np.full(n, np.arctan2(b0[1] - a1[1], b0[0] - a1[0])),
-                                np.zeros(n), np.full(n, lc), h_in, v)
-            return bool(np.all(~np.isnan(tau) & (t_c + tau <= due[rest]))), debt
-
-        scores: dict[tuple[int, float], tuple[float, float | None]] = {}
-
-        def best_for(J: int, da: float, E: FloatArray, S: _Need,
-                     slack: float) -> tuple[float, float | None]:
-            """Score and the largest passing cut of B (cost falls with it; bisection)."""
-            key = (J, da)
-            if key not in scores:
-                ok, _ = check(da, 0.0, E, S, slack)
-                db: float | None = None
-                if ok:
-                    if check(da, max_b, E, S, slack)[0]:
-                        db = max_b
+                lo_, hi_ = 0.0, max_b
+                while hi_ - lo_ > d:
+                    mid = 0.5 * (lo_ + hi_)
+                    if self._check(da, mid, E, S, slack)[0]:
+                        lo_ = mid
                     else:
-                        lo_, hi_ = 0.0, max_b
-                        while hi_ - lo_ > d:
-                            mid = 0.5 * (lo_ + hi_)
-                            if check(da, mid, E, S, slack)[0]:
-                                lo_ = mid
-                            else:
-                                hi_ = mid
-                        db = lo_
-                if db is None or cost(da, db) >= base_cost - 1e-6:
-                    scores[key] = (np.inf, None)
-                else:
-                    debt = check(da, db, E, S, slack)[1] if self.debt_weight > 0 else 0
-                    scores[key] = (cost(da, db) + self.debt_weight * debt * d * d / f, db)
-            return scores[key]
-
-        # the UAV flies down A: shallow cuts come first in time
-        grid = np.arange(np.floor(max_a / self.cut_step_m) * self.cut_step_m, -1e-9,
-                         -self.cut_step_m)
-        for i, da in enumerate(grid):
-            da = float(da)
-            t_turn = starts[a] + (LA - da) / v
-            known = float(corridor.deadline_s(t_turn)) + lookahead
-            st = state(np.inf if known >= L else known)
-            if st is None:
-                continue
-            J, E, S, slack = st
-            score, db = best_for(J, da, E, S, slack)
-            if db is None:
-                continue
-            deeper = min((best_for(J, float(x), E, S, slack)[0] for x in grid[i + 1:]),
-                         default=np.inf)
-            if score <= deeper + 1e-9:
-                return Cut(c, da, db, base_cost - cost(da, db), min(known, L))
-        return None
+                        hi_ = mid
+                db = lo_
+        if db is None or self.cost(da, db) >= self.base_cost - 1e-6:
+            self.scores[key] = (np.inf, None)
+        else:
+            debt = self._check(da, db, E, S, slack)[1] if self.debt_weight > 0 else 0
+            self.scores[key] = (self.cost(da, db) + self.debt_weight * debt * d * d / self.f, db)
+        return self.scores[key]

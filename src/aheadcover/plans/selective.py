@@ -74,6 +74,7 @@ class TimedSegment:
     length_m: float
 
     def to_dict(self) -> dict[str, Any]:
+        """The segment as plain values, one key per attribute."""
         return {"kind": self.kind, "vertex": self.vertex, "start_s": self.start_s,
                 "end_s": self.end_s, "length_m": self.length_m}
 
@@ -143,6 +144,7 @@ class FlownTour:
         return float(np.sum(self.transit_m - self.graph_travel_m))
 
     def summary(self) -> dict[str, Any]:
+        """Plain values: distance [m], duration, wait and lateness [s], lines flown, late vertices."""
         return {
             "uav_distance_m": self.plan.distance_m,
             "duration_s": self.finish_time_s,
@@ -269,6 +271,46 @@ def _check_route(graph: Any, route: Sequence[int], start_times: Sequence[float]
     return r, st
 
 
+def _transit(graph: Any, vtx: int, last: bool, here: FloatArray,
+             pose: tuple[float, float, float] | None, rho: float) -> ArcPath | None:
+    """The flight from ``here`` (heading ``pose``; None: free) to vertex ``vtx``'s entry.
+
+    To a line: a Dubins path ending on the line's heading (from a free heading at the start).
+    To the finish (``last``), whose heading is free: the reversed Dubins path from the finish
+    to the flipped pose, or a straight line when the tour flew no line. None: no flight.
+    """
+    target = np.asarray(graph.entry_m[vtx], dtype=float)
+    if last and pose is None:  # empty tour: straight to the finish
+        dist = float(np.hypot(*(target - here)))
+        return ArcPath.line(here, target) if dist > _POS_TOL_M else None
+    if last:
+        assert pose is not None  # reversed: from the finish (free) to the flipped pose
+        back = free_heading_transit(target, (pose[0], pose[1], pose[2] + math.pi), rho)
+        return back.reversed() if back is not None else None
+    goal = (float(target[0]), float(target[1]), float(graph.heading_rad[vtx]))
+    if pose is None:
+        return free_heading_transit(here, goal, rho)
+    return _dubins(pose, goal, rho)
+
+
+def _sweep_line(graph: Any, vtx: int) -> ArcPath | None:
+    """Vertex ``vtx``'s sweep line, entry to exit (None if it is a point).
+
+    Raises :class:`InputError` if the entry-to-exit direction disagrees with its heading.
+    """
+    a = np.asarray(graph.entry_m[vtx], dtype=float)
+    d = np.asarray(graph.exit_m[vtx], dtype=float) - a
+    h_line = float(graph.heading_rad[vtx])
+    length = float(np.hypot(*d))
+    if length <= _POS_TOL_M:
+        return None
+    along = d[0] * math.cos(h_line) + d[1] * math.sin(h_line)
+    if abs(along - length) > 1e-6 * max(1.0, length):
+        raise InputError(f"vertex {vtx}: line direction disagrees with its heading")
+    return ArcPath(np.array([a[0]]), np.array([a[1]]), np.array([h_line]), np.array([0.0]),
+                   np.array([length]))
+
+
 def selective_plan(graph: Any, route_vertices: Sequence[int], start_times: Sequence[float], *,
                    uav_speed_mps: float | None = None, turn_radius_m: float = 1.0) -> FlownTour:
     """Fly a tour of a :class:`~aheadcover.selective.graph.SelectiveGraph` (module docstring).
@@ -317,23 +359,7 @@ def selective_plan(graph: Any, route_vertices: Sequence[int], start_times: Seque
     for i in range(1, k):
         vtx = int(r[i])
         last = i == k - 1
-        target = np.asarray(graph.entry_m[vtx], dtype=float)
-        # ---- transit
-        seg: ArcPath | None
-        if last and pose is None:  # empty tour: straight to the finish
-            dist = float(np.hypot(*(target - here)))
-            seg = ArcPath.line(here, target) if dist > _POS_TOL_M else None
-        elif last:
-            assert pose is not None  # reversed: from the finish (free) to the flipped pose
-            back = free_heading_transit(target, (pose[0], pose[1], pose[2] + math.pi), rho)
-            seg = back.reversed() if back is not None else None
-        else:
-            h_line = float(graph.heading_rad[vtx])
-            goal = (float(target[0]), float(target[1]), h_line)
-            if pose is None:
-                seg = free_heading_transit(here, goal, rho)
-            else:
-                seg = _dubins(pose, goal, rho)
+        seg = _transit(graph, vtx, last, here, pose, rho)
         ln = seg.total_length if seg is not None else 0.0
         transit_m[i - 1] = ln
         if seg is not None:
@@ -353,19 +379,14 @@ def selective_plan(graph: Any, route_vertices: Sequence[int], start_times: Seque
             timeline.append(TimedSegment("wait", vtx, t, begin, 0.0))
         start[i] = begin
         late[i] = max(0.0, begin - float(graph.close_s[vtx]))
-        a = np.asarray(graph.entry_m[vtx], dtype=float)
-        b = np.asarray(graph.exit_m[vtx], dtype=float)
-        h_line = float(graph.heading_rad[vtx])
-        d = b - a
-        length = float(np.hypot(*d))
-        if length > _POS_TOL_M:
-            along = d[0] * math.cos(h_line) + d[1] * math.sin(h_line)
-            if abs(along - length) > 1e-6 * max(1.0, length):
-                raise InputError(f"vertex {vtx}: line direction disagrees with its heading")
-            pieces.append(ArcPath(np.array([a[0]]), np.array([a[1]]), np.array([h_line]),
-                                  np.array([0.0]), np.array([length])))
+        line = _sweep_line(graph, vtx)
+        if line is not None:
+            pieces.append(line)
             labels.append("sweep")
             earliest.append(begin)
+        b = np.asarray(graph.exit_m[vtx], dtype=float)
+        length = float(np.hypot(*(b - np.asarray(graph.entry_m[vtx], dtype=float))))
+        h_line = float(graph.heading_rad[vtx])
         timeline.append(TimedSegment("sweep", vtx, begin, begin + length / v, length))
         t = begin + length / v
         pose = (float(b[0]), float(b[1]), h_line)

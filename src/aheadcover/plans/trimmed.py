@@ -67,11 +67,11 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import brentq
 
-from aheadcover.errors import ParameterError, RouteError, SolverError, check_choice, check_positive
+from aheadcover.errors import ParameterError, RouteError, SolverError, check_positive
 from aheadcover.geometry.corridor import Corridor
 from aheadcover.geometry.path import ArcPath
-from aheadcover.plans.base import Commitment, RouteWindow, run_online, timed_plan
-from aheadcover.plans.conformal import SIDES, ConformalPlanner
+from aheadcover.plans.base import Commitment, RouteWindow, WindowPlanner
+from aheadcover.plans.conformal import ConformalPlanner
 from aheadcover.plans.plan import Plan
 
 FloatArray = NDArray[np.float64]
@@ -136,7 +136,7 @@ class _Choice:
     advance_m: float
 
 
-class TrimmedPlanner:
+class TrimmedPlanner(WindowPlanner):
     """Conformal traversals with trimmed extents, chosen greedily within the window.
 
     Parameters
@@ -168,133 +168,62 @@ class TrimmedPlanner:
     def __init__(self, start_side: str = "left", trim_step_m: float | None = None,
                  lookahead_m: float | None = None, search_step_m: float | None = None,
                  edge_samples: int = 12, overshoot_m: float | None = None) -> None:
-        self.start_side = check_choice("start side", start_side, SIDES)
+        super().__init__(start_side, lookahead_m, search_step_m)
         self.trim_step_m = None if trim_step_m is None else check_positive("trim step",
                                                                            trim_step_m)
-        self.lookahead_m = None if lookahead_m is None else float(lookahead_m)
-        self.search_step_m = (None if search_step_m is None
-                              else check_positive("search step", search_step_m))
         self.edge_samples = int(edge_samples)
         self.overshoot_m = None if overshoot_m is None else float(overshoot_m)
         if self.edge_samples < 2:
             raise ParameterError(f"edge_samples must be >= 2, got {edge_samples!r}")
-        self._memo: tuple[Corridor, float, list[Commitment]] | None = None
-        self._reset_state()
 
-    # ---------------------------------------------------------------- Planner API
-    def default_lookahead_m(self, corridor: Corridor) -> float:
-        """The window beyond the deadline [m]: ``2·f`` unless given."""
-        return 2.0 * corridor.footprint_m if self.lookahead_m is None else self.lookahead_m
+    def plans_by_speed(self, corridor: Corridor, progress: Callable[[float], None] | None = None
+                       ) -> Callable[[float], Plan]:
+        """The plan at any speed: the geometry does not depend on it, only the timing does.
 
-    def plan(self, corridor: Corridor, uav_speed_mps: float,
-             progress: Callable[[float], None] | None = None) -> Plan:
-        """Plan online over ``corridor``; fly it at ``uav_speed_mps`` [m/s].
-
-        The geometry does not depend on the speed, so the commitments of the last
-        corridor planned are reused and only re-timed (as :func:`run_online` times
-        them: no segment starts before its information existed).
+        For ``f >= w`` every planner flies the route: the plan is Conformal's.
         """
-        lookahead = self.default_lookahead_m(corridor)
         if corridor.footprint_m >= corridor.width_m:
-            return ConformalPlanner(start_side=self.start_side, lookahead_m=lookahead
-                                    ).plan(corridor, uav_speed_mps)
-        return timed_plan(self.commitments(corridor, progress), corridor, uav_speed_mps,
-                          lookahead, self.name)
+            conformal = ConformalPlanner(start_side=self.start_side,
+                                         lookahead_m=self.default_lookahead_m(corridor))
+            return conformal.plans_by_speed(corridor, progress)
+        return super().plans_by_speed(corridor, progress)
 
-    def commitments(self, corridor: Corridor,
-                    progress: Callable[[float], None] | None = None) -> list[Commitment]:
-        """The segments of the plan over ``corridor`` with the information each needed.
-
-        Computed once per corridor (and window) and reused: they do not depend on the speed.
-        """
+    def start(self, corridor: Corridor) -> _TrimmedRun:
+        """A new trimmed plan over ``corridor`` (parameters only; no route access yet)."""
         if corridor.footprint_m >= corridor.width_m:
             raise ParameterError("trimming needs a footprint narrower than the corridor "
                                  "(for f >= w every planner flies the route)")
-        lookahead = self.default_lookahead_m(corridor)
-        memo = self._memo
-        if memo is None or memo[0] is not corridor or memo[1] != lookahead:
-            recorder = _Recorder(self)
-            # the speed only times the plan run_online returns, not the commitments
-            run_online(recorder, corridor, 2.0 * corridor.width_m / corridor.footprint_m
-                       * corridor.gv_speed_mps, lookahead, progress)
-            memo = self._memo = (corridor, lookahead, recorder.commitments)
-        return list(memo[2])
+        w, f = corridor.width_m, corridor.footprint_m
+        over = f**2 / (32.0 * w) if self.overshoot_m is None else self.overshoot_m
+        if not 0.0 <= over < 0.5 * f:
+            raise ParameterError(f"overshoot must be in [0, f/2) = [0, {0.5 * f:g}) m, "
+                                 f"got {over!r}")
+        return _TrimmedRun(w, f, float(over), self.edge_samples,
+                           side=1.0 if self.start_side == "left" else -1.0,
+                           trim_step_m=self.trim_step_m if self.trim_step_m is not None else f / 6.0,
+                           step_m=self.search_step(corridor))
 
-    # ---------------------------------------------------------------- online API
-    def _reset_state(self) -> None:
-        self._w = self._f = self._overshoot = 0.0
-        self._bands: list[_Band] = []
+
+class _BandRules:
+    """The coverage rules over the bands of a trimmed plan in progress (module docstring).
+
+    The state the rules read — the bands, the last traversal, the frames of committed
+    normals — belongs to one plan: :class:`_TrimmedRun` extends this class with the search.
+    """
+
+    def __init__(self, w: float, f: float, overshoot: float, edge_samples: int) -> None:
+        self._w, self._f, self._overshoot = w, f, overshoot
+        self.edge_samples = edge_samples
+        self._bands: list[_Band] = [_Band(-0.5 * w, 0.5 * w, 0.0, virtual=True)]
         self._s_last: float | None = None
-        self._lat_uav = 0.0
-        self._pos_uav: FloatArray | None = None
-        self._done = False
-        self._extents: list[_Extent] = []
-        #: largest regular sample found valid per (extent, s_from, edge lateral), this step
-        self._clear: dict[tuple[_Extent, float, float | None], float] = {}
         #: frames of committed traversals' normals (:meth:`_frame1`)
         self._frames: dict[float, tuple[FloatArray, FloatArray, FloatArray]] = {}
-
-    def reset(self, corridor: Corridor) -> None:
-        """Start a new plan (parameters only; no route access)."""
-        self._reset_state()
-        self._w = corridor.width_m
-        self._f = corridor.footprint_m
-        over = (self._f**2 / (32.0 * self._w) if self.overshoot_m is None
-                else self.overshoot_m)
-        if not 0.0 <= over < 0.5 * self._f:
-            raise ParameterError(f"overshoot must be in [0, f/2) = [0, {0.5 * self._f:g}) m, "
-                                 f"got {over!r}")
-        self._overshoot = float(over)
-        side = 1.0 if self.start_side == "left" else -1.0
-        self._lat_uav = side * self._hf
-        self._bands = [_Band(-0.5 * self._w, 0.5 * self._w, 0.0, virtual=True)]
-        self._extents = self._make_extents()
 
     @property
     def _hf(self) -> float:
         """Lateral of a traversal's edge end and of the edge transits: ``(w − f)/2 + overshoot``."""
         return 0.5 * (self._w - self._f) + self._overshoot
 
-    def step_m(self, corridor: Corridor) -> float:
-        """Window advance between updates [m] (the position-search step)."""
-        return self._step()
-
-    def _step(self) -> float:
-        return self.search_step_m if self.search_step_m is not None else min(self._f,
-                                                                             self._w) / 50.0
-
-    def _make_extents(self) -> list[_Extent]:
-        hf0 = 0.5 * (self._w - self._f)
-        hf = self._hf
-        step = self.trim_step_m if self.trim_step_m is not None else self._f / 6.0
-        pairs = [(-hf, hf)]
-        if step < self._w:
-            n = int(np.floor(2 * hf0 / step + 1e-9))
-            trims = [-hf0 + k * step for k in range(1, n + 1) if -hf0 + k * step < hf0 - 1e-9]
-            pairs += [(-hf, t) for t in trims] + [(t, hf) for t in trims]
-        return [_Extent(lo, hi, fw) for lo, hi in pairs for fw in (True, False)]
-
-    def update(self, window: RouteWindow) -> list[Commitment]:
-        """Commit every traversal the window already determines (Algorithm 1, steps 2–5)."""
-        if self._done:
-            return []
-        out: list[Commitment] = []
-        stalled = 0
-        while not self._done:
-            s_before = self._s_last
-            step = self._next(window)
-            if step is None:
-                break
-            out.extend(step)
-            moved = s_before is None or self._s_last is None or self._s_last > s_before + 1e-6
-            stalled = 0 if moved else stalled + 1
-            if stalled > _MAX_STALLED:
-                raise SolverError(f"trimmed planner: no progress at route position "
-                                  f"{self._s_last:.3f} m after {stalled} traversals "
-                                  "(a bug: please report the route)")
-        return out
-
-    # ---------------------------------------------------------------- geometry
     def _frame1(self, window: RouteWindow,
                 s_m: float) -> tuple[FloatArray, FloatArray, FloatArray]:
         """``window.frame([s_m])`` of a committed traversal's normal, computed once per plan.
@@ -408,7 +337,6 @@ class TrimmedPlanner:
             return (band.lo_m, band.hi_m)
         return self._strip_laterals(band, edge_transit_lat)
 
-    # ---------------------------------------------------------------- sampled coverage test
     def _sample_laterals(self) -> FloatArray:
         """Laterals of the sampled coverage test: every ``w/32``, dense near both edges [m].
 
@@ -493,135 +421,6 @@ class TrimmedPlanner:
         out: FloatArray = d.reshape(s_b.size, -1).max(axis=1)
         return out
 
-    def _max_valid_s(self, window: RouteWindow, e: _Extent, s_from: float, s_to: float,
-                     edge_lat: float | None) -> tuple[float | None, bool]:
-        """Largest ``s`` in ``(s_from, s_to]`` before the first violation; and whether one was found.
-
-        Returns ``(None, True)`` when even the first sample beyond ``s_from`` is invalid.
-        Validity at a sample does not depend on the window, so samples found valid by an
-        earlier call with the same ``(e, s_from, edge_lat)`` are not evaluated again (the
-        planner waits through many window steps for the full traversal's position).
-        """
-        step = self._step()
-        regular = np.arange(s_from + step, s_to, step)
-        grid = np.append(regular, s_to)
-        grid = grid[grid > s_from + 1e-9]
-        key = (e, s_from, edge_lat)
-        clear = self._clear.get(key)
-        if clear is not None:
-            grid = grid[grid >= clear]  # keeps `clear` itself: the valid point before a violation
-        if grid.size == 0:
-            return None, False
-        g = self._excess(window, grid, e, edge_lat)
-        bad = np.flatnonzero(g > 0.0)
-        if bad.size == 0:
-            if regular.size:
-                self._clear[key] = float(regular[-1])
-            return float(grid[-1]), False
-        k = int(bad[0])
-        hi = float(grid[k])
-        lo = float(grid[k - 1]) if k > 0 else s_from
-        if k == 0:
-            g_lo = float(self._excess(window, np.array([lo + 1e-9]), e, edge_lat)[0])
-            if g_lo > 0.0:
-                return None, True
-            lo = lo + 1e-9
-
-        def fn(x: float) -> float:
-            return float(self._excess(window, np.array([x]), e, edge_lat)[0])
-
-        try:
-            s_star = brentq(fn, lo, hi, xtol=1e-6, rtol=1e-12)
-        except ValueError:
-            s_star = lo
-        # step back onto the valid side of the root
-        while fn(s_star) > 0.0 and s_star > lo:
-            s_star = max(lo, s_star - 1e-6)
-        return float(s_star), True
-
-    # ---------------------------------------------------------------- one step
-    def _at_edge(self, lat: float) -> bool:
-        """True if ``lat`` is the lateral of a traversal's edge end (``±_hf``)."""
-        return abs(abs(lat) - self._hf) <= _LAT_TOL * self._w
-
-    def _edge_lat(self, e: _Extent) -> float | None:
-        """Lateral of the edge-following transit to ``e``'s start, if one is flown."""
-        if self._s_last is None:
-            return None
-        if abs(e.start_m - self._lat_uav) <= _LAT_TOL * self._w and self._at_edge(e.start_m):
-            return e.start_m
-        return None
-
-    def _connection(self, window: RouteWindow, e: _Extent, s: float) -> ArcPath | None:
-        """The flight from the UAV's position to the start of ``e`` at ``s`` (None: none needed)."""
-        assert self._s_last is not None and self._pos_uav is not None
-        p, _t, n = window.frame(np.array([s]))
-        start = p[0] + e.start_m * n[0]
-        if abs(e.start_m - self._lat_uav) <= _LAT_TOL * self._w and s > self._s_last + 1e-9:
-            try:
-                return window.subpath(self._s_last, s).offset(e.start_m)
-            except RouteError:  # outside ℙ: the parallel curve has a cusp; go straight
-                pass
-        if np.hypot(*(start - self._pos_uav)) <= 1e-9:
-            return None
-        return ArcPath.line(self._pos_uav, start)
-
-    def _traversal(self, window: RouteWindow, e: _Extent, s: float) -> ArcPath:
-        p, _t, n = window.frame(np.array([s]))
-        return ArcPath.line(p[0] + e.start_m * n[0], p[0] + e.end_m * n[0])
-
-    def _commit(self, window: RouteWindow, e: _Extent, s: float) -> list[Commitment]:
-        out: list[Commitment] = []
-        # the choice compared candidates whose positions were searched up to the window's
-        # end, so it needed the whole window, not just the route up to s
-        info = max(s, window.known_m)
-        if self._s_last is not None:
-            conn = self._connection(window, e, s)
-            if conn is not None:
-                out.append(Commitment(conn, "transit", info, s))
-        trav = self._traversal(window, e, s)
-        out.append(Commitment(trav, "traversal", info, s))
-        c_lo, c_hi = self._coverage(e)
-        kept = [b for b, inside in self._split(c_lo, c_hi) if not inside]
-        half_f = 0.5 * self._f
-        new = _Band(c_lo, c_hi, s, rect_lo_m=e.lo_m - half_f, rect_hi_m=e.hi_m + half_f)
-        self._bands = sorted([*kept, new], key=lambda b: b.lo_m)
-        self._s_last = s
-        self._clear = {}
-        self._lat_uav = e.end_m
-        x, y, _h = trav.end_pose()
-        self._pos_uav = np.array([x, y])
-        return out
-
-    def _finished(self, window: RouteWindow, end_m: float) -> bool:
-        """True when every band's last swath reaches the route end (a virtual line at ``end_m``)."""
-        if any(b.virtual for b in self._bands):
-            return False
-        if self._excess_outside(window, end_m) > 0.0:
-            return False
-        s_a = 0.0 if self._s_last is None else self._s_last
-        return float(self._gap(window, s_a, np.array([end_m]), None, None, None)[0]) <= 0.0
-
-    def _excess_outside(self, window: RouteWindow, s_end: float) -> float:
-        """Violation of the f/2 rule of every band against the normal at ``s_end`` [m]."""
-        f = self._f
-        h = 0.5 * self._w
-        p, _t, n = window.frame(np.array([s_end]))
-        g = -np.inf
-        k = self.edge_samples
-        for band in self._bands:
-            pj, tj, nj = self._frame1(window, band.s_m)
-            for lat in (band.lo_m, band.hi_m):
-                g = max(g, float(np.linalg.norm(p[0] + lat * n[0] - pj[0] - lat * nj[0])) - f / 2)
-            for edge in (-h, h):
-                if abs(edge - (band.lo_m if edge < 0 else band.hi_m)) > _LAT_TOL * self._w:
-                    continue
-                sig = band.s_m + (np.arange(1, k + 1) / k) * (s_end - band.s_m)
-                pe, _te, ne = window.frame(sig)
-                q = pe + edge * ne
-                g = max(g, float(np.abs((q - pj[0]) @ tj[0]).max()) - f / 2)
-        return g
-
     def _frontier(self, window: RouteWindow, bands: list[_Band],
                   strip_lat: float | None = None) -> float:
         """Predicted route position up to which every band is covered [m].
@@ -687,6 +486,150 @@ class TrimmedPlanner:
         reach = (b.rect_hi_m - h) if side > 0 else (-h - b.rect_lo_m)
         c = 1.0 - max(reach, 0.0) / rho
         return np.inf if c <= -1.0 else float(np.arccos(c) / abs(k))
+
+
+class _TrimmedRun(_BandRules):
+    """One trimmed plan in progress: the greedy choice of the next traversal, and its state."""
+
+    def __init__(self, w: float, f: float, overshoot: float, edge_samples: int, side: float,
+                 trim_step_m: float, step_m: float) -> None:
+        super().__init__(w, f, overshoot, edge_samples)
+        self.step_m = step_m
+        self._trim_step_m = trim_step_m
+        self._lat_uav = side * self._hf
+        self._pos_uav: FloatArray | None = None
+        self._done = False
+        #: largest regular sample found valid per (extent, s_from, edge lateral), this step
+        self._clear: dict[tuple[_Extent, float, float | None], float] = {}
+        self._extents = self._make_extents()
+
+    def update(self, window: RouteWindow) -> list[Commitment]:
+        """Commit every traversal the window already determines (Algorithm 1, steps 2–5)."""
+        if self._done:
+            return []
+        out: list[Commitment] = []
+        stalled = 0
+        while not self._done:
+            s_before = self._s_last
+            step = self._next(window)
+            if step is None:
+                break
+            out.extend(step)
+            moved = s_before is None or self._s_last is None or self._s_last > s_before + 1e-6
+            stalled = 0 if moved else stalled + 1
+            if stalled > _MAX_STALLED:
+                raise SolverError(f"trimmed planner: no progress at route position "
+                                  f"{self._s_last:.3f} m after {stalled} traversals "
+                                  "(a bug: please report the route)")
+        return out
+
+    def _max_valid_s(self, window: RouteWindow, e: _Extent, s_from: float, s_to: float,
+                     edge_lat: float | None) -> tuple[float | None, bool]:
+        """Largest ``s`` in ``(s_from, s_to]`` before the first violation; and whether one was found.
+
+        Returns ``(None, True)`` when even the first sample beyond ``s_from`` is invalid.
+        Validity at a sample does not depend on the window, so samples found valid by an
+        earlier call with the same ``(e, s_from, edge_lat)`` are not evaluated again (the
+        planner waits through many window steps for the full traversal's position).
+        """
+        step = self.step_m
+        regular = np.arange(s_from + step, s_to, step)
+        grid = np.append(regular, s_to)
+        grid = grid[grid > s_from + 1e-9]
+        key = (e, s_from, edge_lat)
+        clear = self._clear.get(key)
+        if clear is not None:
+            grid = grid[grid >= clear]  # keeps `clear` itself: the valid point before a violation
+        if grid.size == 0:
+            return None, False
+        g = self._excess(window, grid, e, edge_lat)
+        bad = np.flatnonzero(g > 0.0)
+        if bad.size == 0:
+            if regular.size:
+                self._clear[key] = float(regular[-1])
+            return float(grid[-1]), False
+        k = int(bad[0])
+        hi = float(grid[k])
+        lo = float(grid[k - 1]) if k > 0 else s_from
+        if k == 0:
+            g_lo = float(self._excess(window, np.array([lo + 1e-9]), e, edge_lat)[0])
+            if g_lo > 0.0:
+                return None, True
+            lo = lo + 1e-9
+
+        def fn(x: float) -> float:
+            return float(self._excess(window, np.array([x]), e, edge_lat)[0])
+
+        try:
+            s_star = brentq(fn, lo, hi, xtol=1e-6, rtol=1e-12)
+        except ValueError:
+            s_star = lo
+        # step back onto the valid side of the root
+        while fn(s_star) > 0.0 and s_star > lo:
+            s_star = max(lo, s_star - 1e-6)
+        return float(s_star), True
+
+    def _at_edge(self, lat: float) -> bool:
+        """True if ``lat`` is the lateral of a traversal's edge end (``±_hf``)."""
+        return abs(abs(lat) - self._hf) <= _LAT_TOL * self._w
+
+    def _edge_lat(self, e: _Extent) -> float | None:
+        """Lateral of the edge-following transit to ``e``'s start, if one is flown."""
+        if self._s_last is None:
+            return None
+        if abs(e.start_m - self._lat_uav) <= _LAT_TOL * self._w and self._at_edge(e.start_m):
+            return e.start_m
+        return None
+
+    def _connection(self, window: RouteWindow, e: _Extent, s: float) -> ArcPath | None:
+        """The flight from the UAV's position to the start of ``e`` at ``s`` (None: none needed)."""
+        assert self._s_last is not None and self._pos_uav is not None
+        p, _t, n = window.frame(np.array([s]))
+        start = p[0] + e.start_m * n[0]
+        if abs(e.start_m - self._lat_uav) <= _LAT_TOL * self._w and s > self._s_last + 1e-9:
+            try:
+                return window.subpath(self._s_last, s).offset(e.start_m)
+            except RouteError:  # outside ℙ: the parallel curve has a cusp; go straight
+                pass
+        if np.hypot(*(start - self._pos_uav)) <= 1e-9:
+            return None
+        return ArcPath.line(self._pos_uav, start)
+
+    def _traversal(self, window: RouteWindow, e: _Extent, s: float) -> ArcPath:
+        p, _t, n = window.frame(np.array([s]))
+        return ArcPath.line(p[0] + e.start_m * n[0], p[0] + e.end_m * n[0])
+
+    def _commit(self, window: RouteWindow, e: _Extent, s: float) -> list[Commitment]:
+        out: list[Commitment] = []
+        # the choice compared candidates whose positions were searched up to the window's
+        # end, so it needed the whole window, not just the route up to s
+        info = max(s, window.known_m)
+        if self._s_last is not None:
+            conn = self._connection(window, e, s)
+            if conn is not None:
+                out.append(Commitment(conn, "transit", info, s))
+        trav = self._traversal(window, e, s)
+        out.append(Commitment(trav, "traversal", info, s))
+        c_lo, c_hi = self._coverage(e)
+        kept = [b for b, inside in self._split(c_lo, c_hi) if not inside]
+        half_f = 0.5 * self._f
+        new = _Band(c_lo, c_hi, s, rect_lo_m=e.lo_m - half_f, rect_hi_m=e.hi_m + half_f)
+        self._bands = sorted([*kept, new], key=lambda b: b.lo_m)
+        self._s_last = s
+        self._clear = {}
+        self._lat_uav = e.end_m
+        x, y, _h = trav.end_pose()
+        self._pos_uav = np.array([x, y])
+        return out
+
+    def _finished(self, window: RouteWindow, end_m: float) -> bool:
+        """True when every band's last swath reaches the route end (a virtual line at ``end_m``)."""
+        if any(b.virtual for b in self._bands):
+            return False
+        if self._excess_outside(window, end_m) > 0.0:
+            return False
+        s_a = 0.0 if self._s_last is None else self._s_last
+        return float(self._gap(window, s_a, np.array([end_m]), None, None, None)[0]) <= 0.0
 
     def _frontier_after(self, window: RouteWindow, e: _Extent, s: float) -> float:
         c_lo, c_hi = self._coverage(e)
@@ -754,7 +697,7 @@ class TrimmedPlanner:
             # cannot advance with any extent: fall back to Algorithm 1's rule for a full
             # traversal at the smallest useful step (never happens for routes in ℙ)
             e = full[0] if full else self._extents[0]
-            s_e = min(known, s_from + self._step())
+            s_e = min(known, s_from + self.step_m)
             return self._commit(window, e, s_e)
         useful = [c for c in choices if c.advance_m > 1e-9] or choices
         best = min(useful, key=lambda c: (c.cost_m / max(c.advance_m, 1e-12), -c.advance_m))
@@ -785,23 +728,33 @@ class TrimmedPlanner:
             return lo
         return min(s_max, float(brentq(reach, lo, s_max, xtol=1e-10)) + 1e-9)
 
+    def _make_extents(self) -> list[_Extent]:
+        hf0 = 0.5 * (self._w - self._f)
+        hf = self._hf
+        step = self._trim_step_m
+        pairs = [(-hf, hf)]
+        if step < self._w:
+            n = int(np.floor(2 * hf0 / step + 1e-9))
+            trims = [-hf0 + k * step for k in range(1, n + 1) if -hf0 + k * step < hf0 - 1e-9]
+            pairs += [(-hf, t) for t in trims] + [(t, hf) for t in trims]
+        return [_Extent(lo, hi, fw) for lo, hi in pairs for fw in (True, False)]
 
-class _Recorder:
-    """Wraps a :class:`TrimmedPlanner` for :func:`run_online` and keeps its commitments."""
-
-    def __init__(self, planner: TrimmedPlanner) -> None:
-        self._p = planner
-        self.name = planner.name
-        self.commitments: list[Commitment] = []
-
-    def reset(self, corridor: Corridor) -> None:
-        self._p.reset(corridor)
-        self.commitments = []
-
-    def step_m(self, corridor: Corridor) -> float:
-        return self._p.step_m(corridor)
-
-    def update(self, window: RouteWindow) -> list[Commitment]:
-        out = self._p.update(window)
-        self.commitments.extend(out)
-        return out
+    def _excess_outside(self, window: RouteWindow, s_end: float) -> float:
+        """Violation of the f/2 rule of every band against the normal at ``s_end`` [m]."""
+        f = self._f
+        h = 0.5 * self._w
+        p, _t, n = window.frame(np.array([s_end]))
+        g = -np.inf
+        k = self.edge_samples
+        for band in self._bands:
+            pj, tj, nj = self._frame1(window, band.s_m)
+            for lat in (band.lo_m, band.hi_m):
+                g = max(g, float(np.linalg.norm(p[0] + lat * n[0] - pj[0] - lat * nj[0])) - f / 2)
+            for edge in (-h, h):
+                if abs(edge - (band.lo_m if edge < 0 else band.hi_m)) > _LAT_TOL * self._w:
+                    continue
+                sig = band.s_m + (np.arange(1, k + 1) / k) * (s_end - band.s_m)
+                pe, _te, ne = window.frame(sig)
+                q = pe + edge * ne
+                g = max(g, float(np.abs((q - pj[0]) @ tj[0]).max()) - f / 2)
+        return g

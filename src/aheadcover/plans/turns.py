@@ -11,13 +11,14 @@ as online as the original; it is only longer, and the simulator tells what that 
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from aheadcover.errors import check_positive
 from aheadcover.geometry.corridor import Corridor
 from aheadcover.geometry.path import ArcPath
 from aheadcover.kinematics.dubins import dubins_arcpath
-from aheadcover.plans.base import Planner
+from aheadcover.plans.base import Planner, plans_by_speed
 from aheadcover.plans.plan import Plan
 
 #: Labels of the pieces kept exactly; everything between two of them is re-flown.
@@ -92,7 +93,16 @@ class TurnAwarePlanner:
 
     @property
     def name(self) -> str:
+        """The base planner's name with ``+dubins``."""
         return f"{self.base.name}+dubins"
 
-    def plan(self, corridor: Corridor, uav_speed_mps: float) -> Plan:
-        return with_dubins_transits(self.base.plan(corridor, uav_speed_mps), self.turn_radius_m)
+    def plan(self, corridor: Corridor, uav_speed_mps: float,
+             progress: Callable[[float], None] | None = None) -> Plan:
+        """The base planner's plan with Dubins transits."""
+        return self.plans_by_speed(corridor, progress)(uav_speed_mps)
+
+    def plans_by_speed(self, corridor: Corridor, progress: Callable[[float], None] | None = None
+                       ) -> Callable[[float], Plan]:
+        """The plan at any speed (the base planner's geometry reused where it can be)."""
+        base = plans_by_speed(self.base, corridor, progress)
+        return lambda v: with_dubins_transits(base(v), self.turn_radius_m)

@@ -1,6 +1,7 @@
-"""Animated GIF of a run: the vehicle, the deadline, the UAV footprint and cells turning
-covered (dark) or expired (light) as time passes. Frames are drawn with matplotlib (Agg) and
-written with Pillow.
+"""Animated GIF of a run: the vehicle, the deadline, the UAV footprint and the cells.
+
+Cells turn covered (dark) or expired (light) as time passes. Frames are drawn with matplotlib
+(Agg) and written with Pillow.
 """
 
 from __future__ import annotations
@@ -62,8 +63,10 @@ def _write_mp4(images: list[Image.Image], path: Path, fps: float) -> None:
 
 
 def animation_suffix(path: str | Path) -> str:
-    """``.gif`` or ``.mp4`` from ``path``; anything else is a :class:`ParameterError` (checked
-    by the CLI before any planning, and here before any drawing)."""
+    """``.gif`` or ``.mp4`` from ``path``; anything else is a :class:`ParameterError`.
+
+    Checked by the CLI before any planning, and here before any drawing.
+    """
     suffix = Path(path).suffix.lower()
     if suffix not in (".gif", ".mp4"):
         raise ParameterError(f"cannot write an animation as {suffix or 'a file without a suffix'} "
@@ -72,8 +75,10 @@ def animation_suffix(path: str | Path) -> str:
 
 
 def check_frames_memory(frames: int, pixels: float, bytes_per_pixel: int) -> None:
-    """Refuse an animation whose frames, all held until written, would not fit the memory
-    limit (a GIF frame holds 1 byte a pixel, an MP4 frame 3)."""
+    """Refuse an animation whose frames, all held until written, would not fit the memory limit.
+
+    A GIF frame holds 1 byte a pixel, an MP4 frame 3.
+    """
     from aheadcover.resources import check_memory
 
     per = pixels * bytes_per_pixel + 4096

@@ -22,8 +22,10 @@ STYLE = {"straight": ("#000000", "o"), "r200": ("#D55E00", "s"), "r400": ("#E69F
 
 def plot_fig_3_6(rows: Sequence[dict[str, Any]], path: str | Path | None = None,
                  close: bool = False) -> Any:
-    """Per cent of cells seen in time against UAV speed, one line per route type (``close``:
-    release the figure once written)."""
+    """Per cent of cells seen in time against UAV speed, one line per route type.
+
+    ``close``: release the figure once written.
+    """
     fig, ax = plt.subplots(figsize=(7.0, 4.5), constrained_layout=True)
     routes = list(dict.fromkeys(r["route"] for r in rows))
     for name in routes:
@@ -47,8 +49,10 @@ def plot_fig_3_6(rows: Sequence[dict[str, Any]], path: str | Path | None = None,
 
 def plot_min_speed_histogram(speeds: Sequence[float], thesis_mps: float,
                              path: str | Path) -> None:
-    """Histogram of the minimum Conformal speeds of random routes (the ``min-speed-random``
-    sweep), with the thesis's one random route marked."""
+    """Histogram of the minimum Conformal speeds of random routes (``min-speed-random`` sweep).
+
+    The thesis's one random route is marked.
+    """
     fig, ax = plt.subplots(figsize=(6.0, 4.0), constrained_layout=True)
     ax.hist(speeds, bins=min(30, max(5, len(speeds) // 5)), color="#4477aa")
     ax.axvline(thesis_mps, color="#cc3311", lw=1.2, label="thesis, one random route")

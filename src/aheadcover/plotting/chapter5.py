@@ -1,5 +1,8 @@
-"""Figures of chapter 5.5: per vertex bin, mean and 95 % CI per method (Fig. 5.6–5.11),
-the simulated / reward ratio (Fig. 5.8) and Table 5.1 beside the thesis's numbers."""
+"""Figures of chapter 5.5 (Fig. 5.6–5.11, Table 5.1).
+
+Per vertex bin, mean and 95 % CI per method (Fig. 5.6–5.11), the simulated / reward ratio
+(Fig. 5.8) and Table 5.1 beside the thesis's numbers.
+"""
 
 from __future__ import annotations
 
@@ -27,8 +30,10 @@ def _methods(rows: Sequence[Mapping[str, Any]]) -> list[str]:
 
 
 def _draw_binned(ax: Any, rows: Sequence[Mapping[str, Any]], dodge: float = 1.2) -> float:
-    """Draw the method series; returns the floor the CIs were clipped at (0 for data that
-    cannot be negative, else -inf)."""
+    """Draw the method series; returns the floor the CIs were clipped at.
+
+    The floor is 0 for data that cannot be negative, else -inf.
+    """
     ms = _methods(rows)
     means = [r["mean"] for r in rows if r["mean"] is not None]
     floor = 0.0 if means and min(means) >= 0 else -float("inf")  # counts, times, distances
@@ -93,8 +98,11 @@ def _save(fig: Any, path: str | Path | None) -> str | None:
 def plot_fig_5_8(rows: Sequence[Mapping[str, Any]],
                  ratios: Mapping[str, Sequence[float | None]],
                  path: str | Path | None = None) -> str | None:
-    """Fig. 5.8: simulated covered cells per vertex bin (left) and the distribution of
-    simulated / MILP reward per method (right, the band is the thesis's ±20 %)."""
+    """Fig. 5.8: simulated covered cells per vertex bin and the simulated / MILP reward ratio.
+
+    Left: simulated covered cells per vertex bin. Right: the distribution of simulated / MILP
+    reward per method; the band is the thesis's ±20 %.
+    """
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(10.5, 4.3), constrained_layout=True,
                                  gridspec_kw={"width_ratios": [3, 2]})
     _draw_binned(ax, rows)
@@ -120,9 +128,11 @@ def plot_fig_5_8(rows: Sequence[Mapping[str, Any]],
 
 def plot_table_5_1(table: Sequence[Mapping[str, Any]], path: str | Path | None = None,
                    time_limit_s: float | None = None) -> str | None:
-    """Table 5.1 as two panels: max subgraph variables (log) and solve time, ours (solid)
-    against the thesis (hollow, dotted; Gurobi, ``t_total = 1000 s``). ``time_limit_s``:
-    our ``t_total``, drawn as a dashed line."""
+    """Table 5.1 as two panels: max subgraph variables (log) and solve time.
+
+    Ours (solid) against the thesis (hollow, dotted; Gurobi, ``t_total = 1000 s``).
+    ``time_limit_s``: our ``t_total`` [s], drawn as a dashed line.
+    """
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(11.0, 4.3), constrained_layout=True)
     for m in _ORDER:
         color, marker = STYLE[m]

@@ -79,9 +79,11 @@ def uav_colour(k: int, n: int) -> str:
 
 def coverage_image(result: CoverageResult, max_side: int = MAX_IMAGE_SIDE
                    ) -> tuple[np.ma.MaskedArray, int]:
-    """Grid image of codes: 0 covered in time, 1 expired (seen late), 2 never seen; masked
-    outside; reduced to at most ``max_side`` pixels a side (each pixel the worst code of its
-    k×k cells), and ``k``."""
+    """Grid image of codes (0 covered in time, 1 expired, 2 never seen), and ``k``.
+
+    Codes: 0 covered in time, 1 expired (seen late), 2 never seen; masked outside; reduced to
+    at most ``max_side`` pixels a side (each pixel the worst code of its k×k cells), and ``k``.
+    """
     ras = result.raster
     img = np.full(ras.grid.size, -1, dtype=np.int8)
     code = np.where(result.covered, 0, np.where(result.expired, 1, 2)).astype(np.int8)

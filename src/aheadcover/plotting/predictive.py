@@ -8,12 +8,19 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from os import PathLike
+from typing import Any
 
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 
+from aheadcover.defaults import (
+    DEADLINE_WIDTH_M,
+    PREDICTIVE_D_MAP_M,
+    PREDICTIVE_GV_SPEED_MPS,
+    PREDICTIVE_RHO_M,
+)
 from aheadcover.kinematics.reachable import (
     DeadlineBoundary,
     deadline_boundary,
@@ -38,11 +45,73 @@ def _closed(points: np.ndarray) -> np.ndarray:
     return np.concatenate([points, points[:1]], axis=0)
 
 
+def _shifted_panel(ax: Axes, b: DeadlineBoundary, base: np.ndarray, t: float, rho_m: float,
+                   gv_speed_mps: float, n_moves: int, show_union: bool, lim: float,
+                   cm: Any) -> None:
+    """One panel of Fig. 4.1: the boundary carried along the GV's moves of ``t`` seconds."""
+    move = gv_speed_mps * t
+    poses, shifted = shifted_deadline_sets(base, rho_m, gv_speed_mps, t, n_moves=n_moves)
+    phi_max = move / rho_m
+    frac = (
+        0.5 + 0.5 * (np.pi / 2 - poses[:, 2]) / phi_max
+        if phi_max > 0
+        else np.full(len(poses), 0.5)
+    )
+    for k in range(poses.shape[0]):
+        ax.plot(*_closed(shifted[k]).T, color=cm(frac[k]), lw=0.6)
+    ax.plot(*_closed(base).T, color="black", lw=1.0, label="boundary before the move")
+    union = None
+    if show_union:
+        union = deadline_boundary(
+            b.length_m + move, b.width_m, b.rho_m, estimate_tolerance=False
+        )
+        ax.plot(
+            *union.polyline().T,
+            "--",
+            color=VERMILLION,
+            lw=1.0,
+            label="union over all moves = boundary for $d_{map}+v_{gv}t_{mov}$",
+        )
+    _turning_circles(ax, rho_m)
+    ax.plot(poses[:, 0], poses[:, 1], ".", color=VERMILLION, ms=2, label="GV after the move")
+    ax.set_xlim(-lim, lim)
+    ax.set_ylim(-lim, lim)
+    ax.set_aspect("equal")
+    ax.set_title(
+        f"$t_{{mov}}$ = {t:g} s (GV moves {move:.3g} m, turns up to "
+        f"{np.degrees(phi_max):.3g}°)",
+        fontsize=10,
+    )
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    if move < 0.05 * b.max_radius_m:
+        _zoom_inset(ax, base, shifted, frac, union, move, cm)
+
+
+def _zoom_inset(ax: Axes, base: np.ndarray, shifted: np.ndarray, frac: np.ndarray,
+                union: DeadlineBoundary | None, move: float, cm: Any) -> None:
+    """An inset magnifying the top of the boundary, scaled to the move ``v_gv t_mov``."""
+    half = max(4.0 * move, 0.2)
+    top = base[np.argmax(base[:, 1])]
+    ins = ax.inset_axes((0.3, 0.1, 0.4, 0.32))
+    for k in range(len(shifted)):
+        ins.plot(*shifted[k].T, color=cm(frac[k]), lw=0.8)
+    ins.plot(*base.T, color="black", lw=1.2)
+    if union is not None:
+        ins.plot(*union.polyline().T, "--", color=VERMILLION, lw=1.0)
+    ins.set_xlim(top[0] - half, top[0] + half)
+    ins.set_ylim(top[1] - 0.6 * half, top[1] + 1.4 * half)
+    ins.set_aspect("equal")
+    ins.tick_params(labelsize=6)
+    ins.set_title("top of the boundary, zoomed [m]", fontsize=7)
+    ax.indicate_inset_zoom(ins, edgecolor="0.5")
+
+
 def plot_shifted_deadlines(
-    d_map_m: float = 500.0,
-    width_m: float = 200.0,
-    rho_m: float = 20.0,
-    gv_speed_mps: float = 5.66,
+    d_map_m: float = PREDICTIVE_D_MAP_M,
+    width_m: float = DEADLINE_WIDTH_M,
+    rho_m: float = PREDICTIVE_RHO_M,
+    gv_speed_mps: float = PREDICTIVE_GV_SPEED_MPS,
     t_mov_s: Sequence[float] = (0.01, 0.1, 1.0, 10.0),
     *,
     boundary: DeadlineBoundary | None = None,
@@ -97,56 +166,7 @@ def plot_shifted_deadlines(
     lim = 1.12 * b.max_radius_m
     cm = colormaps["cividis"]
     for ax, t in zip(axes, t_mov_s, strict=False):
-        move = gv_speed_mps * t
-        poses, shifted = shifted_deadline_sets(base, rho_m, gv_speed_mps, t, n_moves=n_moves)
-        phi_max = move / rho_m
-        frac = (
-            0.5 + 0.5 * (np.pi / 2 - poses[:, 2]) / phi_max
-            if phi_max > 0
-            else np.full(len(poses), 0.5)
-        )
-        for k in range(poses.shape[0]):
-            ax.plot(*_closed(shifted[k]).T, color=cm(frac[k]), lw=0.6)
-        ax.plot(*_closed(base).T, color="black", lw=1.0, label="boundary before the move")
-        union = None
-        if show_union:
-            union = deadline_boundary(
-                b.length_m + move, b.width_m, b.rho_m, estimate_tolerance=False
-            )
-            ax.plot(
-                *union.polyline().T,
-                "--",
-                color=VERMILLION,
-                lw=1.0,
-                label="union over all moves = boundary for $d_{map}+v_{gv}t_{mov}$",
-            )
-        _turning_circles(ax, rho_m)
-        ax.plot(poses[:, 0], poses[:, 1], ".", color=VERMILLION, ms=2, label="GV after the move")
-        ax.set_xlim(-lim, lim)
-        ax.set_ylim(-lim, lim)
-        ax.set_aspect("equal")
-        ax.set_title(
-            f"$t_{{mov}}$ = {t:g} s (GV moves {move:.3g} m, turns up to "
-            f"{np.degrees(phi_max):.3g}°)",
-            fontsize=10,
-        )
-        ax.set_xlabel("x [m]")
-        ax.set_ylabel("y [m]")
-        if move < 0.05 * b.max_radius_m:
-            half = max(4.0 * move, 0.2)
-            top = base[np.argmax(base[:, 1])]
-            ins = ax.inset_axes((0.3, 0.1, 0.4, 0.32))
-            for k in range(poses.shape[0]):
-                ins.plot(*shifted[k].T, color=cm(frac[k]), lw=0.8)
-            ins.plot(*base.T, color="black", lw=1.2)
-            if union is not None:
-                ins.plot(*union.polyline().T, "--", color=VERMILLION, lw=1.0)
-            ins.set_xlim(top[0] - half, top[0] + half)
-            ins.set_ylim(top[1] - 0.6 * half, top[1] + 1.4 * half)
-            ins.set_aspect("equal")
-            ins.tick_params(labelsize=6)
-            ins.set_title("top of the boundary, zoomed [m]", fontsize=7)
-            ax.indicate_inset_zoom(ins, edgecolor="0.5")
+        _shifted_panel(ax, b, base, t, rho_m, gv_speed_mps, n_moves, show_union, lim, cm)
     for ax in axes[n:]:
         ax.set_visible(False)
     sm = ScalarMappable(norm=Normalize(-1.0, 1.0), cmap=cm)
@@ -166,10 +186,33 @@ def plot_shifted_deadlines(
     return fig
 
 
+def _draw_bounds(ax: Axes, d_map_m: float, width_m: float, rho_m: float,
+                 boundary: DeadlineBoundary | None, show_boundary: bool) -> float:
+    """The arcs of the lower (4.4) and upper (4.7) bound, and the numeric boundary; ``r_D_bar``."""
+    a = np.linspace(0.0, np.pi, 400)
+    r_lo = r_lower(d_map_m, width_m, rho_m)
+    r_up = r_upper(d_map_m, width_m)
+    for r, style, label in ((r_lo, "k-", f"lower bound $r_D$ = {r_lo:.1f} m (4.4)"),
+                            (r_up, "k--", f"upper bound $r_{{\\bar D}}$ = {r_up:.1f} m (4.7)")):
+        ax.plot(r * np.cos(a), r * np.sin(a), style, lw=1.4, label=label)
+    if show_boundary:
+        b = boundary if boundary is not None else deadline_boundary(d_map_m, width_m, rho_m)
+        ax.plot(
+            *b.polyline().T,
+            color=PURPLE,
+            lw=1.2,
+            label=(
+                f"numeric boundary (forward min {b.forward_min_radius_m:.1f} m, "
+                f"max {b.max_radius_m:.1f} m)"
+            ),
+        )
+    return r_up
+
+
 def plot_sampled_deadlines(
-    d_map_m: float = 500.0,
-    width_m: float = 200.0,
-    rho_m: float = 20.0,
+    d_map_m: float = PREDICTIVE_D_MAP_M,
+    width_m: float = DEADLINE_WIDTH_M,
+    rho_m: float = PREDICTIVE_RHO_M,
     *,
     n_paths: int = 5000,
     n_sample_paths: int = 10,
@@ -227,34 +270,7 @@ def plot_sampled_deadlines(
     assert rp.paths is not None
     for k in range(min(n_sample_paths, n_paths)):
         ax.plot(*rp.paths[k].T, color=GREEN, lw=1.0, label="sample GV paths" if k == 0 else None)
-    a = np.linspace(0.0, np.pi, 400)
-    r_lo = r_lower(d_map_m, width_m, rho_m)
-    r_up = r_upper(d_map_m, width_m)
-    ax.plot(
-        r_lo * np.cos(a),
-        r_lo * np.sin(a),
-        "k-",
-        lw=1.4,
-        label=f"lower bound $r_D$ = {r_lo:.1f} m (4.4)",
-    )
-    ax.plot(
-        r_up * np.cos(a),
-        r_up * np.sin(a),
-        "k--",
-        lw=1.4,
-        label=f"upper bound $r_{{\\bar D}}$ = {r_up:.1f} m (4.7)",
-    )
-    if show_boundary:
-        b = boundary if boundary is not None else deadline_boundary(d_map_m, width_m, rho_m)
-        ax.plot(
-            *b.polyline().T,
-            color=PURPLE,
-            lw=1.2,
-            label=(
-                f"numeric boundary (forward min {b.forward_min_radius_m:.1f} m, "
-                f"max {b.max_radius_m:.1f} m)"
-            ),
-        )
+    r_up = _draw_bounds(ax, d_map_m, width_m, rho_m, boundary, show_boundary)
     _turning_circles(ax, rho_m)
     lim = 1.05 * r_up
     ax.set_xlim(-lim, lim)

@@ -158,8 +158,10 @@ def _extent(hidden: object) -> tuple[float, float, float, float]:
 def plot_selective_plan(result: object, plan_result: object,
                         path: str | PathLike[str] | None = None, *, zoom: bool = True,
                         dpi: int = 150) -> Figure:
-    """The flown selective plan: hidden cells covered in time vs missed, the chosen sweep
-    lines (arrows in the direction flown) and the UAV path (Fig. 5.5 style).
+    """The flown selective plan (Fig. 5.5 style): cells covered and missed, sweep lines, UAV path.
+
+    Hidden cells covered in time vs missed, the chosen sweep lines (arrows in the direction
+    flown) and the UAV path.
 
     Parameters
     ----------
@@ -229,9 +231,11 @@ def plot_selective_plan(result: object, plan_result: object,
 
 def animate_selective_plan(result: object, plan_result: object, path: str | PathLike[str], *,
                            frames: int = 60, fps: float = 10.0, dpi: int = 80) -> int:
-    """GIF of the flight: the UAV and its footprint, the ground vehicle and its deadline
-    (ch. 5 timing: the vehicle at ``P(t)``, the deadline ``d`` ahead), and the hidden cells
-    turning blue when covered in time or pink once their close time has passed unseen.
+    """GIF of the flight: the UAV, the ground vehicle and its deadline, and the hidden cells.
+
+    The UAV and its footprint, the ground vehicle and its deadline (ch. 5 timing: the vehicle
+    at ``P(t)``, the deadline ``d`` ahead), and the hidden cells turning blue when covered in
+    time or pink once their close time has passed unseen.
 
     Returns the number of frames written.
     """

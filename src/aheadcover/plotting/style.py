@@ -29,8 +29,9 @@ MAX_IMAGE_SIDE = 2048
 
 
 def block_max(codes: np.ndarray, max_side: int = MAX_IMAGE_SIDE) -> tuple[np.ndarray, int]:
-    """``codes`` (ny, nx) reduced to at most ``max_side`` pixels a side by the largest code of
-    each k×k block, and ``k`` (1: unchanged).
+    """``codes`` (ny, nx) reduced to at most ``max_side`` pixels a side, and ``k`` (1: unchanged).
+
+    Each pixel holds the largest code of its k×k block.
 
     With codes ordered by concern (outside < seen in time < expired < never seen), a reduced
     pixel shows the worst cell it holds: a single missed cell stays visible.

@@ -57,7 +57,7 @@ _WORLD_VERSION = 1
 
 
 class WorldError(InputError):
-    """An environment is unusable: invalid obstacle, start or finish inside an obstacle, …"""
+    """An environment is unusable: invalid obstacle, start or finish inside an obstacle, etc."""
 
 
 FloatArray = NDArray[np.float64]
@@ -170,6 +170,7 @@ class Environment:
     # ------------------------------------------------------------------ queries
     @property
     def n_obstacles(self) -> int:
+        """Number of obstacles."""
         return len(self.obstacles)
 
     @property
@@ -184,6 +185,7 @@ class Environment:
 
     @property
     def start_finish_distance_m(self) -> float:
+        """Straight-line distance from the start to the finish [m]."""
         return float(math.dist(self.start_m, self.finish_m))
 
     def free_space(self) -> Polygon:

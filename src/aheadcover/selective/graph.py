@@ -29,6 +29,13 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from aheadcover.defaults import (
+    SELECTIVE_D_M,
+    SELECTIVE_FOOTPRINT_M,
+    SELECTIVE_GV_SPEED_MPS,
+    SELECTIVE_TURN_RADIUS_M,
+    SELECTIVE_UAV_SPEED_MPS,
+)
 from aheadcover.errors import (
     FileFormatError,
     InputError,
@@ -119,11 +126,11 @@ class SelectiveGraph:
     heading_rad: FloatArray
     t_max_s: float
     uav_speed_mps: float
-    gv_speed_mps: float = 1.0
-    d_m: float = 300.0
-    footprint_m: float = 25.0
+    gv_speed_mps: float = SELECTIVE_GV_SPEED_MPS
+    d_m: float = SELECTIVE_D_M
+    footprint_m: float = SELECTIVE_FOOTPRINT_M
     travel_model: str = "straight"
-    turn_radius_m: float = 1.0
+    turn_radius_m: float = SELECTIVE_TURN_RADIUS_M
     name: str = ""
     info: dict[str, Any] = field(default_factory=dict)
 
@@ -167,14 +174,17 @@ class SelectiveGraph:
 
     @property
     def n_lines(self) -> int:
+        """Number of sweep lines ``n`` (two directed vertices each)."""
         return (self.n_vertices - 2) // 2
 
     @property
     def start(self) -> int:
+        """The start vertex ``v_0``: 0."""
         return 0
 
     @property
     def finish(self) -> int:
+        """The finish vertex ``v_{N+1}``: the last one."""
         return self.n_vertices - 1
 
     @property
@@ -195,6 +205,7 @@ class SelectiveGraph:
 
     @property
     def n_edges(self) -> int:
+        """Number of admissible edges (:attr:`edges`)."""
         return int(self.edges.sum())
 
     @property
@@ -345,9 +356,10 @@ class SelectiveGraph:
 
 
 def build_graph(lines: SweepLines, start_m: ArrayLike, finish_m: ArrayLike, t_max_s: float,
-                uav_speed_mps: float = 5.0, *, travel: str = "straight",
-                turn_radius_m: float = 1.0, gv_speed_mps: float = 1.0, d_m: float = 300.0,
-                footprint_m: float = 25.0, name: str = "",
+                uav_speed_mps: float = SELECTIVE_UAV_SPEED_MPS, *, travel: str = "straight",
+                turn_radius_m: float = SELECTIVE_TURN_RADIUS_M,
+                gv_speed_mps: float = SELECTIVE_GV_SPEED_MPS, d_m: float = SELECTIVE_D_M,
+                footprint_m: float = SELECTIVE_FOOTPRINT_M, name: str = "",
                 info: dict[str, Any] | None = None) -> SelectiveGraph:
     """Assemble the OPTW graph of the sweep lines (module docstring).
 
@@ -421,9 +433,11 @@ def build_graph(lines: SweepLines, start_m: ArrayLike, finish_m: ArrayLike, t_ma
 
 def load_instance(path: str | Path, fmt: str = "auto", decimals: int | None = None
                   ) -> OPTWInstance:
-    """The OPTW instance in ``path``: a Righini–Salani / Cordeau benchmark file, an
-    :class:`OPTWInstance` JSON, or a selective graph JSON (``aheadcover selective graph --out``,
-    recognised by its ``entry_m`` field) turned into its instance.
+    """The OPTW instance in ``path``: a benchmark file, an instance JSON or a selective graph JSON.
+
+    ``path`` holds a Righini–Salani / Cordeau benchmark file, an :class:`OPTWInstance` JSON, or
+    a selective graph JSON (``aheadcover selective graph --out``, recognised by its ``entry_m``
+    field) turned into its instance.
 
     Parameters
     ----------

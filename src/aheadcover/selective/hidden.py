@@ -37,6 +37,12 @@ import numpy as np
 import shapely
 from numpy.typing import NDArray
 
+from aheadcover.defaults import (
+    SELECTIVE_D_M,
+    SELECTIVE_FOOTPRINT_M,
+    SELECTIVE_GV_SPEED_MPS,
+    SELECTIVE_WIDTH_M,
+)
 from aheadcover.errors import check_choice, check_positive
 from aheadcover.geometry.corridor import Corridor
 from aheadcover.geometry.route import Route
@@ -167,10 +173,12 @@ class HiddenCells:
 
     @property
     def cell_m(self) -> float:
+        """Cell side of the raster [m]."""
         return self.raster.cell_m
 
     @property
     def n_hidden(self) -> int:
+        """Number of hidden cells."""
         return int(self.hidden.sum())
 
     @property
@@ -198,10 +206,10 @@ def compute_hidden(
     env: Environment,
     route: Route,
     *,
-    width_m: float = 200.0,
-    d_m: float = 300.0,
-    gv_speed_mps: float = 1.0,
-    footprint_m: float = 25.0,
+    width_m: float = SELECTIVE_WIDTH_M,
+    d_m: float = SELECTIVE_D_M,
+    gv_speed_mps: float = SELECTIVE_GV_SPEED_MPS,
+    footprint_m: float = SELECTIVE_FOOTPRINT_M,
     cell_m: float = 5.0,
     step_m: float = 5.0,
     cutoff: str = "close",

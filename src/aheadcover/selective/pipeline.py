@@ -17,6 +17,16 @@ from typing import Any
 
 import numpy as np
 
+from aheadcover.defaults import (
+    SELECTIVE_CELL_M,
+    SELECTIVE_D_M,
+    SELECTIVE_FOOTPRINT_M,
+    SELECTIVE_GV_SPEED_MPS,
+    SELECTIVE_STEP_M,
+    SELECTIVE_TURN_RADIUS_M,
+    SELECTIVE_UAV_SPEED_MPS,
+    SELECTIVE_WIDTH_M,
+)
 from aheadcover.errors import ParameterError, check_choice, check_positive
 from aheadcover.io.jsonvalues import json_safe
 from aheadcover.routes.rrtstar import RRTStarOptions, RRTStarResult, plan_route
@@ -83,13 +93,13 @@ class SelectiveParams:
     rrt : RRTStarOptions
     """
 
-    cell_m: float = 5.0
-    width_m: float = 200.0
-    d_m: float = 300.0
-    footprint_m: float = 25.0
-    gv_speed_mps: float = 1.0
-    uav_speed_mps: float = 5.0
-    step_m: float = 5.0
+    cell_m: float = SELECTIVE_CELL_M
+    width_m: float = SELECTIVE_WIDTH_M
+    d_m: float = SELECTIVE_D_M
+    footprint_m: float = SELECTIVE_FOOTPRINT_M
+    gv_speed_mps: float = SELECTIVE_GV_SPEED_MPS
+    uav_speed_mps: float = SELECTIVE_UAV_SPEED_MPS
+    step_m: float = SELECTIVE_STEP_M
     cutoff: str = "close"
     hull: str = "convex"
     concave_ratio: float = 0.3
@@ -97,7 +107,7 @@ class SelectiveParams:
     merge_distance_m: float | None = None
     windows: str = "thesis"
     travel: str = "straight"
-    turn_radius_m: float = 1.0
+    turn_radius_m: float = SELECTIVE_TURN_RADIUS_M
     include_obstacle_cells: bool = False
     visibility: str = "builtin"
     rrt: RRTStarOptions = field(default_factory=RRTStarOptions)
@@ -117,6 +127,7 @@ class SelectiveParams:
             raise ParameterError(f"merge_distance_m must be >= 0, got {self.merge_distance_m!r}")
 
     def to_dict(self) -> dict[str, Any]:
+        """Every parameter as plain values (the RRT* options as a nested dict)."""
         d = asdict(self)
         return d
 
@@ -259,8 +270,10 @@ def build_selective_graph(env: Environment, params: SelectiveParams | None = Non
 
 
 def params_of_graph(graph: SelectiveGraph) -> SelectiveParams | None:
-    """The :class:`SelectiveParams` a saved graph was built with (``graph.info['params']``),
-    or None if it does not record them."""
+    """The :class:`SelectiveParams` a saved graph was built with, or None if it does not record them.
+
+    They are read from ``graph.info['params']``.
+    """
     raw = graph.info.get("params") if isinstance(graph.info, dict) else None
     if not isinstance(raw, dict):
         return None

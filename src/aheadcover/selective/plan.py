@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from aheadcover.defaults import SELECTIVE_TIME_LIMIT_S
 from aheadcover.errors import check_choice, check_positive
 from aheadcover.optw.formulation import PHASES
 from aheadcover.optw.solution import Solution
@@ -102,14 +103,17 @@ class SelectivePlanResult:
 
     @property
     def uav_distance_m(self) -> float:
+        """Distance the UAV flies [m]."""
         return float(self.plan.distance_m)
 
     @property
     def solve_time_s(self) -> float:
+        """The solver's run time [s]."""
         return float(self.solution.runtime_s)
 
     @property
     def status(self) -> str:
+        """The solver's status (e.g. ``optimal``)."""
         return str(self.solution.status)
 
     @property
@@ -158,7 +162,8 @@ class SelectivePlanResult:
 
 
 def solve_graph(graph: Any, method: str = "optimal", *, backend: str = "highs",
-                time_limit_s: float = 1000.0, phases: Sequence[str] = PHASES, seed: int = 0,
+                time_limit_s: float = SELECTIVE_TIME_LIMIT_S, phases: Sequence[str] = PHASES,
+                seed: int = 0,
                 **solve_kw: Any) -> Solution:
     """Solve a :class:`~aheadcover.selective.graph.SelectiveGraph` with one of :data:`METHODS`.
 
@@ -198,7 +203,7 @@ def solve_graph(graph: Any, method: str = "optimal", *, backend: str = "highs",
 
 
 def plan_selective(result: SelectiveResult, method: str = "optimal", *, backend: str = "highs",
-                   time_limit_s: float = 1000.0, phases: Sequence[str] = PHASES,
+                   time_limit_s: float = SELECTIVE_TIME_LIMIT_S, phases: Sequence[str] = PHASES,
                    turn_radius_m: float = 1.0, seed: int = 0,
                    progress: ProgressHook | None = None,
                    **solve_kw: Any) -> SelectivePlanResult:

@@ -34,6 +34,7 @@ from scipy import ndimage
 from shapely.geometry import MultiPoint, Polygon
 from shapely.geometry.base import BaseGeometry
 
+from aheadcover.defaults import SELECTIVE_FOOTPRINT_M
 from aheadcover.errors import ParameterError, check_choice, check_positive
 from aheadcover.selective.hidden import HiddenCells
 
@@ -602,7 +603,7 @@ class SweepSet:
                          [p.lines.shape[0] for p in self.polygons]).astype(np.int64)
 
 
-def build_sweeps(hidden: HiddenCells, footprint_m: float = 25.0, *, hull: str = "convex",
+def build_sweeps(hidden: HiddenCells, footprint_m: float = SELECTIVE_FOOTPRINT_M, *, hull: str = "convex",
                  concave_ratio: float = 0.3, merge: bool = True,
                  merge_distance_m: float | None = None, connectivity: int = 8) -> SweepSet:
     """Components → hulls → minimum-altitude sweep lines → greedy merge.

@@ -172,9 +172,10 @@ def _rings(free: Polygon) -> tuple[FloatArray, FloatArray, NDArray[np.int64], ND
 @_jit
 def _first_crossings(px: float, py: float, vx: FloatArray, vy: FloatArray,
                      ea: NDArray[np.int64], eb: NDArray[np.int64]) -> tuple[FloatArray, FloatArray]:
-    """Along the ray from p to each vertex, the first boundary crossing, in units of the
-    distance to that vertex: ``(cw, ccw)`` with points on the ray counted as lying
-    counter-clockwise of it (the ray nudged clockwise), then as clockwise (nudged CCW).
+    """Along the ray from p to each vertex, the first boundary crossing: ``(cw, ccw)``.
+
+    In units of the distance to that vertex: ``(cw, ccw)`` with points on the ray counted as
+    lying counter-clockwise of it (the ray nudged clockwise), then as clockwise (nudged CCW).
 
     An edge crosses the nudged ray when its endpoints lie on different sides of it; a vertex
     only touched by the boundary (both edges on one side) blocks neither limit on that side.
@@ -308,6 +309,7 @@ class VisibilitySamples:
 
     @property
     def n_samples(self) -> int:
+        """Number of viewpoints ``K``."""
         return int(self.s_m.size)
 
 

@@ -144,6 +144,7 @@ class SweepLines:
 
     @property
     def n_lines(self) -> int:
+        """Number of sweep lines."""
         return int(self.length_m.size)
 
     def line_cells(self, i: int) -> IntArray:
@@ -180,6 +181,26 @@ def _directed_windows(lines: FloatArray, angles: FloatArray, covers: NDArray[np.
     return o_mat, c_mat
 
 
+def _split_each(lines: FloatArray, angles: FloatArray, polys: NDArray[np.int64],
+                parents: NDArray[np.int64], pieces: NDArray[np.int64], f: float
+                ) -> tuple[FloatArray, FloatArray, NDArray[np.int64], NDArray[np.int64]]:
+    """Line ``i`` split into ``pieces[i]`` (:func:`split_line`), its attributes repeated."""
+    segs: list[FloatArray] = []
+    ang: list[float] = []
+    poly: list[int] = []
+    parent: list[int] = []
+    for i in range(lines.shape[0]):
+        parts = (split_line(lines[i, 0], lines[i, 1], angles[i], f, int(pieces[i]))
+                 if pieces[i] > 1 else lines[i:i + 1])
+        for part in parts:
+            segs.append(part)
+            ang.append(float(angles[i]))
+            poly.append(int(polys[i]))
+            parent.append(int(parents[i]))
+    return (np.asarray(segs, dtype=float).reshape(-1, 2, 2), np.asarray(ang, dtype=float),
+            np.asarray(poly, dtype=np.int64), np.asarray(parent, dtype=np.int64))
+
+
 def line_windows(sweeps: SweepSet, hidden: HiddenCells, uav_speed_mps: float = 5.0, *,
                  mode: str = "thesis") -> SweepLines:
     """Windows, rewards and service times of every sweep line, splitting long lines.
@@ -212,28 +233,15 @@ def line_windows(sweeps: SweepSet, hidden: HiddenCells, uav_speed_mps: float = 5
     tc_h, to_h = hidden.t_close_s[hid], hidden.t_open_s[hid]
 
     # 1. split lines that are too long for o < c (thesis rule; directed mode refines below)
-    segs: list[FloatArray] = []
-    ang: list[float] = []
-    poly: list[int] = []
-    parent: list[int] = []
-    n_split = 0
-    for i in range(base.shape[0]):
-        ln = float(np.hypot(*(base[i, 1] - base[i, 0])))
-        pieces = 1
-        if mode == "thesis" and ln >= l_max:
-            pieces = math.floor((ln + f) / (l_max + f)) + 1
-            n_split += 1
-        parts = split_line(base[i, 0], base[i, 1], base_ang[i], f, pieces) if pieces > 1 \
-            else base[i:i + 1]
-        for p in parts:
-            segs.append(p)
-            ang.append(float(base_ang[i]))
-            poly.append(int(base_poly[i]))
-            parent.append(i)
-    lines = np.asarray(segs, dtype=float).reshape(-1, 2, 2)
-    angles = np.asarray(ang, dtype=float)
-    polys = np.asarray(poly, dtype=np.int64)
-    parents = np.asarray(parent, dtype=np.int64)
+    pieces = np.ones(base.shape[0], dtype=np.int64)
+    if mode == "thesis":
+        ln = np.hypot(*(base[:, 1] - base[:, 0]).T)
+        long_ = ln >= l_max
+        pieces[long_] = np.floor((ln[long_] + f) / (l_max + f)).astype(np.int64) + 1
+    n_split = int(np.count_nonzero(pieces > 1))
+    lines, angles, polys, parents = _split_each(
+        base, np.asarray(base_ang, dtype=float), np.asarray(base_poly, dtype=np.int64),
+        np.arange(base.shape[0], dtype=np.int64), pieces, f)
 
     def covers_of(L: FloatArray, A: FloatArray) -> NDArray[np.bool_]:
         if L.shape[0] == 0:
@@ -243,6 +251,7 @@ def line_windows(sweeps: SweepSet, hidden: HiddenCells, uav_speed_mps: float = 5
 
     cov = covers_of(lines, angles)
     if mode == "directed":
+        # 2. halve every line whose directed window is empty, until none is (or _MAX_DEPTH)
         o_mat, c_mat = _directed_windows(lines, angles, cov, hx, hy, tc_h, to_h, f, v_uav)
         for _ in range(_MAX_DEPTH):
             has = cov.any(axis=1)
@@ -252,19 +261,8 @@ def line_windows(sweeps: SweepSet, hidden: HiddenCells, uav_speed_mps: float = 5
             if not bad.any():
                 break
             n_split += int(bad.sum())
-            new_l, new_a, new_p, new_par = [], [], [], []
-            for i in range(lines.shape[0]):
-                parts = split_line(lines[i, 0], lines[i, 1], angles[i], f, 2) if bad[i] \
-                    else lines[i:i + 1]
-                for p in parts:
-                    new_l.append(p)
-                    new_a.append(angles[i])
-                    new_p.append(polys[i])
-                    new_par.append(parents[i])
-            lines = np.asarray(new_l).reshape(-1, 2, 2)
-            angles = np.asarray(new_a, dtype=float)
-            polys = np.asarray(new_p, dtype=np.int64)
-            parents = np.asarray(new_par, dtype=np.int64)
+            lines, angles, polys, parents = _split_each(lines, angles, polys, parents,
+                                                        np.where(bad, 2, 1), f)
             cov = covers_of(lines, angles)
             o_mat, c_mat = _directed_windows(lines, angles, cov, hx, hy, tc_h, to_h, f, v_uav)
     reward = cov.sum(axis=1).astype(np.int64)

@@ -1,5 +1,7 @@
-"""Compiled (numba) kernel of the simulator: write first-contact times straight into the cover
-array, row by row, with no candidate arrays in between.
+"""Compiled (numba) kernel of the simulator: first-contact times straight into the cover array.
+
+The kernel writes first-contact times straight into the cover array, row by row, with no
+candidate arrays in between.
 
 The mathematics is that of :mod:`aheadcover.geometry.footprint` (the numpy reference
 path), written per cell; ``tests/simulation/test_kernels*.py`` check the two agree cell by

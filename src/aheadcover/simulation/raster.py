@@ -77,28 +77,36 @@ class CorridorRaster:
 
     @property
     def n_cells(self) -> int:
+        """Number of corridor cells ``n``."""
         return int(self.flat.size)
 
     @property
     def cell_m(self) -> float:
+        """Cell side [m]."""
         return self.grid.cell_m
 
     @property
     def cell_area_m2(self) -> float:
+        """Area of one cell [m²]."""
         return self.grid.cell_m**2
 
 
 def _split_length(corridor: Corridor, cell_m: float) -> float:
-    """Longest sweep piece rasterised at once: the corridor's width, shorter where one piece
-    would hold more than CHUNK_CANDIDATES candidates (wide corridors on fine cells)."""
+    """Longest sweep piece rasterised at once [m]: the corridor's width, or shorter.
+
+    Shorter where one piece would hold more than CHUNK_CANDIDATES candidates (wide corridors
+    on fine cells).
+    """
     w = corridor.width_m
     per_metre = (w / cell_m + 2.0) / cell_m  # candidates per metre of piece
     return max(cell_m, min(max(w, 10.0), CHUNK_CANDIDATES / per_metre))
 
 
 def estimate_raster_bytes(corridor: Corridor, cell_m: float) -> tuple[int, Grid, str]:
-    """Extra memory the peak of rasterising ``corridor`` at ``cell_m`` and simulating a plan over
-    it holds [bytes], before allocating anything; with the grid and the sizes behind it.
+    """Extra memory [bytes] at the peak of rasterising ``corridor`` and simulating a plan over it.
+
+    The memory the peak of rasterising ``corridor`` at ``cell_m`` and simulating a plan over it
+    holds, estimated before allocating anything; returned with the grid and the sizes behind it.
 
     The largest of: scanning a batch (both float grids and at most CHUNK_CANDIDATES candidates,
     or one piece's), gathering the cells (the grids, the lookup and the cells' arrays), and

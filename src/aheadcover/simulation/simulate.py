@@ -70,6 +70,7 @@ class CoverageResult:
 
     @property
     def coverage_fraction(self) -> float:
+        """Fraction of the corridor cells seen no later than their expiry (1 with no cells)."""
         n = self.raster.n_cells
         return float(np.count_nonzero(self.covered) / n) if n else 1.0
 

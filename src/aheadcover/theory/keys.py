@@ -1,5 +1,7 @@
-"""What every key of the ch. 4 bounds means, importable without numpy (the command line's
-``bounds predictive --help`` prints these lines)."""
+"""What every key of the ch. 4 bounds means, importable without numpy.
+
+The command line's ``bounds predictive --help`` prints these lines.
+"""
 
 __all__ = ["PREDICTIVE_KEYS"]
 

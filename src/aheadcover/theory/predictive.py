@@ -24,6 +24,10 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import brentq, minimize_scalar
 
+from aheadcover.defaults import (
+    DEADLINE_WIDTH_M,
+    PREDICTIVE_D_MAP_M,
+)
 from aheadcover.errors import ParameterError, check_choice, check_positive
 from aheadcover.kinematics.reachable import (
     DeadlineBoundary,
@@ -217,7 +221,9 @@ def r_lower(
     reading: Reading = "corrected",
     method: Literal["small_angle", "exact"] = "small_angle",
 ) -> float:
-    """Radius of the deadline lower bound, (4.4) / (A.19)::
+    """Radius of the deadline lower bound [m], (4.4) / (A.19).
+
+    ::
 
         r_D = rho + sqrt(rho^2 + (l - rho theta)^2),   l = L - (pi/2) rho
 
@@ -412,7 +418,9 @@ def arc_policy_speed(
     include_rotation: bool = True,
     pass_rate: float = 1.0,
 ) -> float:
-    """Sufficient UAV speed of the arc policy, (4.8) plus the rotation term (ch. 4.3)::
+    """Sufficient UAV speed of the arc policy [m/s], (4.8) plus the rotation term (ch. 4.3).
+
+    ::
 
         v_uav = ((c pi R + f) / f + R / rho) v_gv,     R = r_D_bar + 3f/2   (corrected)
 
@@ -458,8 +466,8 @@ def worked_example_ratio(
     footprint_m: float,
     rho_m: float | None,
     *,
-    d_map_m: float = 500.0,
-    width_m: float = 200.0,
+    d_map_m: float = PREDICTIVE_D_MAP_M,
+    width_m: float = DEADLINE_WIDTH_M,
     reading: Reading = "corrected",
 ) -> float:
     """Speed ratio ``v_uav / v_gv`` of ch. 4.3's worked example for a footprint and turning radius.
@@ -476,8 +484,8 @@ def worked_example_rho(
     footprint_m: float,
     *,
     target_ratio: float = 60.0,
-    d_map_m: float = 500.0,
-    width_m: float = 200.0,
+    d_map_m: float = PREDICTIVE_D_MAP_M,
+    width_m: float = DEADLINE_WIDTH_M,
     reading: Reading = "corrected",
 ) -> float:
     """Turning radius that makes the worked example of ch. 4.3 give ``target_ratio`` for ``f``.
@@ -546,7 +554,9 @@ _REVISIT_FACTOR: float | None = None
 
 def gap_free_arc_policy_speed(r_outer_m: float, footprint_m: float, rho_m: float,
                               gv_speed_mps: float) -> float:
-    """Sufficient speed of the gap-free arc policy: (4.8) plus rotation with passes ``c`` times faster::
+    """Sufficient speed of the gap-free arc policy [m/s]: (4.8) plus rotation, passes ``c`` times faster.
+
+    ::
 
         v_uav = ((c pi R + f) / f + R / rho) v_gv,   R = r_D_bar + 3f/2,   c = 1.15846
 
@@ -574,9 +584,12 @@ def gap_free_arc_policy_speed(r_outer_m: float, footprint_m: float, rho_m: float
 
 
 def _r_lower_third_reading(d: float, w: float, rho: float) -> float:
-    """(4.4) with A.2's ``l`` read as ``L - (pi/2) rho`` taken twice (``l = L - pi rho``) and the
-    printed ``L = sqrt(d^2 + w^2/2)``: 476.3 m for d = 500, w = 200, rho = 20 (466.6 m with the
-    corrected ``L``). A third reading of A.2 (docs/thesis-notes.md, ch. 4 #2), not used."""
+    """(4.4) under a third reading of A.2, not used [m].
+
+    A.2's ``l`` read as ``L - (pi/2) rho`` taken twice (``l = L - pi rho``) and the printed
+    ``L = sqrt(d^2 + w^2/2)``: 476.3 m for d = 500, w = 200, rho = 20 (466.6 m with the
+    corrected ``L``). A third reading of A.2 (docs/thesis-notes.md, ch. 4 #2), not used.
+    """
     return _radius_from_free_length(deadline_end_distance(d, w, reading="printed") - np.pi * rho,
                                     rho)
 
@@ -588,8 +601,11 @@ def deadline_set_width(boundary: DeadlineBoundary) -> float:
     (:attr:`~aheadcover.kinematics.reachable.DeadlineBoundary.argmax_points_m`, GV heading
     ``pi/2``). Every one of those points is a possible deadline point (the end of a path the GV
     can drive, or a point of that path's deadline segment), so the value is a lower bound of the
-    exact width. For d = 500, w = 300, rho = 20 m: 1256.7 m, from S-shaped paths (turn a quarter,
-    straight, turn back: ``2 rho + (d - pi rho) + w/2`` = 627.2 m to each side).
+    exact width. For d = 500, w = 300, rho = 20 m: 1256.7 m, from the path that turns a quarter
+    at ``rho``, drives straight and turns back by only ``pi/2 - phi``, ``phi = asin(rho / (rho +
+    w/2))``: its deadline segment's far end lies ``rho + d - pi rho + rho phi + (rho + w/2)
+    cos(phi)`` = 628.35 m to each side (the numeric width is 0.016 m less;
+    ``tests/theory/test_predictive.py``).
     """
     p = boundary.argmax_points_m
     p = p[np.all(np.isfinite(p), axis=1)]
@@ -610,8 +626,10 @@ def predictive_bounds(
     boundary: DeadlineBoundary | None = None,
     spacing_m: float | None = None,
 ) -> dict[str, Any]:
-    """The speeds and radii of ch. 4 for one parameter set: the proven answer first, then the
-    thesis's formulas under names that say so (:data:`PREDICTIVE_KEYS` says what each key is).
+    """The speeds and radii of ch. 4 for one parameter set, the proven answer first.
+
+    Then the thesis's formulas under names that say so (:data:`PREDICTIVE_KEYS` says what each
+    key is).
 
     Parameters
     ----------

@@ -1,21 +1,84 @@
-"""What every backend receives and returns, and the hierarchical phase loop they share."""
+"""The backend contract and the phase loop every backend shares.
+
+What every backend is (:class:`Backend`), declares (:class:`Option`), receives
+(:class:`SolveRequest`) and returns (:class:`BackendOutcome`), and the hierarchical phase loop
+they share (:func:`run_phases`).
+"""
 
 from __future__ import annotations
 
 import math
+import numbers
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import Any, Protocol, runtime_checkable
 
+from aheadcover.errors import ParameterError
 from aheadcover.optw.instance import OPTWInstance
 from aheadcover.optw.solution import PhaseRecord
 
-__all__ = ["BackendOutcome", "EngineResult", "PhaseEngine", "ProgressFn", "SolveRequest",
-           "run_phases"]
+__all__ = ["WARM_START_OPTIONS", "Backend", "BackendOutcome", "EngineResult", "Option",
+           "PhaseEngine", "ProgressFn", "SolveRequest", "check_options", "run_phases"]
 
 #: Progress hook: called with one dict per event (``{"event": ..., ...}``).
 ProgressFn = Callable[[dict[str, Any]], None]
+
+
+@dataclass(frozen=True)
+class Option:
+    """One backend-specific option of :func:`aheadcover.optw.solve` (its ``**options``).
+
+    ``default`` is what the backend uses when the option is not given (None: computed, as
+    ``description`` says); ``choices`` lists the accepted values of a ``str`` option.
+    """
+
+    type: type
+    default: Any
+    description: str
+    choices: tuple[str, ...] = ()
+
+    def check(self, name: str, value: Any) -> None:
+        """Raise :class:`ParameterError` if ``value`` is not of this option's type."""
+        if self.type is float:
+            ok = isinstance(value, numbers.Real) and not isinstance(value, bool)
+        elif self.type is int:
+            ok = isinstance(value, numbers.Integral) and not isinstance(value, bool)
+        else:
+            ok = isinstance(value, self.type)
+        if not ok:
+            raise ParameterError(f"{name} must be of type {self.type.__name__}, got {value!r}")
+        if self.choices and value not in self.choices:
+            allowed = ", ".join(repr(c) for c in self.choices)
+            raise ParameterError(f"{value!r} is not a valid {name}, must be one of {allowed}")
+
+
+#: The options of the ILS warm start that :func:`aheadcover.optw.solve` runs before every
+#: backend but the heuristic (each such backend declares them among its ``OPTIONS``).
+WARM_START_OPTIONS: dict[str, Option] = {
+    "ils_time_s": Option(float, None, "seconds of the ILS warm start "
+                                      "(default min(2 s, 10 % of the time limit))"),
+    "max_no_improve": Option(int, 150, "the warm start's ILS stops after this many shakes "
+                                       "without improvement"),
+}
+
+
+def check_options(backend: str, options: Mapping[str, Any],
+                  declared: Mapping[str, Option]) -> dict[str, Any]:
+    """``options`` as a dict if ``backend`` declares every one and each has its type.
+
+    Else :class:`ParameterError` naming the backend and listing the options it accepts.
+    """
+    unknown = [name for name in options if name not in declared]
+    if unknown:
+        accepted = ", ".join(declared)
+        raise ParameterError(
+            f"unknown option{'s' if len(unknown) > 1 else ''} "
+            f"{', '.join(repr(u) for u in unknown)} for backend {backend!r}; it accepts "
+            + (accepted if accepted else "no options"))
+    for name, value in options.items():
+        declared[name].check(f"option {name!r} of backend {backend!r}", value)
+    return dict(options)
 
 
 @dataclass(frozen=True)
@@ -74,6 +137,39 @@ class EngineResult:
     bound: float
     route: list[int] | None
     message: str = ""
+
+
+@runtime_checkable
+class Backend(Protocol):
+    """What a backend module provides; :mod:`.registry` imports it only when it is used.
+
+    ``FORMULATIONS`` are its accepted ``formulation`` values, ``OPTIONS`` the keyword options
+    of :func:`aheadcover.optw.solve` it reads (anything else is refused before it runs).
+    """
+
+    @property
+    def NAME(self) -> str:
+        """The backend's name, the ``backend`` value that selects it."""
+        ...
+
+    @property
+    def FORMULATIONS(self) -> tuple[str, ...]:
+        """The ``formulation`` values the backend accepts."""
+        ...
+
+    @property
+    def DEFAULT_FORMULATION(self) -> str:
+        """The formulation used when the caller gives none."""
+        ...
+
+    @property
+    def OPTIONS(self) -> Mapping[str, Option]:
+        """The keyword options of :func:`aheadcover.optw.solve` the backend reads, by name."""
+        ...
+
+    def solve(self, instance: OPTWInstance, request: SolveRequest) -> BackendOutcome:
+        """Solve ``instance`` as ``request`` asks (the driver checks the route)."""
+        ...
 
 
 class PhaseEngine(Protocol):

@@ -31,13 +31,22 @@ from ortools.sat.python import cp_model
 from aheadcover.optw.feasibility import evaluate_route
 from aheadcover.optw.formulation import LENGTH_FIX_RTOL, reward_objective
 from aheadcover.optw.instance import OPTWInstance, time_scale
-from aheadcover.optw.solvers.base import BackendOutcome, EngineResult, SolveRequest, run_phases
+from aheadcover.optw.solvers.base import (
+    WARM_START_OPTIONS,
+    BackendOutcome,
+    EngineResult,
+    Option,
+    SolveRequest,
+    run_phases,
+)
 
-__all__ = ["DEFAULT_FORMULATION", "FORMULATIONS", "NAME", "solve"]
+__all__ = ["DEFAULT_FORMULATION", "FORMULATIONS", "NAME", "OPTIONS", "solve"]
 
 NAME = "cpsat"
-FORMULATIONS = ("circuit",)
+FORMULATIONS: tuple[str, ...] = ("circuit",)
 DEFAULT_FORMULATION = "circuit"
+#: The options of :func:`aheadcover.optw.solve` this backend reads (its warm start's).
+OPTIONS: dict[str, Option] = dict(WARM_START_OPTIONS)
 _FALLBACK_SCALE = 1000
 
 

@@ -17,12 +17,21 @@ from aheadcover.errors import SolverError
 from aheadcover.optw.feasibility import evaluate_route
 from aheadcover.optw.formulation import FORMULATIONS, OPTWModel, build_model
 from aheadcover.optw.instance import OPTWInstance
-from aheadcover.optw.solvers.base import BackendOutcome, EngineResult, SolveRequest, run_phases
+from aheadcover.optw.solvers.base import (
+    WARM_START_OPTIONS,
+    BackendOutcome,
+    EngineResult,
+    Option,
+    SolveRequest,
+    run_phases,
+)
 
-__all__ = ["DEFAULT_FORMULATION", "FORMULATIONS", "NAME", "solve"]
+__all__ = ["DEFAULT_FORMULATION", "FORMULATIONS", "NAME", "OPTIONS", "solve"]
 
 NAME = "gurobi"
 DEFAULT_FORMULATION = "strong"
+#: The options of :func:`aheadcover.optw.solve` this backend reads (its warm start's).
+OPTIONS: dict[str, Option] = dict(WARM_START_OPTIONS)
 
 
 class GurobiEngine:

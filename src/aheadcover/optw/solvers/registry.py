@@ -1,7 +1,9 @@
 """Backend registry: name -> module, imported only when used.
 
-A backend module defines ``NAME``, ``FORMULATIONS`` (accepted ``formulation`` values),
-``DEFAULT_FORMULATION`` and ``solve(instance, request) -> BackendOutcome``.
+A backend module is a :class:`~aheadcover.optw.solvers.base.Backend`: it defines ``NAME``,
+``FORMULATIONS`` (accepted ``formulation`` values), ``DEFAULT_FORMULATION``, ``OPTIONS`` (the
+keyword options it reads, name -> :class:`~aheadcover.optw.solvers.base.Option`) and
+``solve(instance, request) -> BackendOutcome``.
 """
 
 from __future__ import annotations
@@ -9,9 +11,9 @@ from __future__ import annotations
 import importlib
 import importlib.util
 from dataclasses import dataclass
-from types import ModuleType
 
 from aheadcover.errors import SolverError, check_choice
+from aheadcover.optw.solvers.base import Backend
 
 __all__ = ["BACKENDS", "BackendInfo", "available_backends", "backend_info", "load_backend"]
 
@@ -58,12 +60,21 @@ def available_backends() -> tuple[str, ...]:
     return tuple(name for name, info in BACKENDS.items() if info.available)
 
 
-def load_backend(name: str) -> ModuleType:
-    """Import and return the backend module (SolverError if its solver is missing)."""
+def load_backend(name: str) -> Backend:
+    """Import and return the backend module.
+
+    SolverError if its solver is missing or the module is not a
+    :class:`~aheadcover.optw.solvers.base.Backend`.
+    """
     info = backend_info(name)
     if not info.available:
         raise SolverError(f"backend {name!r} is unavailable: {info.requires!r} is not installed")
     try:
-        return importlib.import_module(info.module)
+        module = importlib.import_module(info.module)
     except ImportError as exc:  # pragma: no cover - broken installation
         raise SolverError(f"backend {name!r} failed to import: {exc}") from exc
+    if not isinstance(module, Backend):
+        missing = [m for m in ("NAME", "FORMULATIONS", "DEFAULT_FORMULATION", "OPTIONS", "solve")
+                   if not hasattr(module, m)]
+        raise SolverError(f"backend {name!r} ({info.module}) lacks {', '.join(missing)}")
+    return module

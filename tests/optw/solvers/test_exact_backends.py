@@ -1,4 +1,5 @@
-"""Backends against brute force, time-limit labelling, benchmarks, registry behaviour."""
+"""The exact backends (HiGHS, CP-SAT, Gurobi, the DSSR DP) against brute force and each other,
+their time-limit labelling, solution documents and progress events."""
 
 from __future__ import annotations
 
@@ -9,14 +10,11 @@ import sys
 
 import pytest
 
-from aheadcover.errors import ParameterError, SolverError
 from aheadcover.optw import STATUSES, solve
 from aheadcover.optw.bruteforce import brute_force
 from aheadcover.optw.feasibility import evaluate_route
-from aheadcover.optw.solvers import registry
-from aheadcover.optw.solvers.heuristic import iterated_local_search
 
-from ._helpers import EXACT_METHODS, small_instances
+from .._helpers import EXACT_METHODS, small_instances
 
 INSTANCES = small_instances()
 OPTIMA = {inst.name: brute_force(inst) for inst in INSTANCES}
@@ -52,17 +50,6 @@ def test_infeasible_instance(backend, formulation):
     assert sol.route == () and not sol.feasible
 
 
-def test_heuristic_is_feasible_and_never_beats_the_optimum():
-    hits = 0
-    for inst in INSTANCES:
-        route = iterated_local_search(inst, time_limit_s=0.5, seed=1)
-        ev = evaluate_route(inst, route)
-        assert ev.feasible
-        assert ev.reward <= OPTIMA[inst.name].reward
-        hits += ev.reward == OPTIMA[inst.name].reward
-    assert hits >= len(INSTANCES) - 2  # the ILS is strong on small graphs
-
-
 def test_time_limited_run_is_never_optimal(pr01):
     """HiGHS cannot close pr01 in 2 s: the best route is returned, labelled as such."""
     sol = solve(pr01, backend="highs", time_limit_s=2.0, ils_time_s=0.3)
@@ -72,20 +59,6 @@ def test_time_limited_run_is_never_optimal(pr01):
     assert sol.runtime_s < 6.0
     assert sol.phases[0].status == "time-limit"
     assert [p.status for p in sol.phases[1:]] == ["skipped", "skipped"]
-
-
-def test_pr01_reaches_best_known_308_proven_optimal(pr01):
-    """pr01, m = 1: best known score 308 (Righini & Salani), proven by the DSSR DP."""
-    sol = solve(pr01, backend="dp", time_limit_s=60.0, phases=("reward",))
-    assert sol.status == "optimal", sol.message
-    assert sol.reward == 308 and sol.bound == 308 and sol.gap == 0.0
-    assert evaluate_route(pr01, sol.route).feasible
-
-
-def test_c101_reaches_320_all_phases(c101):
-    sol = solve(c101, backend="dp", time_limit_s=60.0)
-    assert sol.status == "optimal" and sol.reward == 320
-    assert sol.length <= sol.finish_time - c101.start_time + 1e-9
 
 
 def test_cpsat_inexact_scaling_is_not_claimed_optimal():
@@ -125,57 +98,12 @@ def test_highs_banner_does_not_reach_stdout():
     assert res.stderr.strip().endswith("optimal")
 
 
-def test_registry_imports_no_solver_until_used():
-    code = ("import sys\n"
-            "import aheadcover.optw, aheadcover.optw.solvers, aheadcover.optw.partition\n"
-            "from aheadcover.optw.solvers.registry import available_backends\n"
-            "available_backends()\n"
-            "print(sorted(m for m in ('highspy', 'ortools', 'gurobipy') if m in sys.modules))\n")
-    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         timeout=120, check=True)
-    assert res.stdout.strip() == "[]"
-
-
-def test_unavailable_backend_reports_cleanly(monkeypatch):
-    fake = registry.BackendInfo("gurobi", "aheadcover.optw.solvers.gurobi",
-                                "no_such_module_xyz", "test")
-    monkeypatch.setitem(registry.BACKENDS, "gurobi", fake)
-    assert "gurobi" not in registry.available_backends()
-    with pytest.raises(SolverError, match="unavailable"):
-        solve(INSTANCES[0], backend="gurobi")
-
-
-@pytest.mark.parametrize(("kwargs", "match"), [
-    (dict(backend="nope"), "not a valid backend"),
-    (dict(backend="cpsat", formulation="thesis"), "not a valid formulation"),
-    (dict(phases=("length",)), "start with 'reward'"),
-    (dict(phases=("reward", "bogus")), "not a valid phase"),
-    (dict(time_limit_s=0), "> 0"),
-    (dict(threads=0), "threads"),
-])
-def test_bad_arguments(kwargs, match):
-    with pytest.raises(ParameterError, match=match):
-        solve(INSTANCES[0], **kwargs)
-
-
 def test_reward_only_phase_bound_is_valid():
     for inst in INSTANCES[:4]:
         sol = solve(inst, backend="highs", phases=("reward",), time_limit_s=10)
         assert sol.status == "optimal"
         assert sol.reward == OPTIMA[inst.name].reward
         assert math.isfinite(sol.bound) and sol.bound == sol.reward
-
-
-@pytest.mark.parametrize("inst", INSTANCES, ids=lambda i: i.name)
-def test_classic_dssr_from_an_empty_critical_set(inst):
-    """The DP with decremental state-space relaxation started from Theta = {} (repeated
-    lines become critical one iteration at a time) reaches the same optimum."""
-    bf = OPTIMA[inst.name]
-    sol = solve(inst, backend="dp", warm_start=False, time_limit_s=30, dssr_init="none")
-    assert sol.status == "optimal"
-    assert (sol.reward, inst.finish_rank(sol.route[-1])) == (bf.reward, bf.finish_rank)
-    assert sol.length == pytest.approx(bf.length, abs=1e-6)
-    assert sol.finish_time == pytest.approx(bf.finish_time, abs=1e-6)
 
 
 @pytest.mark.parametrize("seed", range(4))
@@ -189,22 +117,3 @@ def test_dp_and_milp_agree_beyond_brute_force(seed):
     milp = solve(inst, backend="highs", time_limit_s=30, phases=("reward",))
     assert dp.status == milp.status == "optimal"
     assert dp.reward == milp.reward
-
-
-def test_checker_gate_rejects_a_wrong_backend_answer(monkeypatch):
-    """A backend that claims an infeasible route optimal gets status 'error', no route."""
-    import types
-
-    from aheadcover.optw.solvers.base import BackendOutcome
-
-    inst = INSTANCES[0]
-    bad_route = (0, *inst.customers.tolist(), inst.finish[0])  # everything: infeasible
-    fake = types.ModuleType("fake_optw_backend")
-    fake.NAME, fake.FORMULATIONS, fake.DEFAULT_FORMULATION = "fake", ("x",), "x"
-    fake.solve = lambda i, req: BackendOutcome(bad_route, "optimal", 1e9, "fake")
-    monkeypatch.setitem(sys.modules, "fake_optw_backend", fake)
-    monkeypatch.setitem(registry.BACKENDS, "fake",
-                        registry.BackendInfo("fake", "fake_optw_backend", None, "test"))
-    sol = solve(inst, backend="fake", warm_start=False)
-    assert sol.status == "error" and sol.route == ()
-    assert "rejected by the feasibility checker" in sol.message

@@ -1,4 +1,6 @@
-"""The labelling heuristics and segment LNS of ``solvers/dplns.py`` and the heuristic backend."""
+"""The labelling heuristic (``solvers/_heuristic_labelling.py``), the segment LNS and hybrid
+search (``solvers/_hybrid.py``; public names in ``solvers/dplns.py``) and the ``heuristic``
+backend's default ``lns`` formulation."""
 
 from __future__ import annotations
 
@@ -14,8 +16,8 @@ from aheadcover.optw.io import read_optw
 from aheadcover.optw.solvers.dplns import hybrid_search, labelling_heuristic, route_objective, segment_improve
 from aheadcover.optw.solvers.heuristic import iterated_local_search
 
-from ._helpers import small_instances
-from .test_benchmarks_pr import BEST_KNOWN, PR_DATA
+from .._helpers import small_instances
+from ..test_benchmarks_pr import BEST_KNOWN, PR_DATA
 
 INSTANCES = small_instances()
 OPTIMA = {inst.name: brute_force(inst) for inst in INSTANCES}
@@ -61,16 +63,6 @@ def test_segment_improve_never_worsens_and_keeps_the_outside():
     assert route_objective(pr02, new) >= before
     assert new[:4] == route[:4] and new[-(len(route) - 9):] == route[9:]
     assert evaluate_route(pr02, new).feasible
-
-
-def test_ils_reaches_99_percent_of_best_known_on_pr01():
-    """pr01 (m = 1, best known 308): the plain ILS gets >= 99 % within a second."""
-    pr01 = read_optw(PR_DATA / "pr01.txt")
-    t0 = time.monotonic()
-    route = iterated_local_search(pr01, time_limit_s=3.0, seed=0)
-    assert time.monotonic() - t0 < 6.0
-    assert route is not None
-    assert evaluate_route(pr01, route).reward >= 0.99 * BEST_KNOWN["pr01"]
 
 
 def test_labelling_pass_reaches_99_percent_of_best_known_on_pr02():

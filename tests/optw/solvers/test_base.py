@@ -1,4 +1,5 @@
-"""The phase loop keeps an earlier phase's route when a later phase fails numerically."""
+"""The phase loop of ``solvers/base.py``: it keeps an earlier phase's route when a later phase
+fails numerically."""
 
 from __future__ import annotations
 

@@ -1,4 +1,5 @@
-"""Mission export, checked by reading every file back with an independent, real parser.
+"""Mission files (io/missions/formats.py), checked by reading every file back with an
+independent, real parser.
 
 * ``.plan``: MAVSDK's C++ QGroundControl importer (fixture ``mavsdk_import``), plus the
   key/type rules of QGroundControl's own loader (``MissionController::_loadJsonMissionFileV2``,
@@ -14,7 +15,6 @@ to the plan's distance within 0.1 %.
 from __future__ import annotations
 
 import csv
-import itertools
 import json
 import math
 import xml.etree.ElementTree as ET
@@ -28,37 +28,26 @@ from shapely.geometry import LineString, MultiPoint
 
 from aheadcover.errors import FileFormatError, ParameterError
 from aheadcover.geometry.corridor import Corridor
-from aheadcover.geometry.path import ArcPath
 from aheadcover.geometry.route import Route
-from aheadcover.io import missions as M
 from aheadcover.io.camera import preset
-from aheadcover.io.geodetic import LocalFrame, read_geo_route
+from aheadcover.io.frame import LocalFrame
+from aheadcover.io.geodetic import read_geo_route
 from aheadcover.io.gpx import write_gpx
 from aheadcover.io.kml import KML_NS
+from aheadcover.io.missions import build as B
+from aheadcover.io.missions import formats as F
+from aheadcover.io.missions.build import MissionOptions
 from aheadcover.io.plans import read_plan_csv, write_plan_csv
 from aheadcover.plans.conformal import ConformalPlanner
 from aheadcover.plans.plan import Plan
 
+from ._helpers import length, polyline_distance
+
 WIDTH_M, GV_MPS, FOOT_M, UAV_MPS = 400.0, 5.0, 100.0, 25.0
-NAV = (M.MAV_CMD_NAV_WAYPOINT, M.MAV_CMD_NAV_LOITER_TIME)
 
 
 # ---------------------------------------------------------------------- helpers
-def _polyline_distance(points: np.ndarray, line: np.ndarray) -> np.ndarray:
-    """Distance of each point to the polyline ``line`` [m] (vectorised over points)."""
-    a, b = line[:-1], line[1:]
-    ab = b - a
-    ap = points[:, None, :] - a[None, :, :]
-    t = np.clip((ap * ab).sum(-1) / np.maximum((ab * ab).sum(-1), 1e-300), 0.0, 1.0)
-    d = np.hypot(*(ap - t[..., None] * ab).transpose(2, 0, 1))
-    return d.min(axis=1)
-
-
-def _length(xy: np.ndarray) -> float:
-    return float(np.hypot(*np.diff(xy, axis=0).T).sum())
-
-
-def _plan_checks(plan: Plan, mission: M.Mission, wp_xy: np.ndarray, route: Route,
+def _plan_checks(plan: Plan, mission: B.Mission, wp_xy: np.ndarray, route: Route,
                  pos_tol_m: float) -> None:
     """Waypoints read back (local metres) against the plan: corridor, order, distance."""
     wps = mission.plan_waypoints()
@@ -71,10 +60,10 @@ def _plan_checks(plan: Plan, mission: M.Mission, wp_xy: np.ndarray, route: Route
     px, py, _ = plan.pose_at(t)
     assert np.max(np.hypot(px - wp_xy[:, 0], py - wp_xy[:, 1])) < pos_tol_m
     # distances match the local plan within 0.1 %
-    assert abs(_length(wp_xy) - plan.distance_m) / plan.distance_m < 1e-3
+    assert abs(length(wp_xy) - plan.distance_m) / plan.distance_m < 1e-3
     # every point of the plan is within the chord error (plus read-back rounding)
     dense = plan.sample(2.0)[:, 1:3]
-    assert np.max(_polyline_distance(dense, wp_xy)) < mission.max_chord_error_m + pos_tol_m
+    assert np.max(polyline_distance(dense, wp_xy)) < mission.max_chord_error_m + pos_tol_m
 
 
 def _wpl_items(path: Path) -> list[Any]:
@@ -126,10 +115,11 @@ def road_export(request: pytest.FixtureRequest, road_files: dict[str, Path],
     alt = float(cam.altitude_for_footprint_m(FOOT_M))
     trig = cam.trigger_distance_m(alt)
     out = tmp_path_factory.mktemp(f"export-{request.param}")
-    mission = M.export_mission(plan, frame, out / "mission.plan", altitude_m=alt,
-                               camera_trigger_m=trig)
-    assert M.export_mission(plan, frame, out / "mission.waypoints", altitude_m=alt,
-                            camera_trigger_m=trig).items == mission.items
+    mission = F.export_mission(plan, frame, out / "mission.plan", altitude_m=alt,
+                               options=MissionOptions(camera_trigger_m=trig))
+    assert F.export_mission(plan, frame, out / "mission.waypoints", altitude_m=alt,
+                            options=MissionOptions(camera_trigger_m=trig)
+                            ).items == mission.items
     return {"route": route, "frame": frame, "plan": plan, "mission": mission, "alt": alt,
             "plan_path": out / "mission.plan", "wpl_path": out / "mission.waypoints"}
 
@@ -163,7 +153,7 @@ def test_wgs84_route_to_wpl_read_back_by_pymavlink(road_export: dict[str, Any]) 
     rows = _wpl_items(road_export["wpl_path"])  # row 0 = home
     assert len(rows) == len(mission.items) + 1
     home = rows[0]
-    assert (home.seq, home.current, home.frame, home.command) == (0, 1, M.MAV_FRAME_GLOBAL, 16)
+    assert (home.seq, home.current, home.frame, home.command) == (0, 1, B.MAV_FRAME_GLOBAL, 16)
     assert abs(home.x - mission.home_lat_deg) < 1e-6 and home.z == pytest.approx(frame.alt0_m)
     assert [r.command for r in rows[1:]] == [it.command for it in mission.items]
     assert [r.frame for r in rows[1:]] == [it.frame for it in mission.items]
@@ -185,9 +175,10 @@ def csv_export(tmp_path_factory: pytest.TempPathFactory, curved_plan: Plan) -> d
     rows = read_plan_csv(d / "plan.csv")
     frame = LocalFrame(47.3977419, 8.5455938, 488.0)
     out = d / "out"
-    mission = M.export_mission(rows, frame, out / "m.plan", altitude_m=100.0,
-                               camera_trigger_m=90.0)
-    M.export_mission(rows, frame, out / "m.waypoints", altitude_m=100.0, camera_trigger_m=90.0)
+    mission = F.export_mission(rows, frame, out / "m.plan", altitude_m=100.0,
+                               options=MissionOptions(camera_trigger_m=90.0))
+    F.export_mission(rows, frame, out / "m.waypoints", altitude_m=100.0,
+                     options=MissionOptions(camera_trigger_m=90.0))
     assert sorted(p.name for p in out.iterdir()) == ["m.plan", "m.waypoints"]  # no temp files
     return {"mission": mission, "frame": frame, "out": out}
 
@@ -226,8 +217,8 @@ def test_mavsdk_for_ardupilot_inserts_home(tmp_path: Path, zurich: LocalFrame,
                                           mavsdk_import: Callable[[Path, str], list[Any]]
                                           ) -> None:
     path = tmp_path / "m.plan"
-    mission = M.export_mission(straight_plan, zurich, path, altitude_m=60.0,
-                               firmware="ardupilot")
+    mission = F.export_mission(straight_plan, zurich, path, altitude_m=60.0,
+                               options=MissionOptions(firmware="ardupilot"))
     got = mavsdk_import(path, "ardupilot")
     assert len(got) == len(mission.items) + 1
     assert got[0].x == round(mission.home_lat_deg * 1e7)
@@ -239,7 +230,8 @@ def test_plan_file_follows_qgc_loader_rules(tmp_path: Path, zurich: LocalFrame,
                                             curved_plan: Plan) -> None:
     """QGC's own load rules, re-stated from its source (see docs/missions-format.md)."""
     path = tmp_path / "m.plan"
-    M.export_mission(curved_plan, zurich, path, altitude_m=80.0, camera_trigger_m=70.0)
+    F.export_mission(curved_plan, zurich, path, altitude_m=80.0,
+                     options=MissionOptions(camera_trigger_m=70.0))
     plan = json.loads(path.read_text())
     # PlanMasterController::loadFromFile + JsonHelper::validateExternalQGCJsonFile
     assert plan["fileType"] == "Plan" and plan["version"] == 1
@@ -270,7 +262,7 @@ def test_plan_file_follows_qgc_loader_rules(tmp_path: Path, zurich: LocalFrame,
         alt_keys = {"Altitude", "AltitudeMode", "AMSLAltAboveTerrain"} & set(item)
         assert alt_keys in (set(), {"Altitude", "AltitudeMode", "AMSLAltAboveTerrain"})
         if alt_keys:
-            assert item["AltitudeMode"] == 1 and item["frame"] == M.MAV_FRAME_GLOBAL_RELATIVE_ALT
+            assert item["AltitudeMode"] == 1 and item["frame"] == B.MAV_FRAME_GLOBAL_RELATIVE_ALT
             assert item["Altitude"] == item["params"][6] == 80.0
     assert "NaN" not in path.read_text()
 
@@ -279,8 +271,9 @@ def test_plan_and_wpl_match_each_other(tmp_path: Path, zurich: LocalFrame,
                                        curved_plan: Plan,
                                        mavsdk_import: Callable[[Path, str], list[Any]]) -> None:
     a, b = tmp_path / "m.plan", tmp_path / "m.waypoints"
-    M.export_mission(curved_plan, zurich, a, altitude_m=90.0, camera_trigger_m=50.0)
-    M.export_mission(curved_plan, zurich, b, altitude_m=90.0, camera_trigger_m=50.0)
+    options = MissionOptions(camera_trigger_m=50.0)
+    F.export_mission(curved_plan, zurich, a, altitude_m=90.0, options=options)
+    F.export_mission(curved_plan, zurich, b, altitude_m=90.0, options=options)
     got = mavsdk_import(a, "px4")
     rows = _wpl_items(b)[1:]
     assert [g.command for g in got] == [r.command for r in rows]
@@ -288,143 +281,19 @@ def test_plan_and_wpl_match_each_other(tmp_path: Path, zurich: LocalFrame,
         assert abs(g.x * 1e-7 - r.x) < 1e-6 and abs(g.y * 1e-7 - r.y) < 1e-6
 
 
-# ---------------------------------------------------------------------- geometry
-@pytest.mark.parametrize(("radius_m", "turn_rad", "error_m"), [
-    (20.0, 2 * np.pi, 0.25), (150.0, np.pi / 2, 0.25), (1900.0, 0.6, 0.05), (50.0, 1.0, 5.0),
-    (10.0, 3.0, 30.0)])
-def test_arcs_become_chords_within_the_stated_error(zurich: LocalFrame, radius_m: float,
-                                                    turn_rad: float, error_m: float) -> None:
-    arc = ArcPath.from_lengths_curvatures([100.0, radius_m * turn_rad, 80.0],
-                                          [0.0, 1.0 / radius_m, 0.0], (0.0, 0.0, 0.3))
-    plan = Plan.from_segments([arc], ["traversal"], 12.0)
-    mission = M.mission_items(plan, zurich, 50.0, max_chord_error_m=error_m)
-    wp = mission.plan_waypoints_xy_m()
-    dense = plan.sample(0.05)[:, 1:3]
-    dev = _polyline_distance(dense, wp)
-    assert dev.max() <= error_m + 1e-9
-    n = int(M.arc_chord_count(1.0 / radius_m, radius_m * turn_rad, error_m))
-    assert len(wp) == n + 3  # start, line end, n arc chords, line end
-    if n > 1 and error_m < radius_m * (1 - math.cos(math.pi / 4)):
-        # n is the fewest (unless the pi/2 cap per chord binds): n - 1 would exceed the error
-        sag = radius_m * (1 - math.cos(turn_rad / (2 * (n - 1))))
-        assert sag > error_m
-    assert M.arc_chord_count(0.0, 1e6, error_m) == 1
-
-
-def test_straight_plan_waypoints_are_the_corners(zurich: LocalFrame, straight_plan: Plan
-                                                 ) -> None:
-    mission = M.mission_items(straight_plan, zurich, 100.0)
-    wp = mission.plan_waypoints_xy_m()
-    ends = straight_plan.path.piece_ends()[:, :2]
-    expect = np.vstack([[straight_plan.path.x0[0], straight_plan.path.y0[0]], ends])
-    assert np.allclose(wp, expect, atol=1e-9)
-    assert _length(wp) == pytest.approx(straight_plan.distance_m, rel=1e-12)
-
-
-# ---------------------------------------------------------------------- timing and commands
-def _selective_like_plan() -> Plan:
-    """Three sweeps with time windows: the UAV waits at two sweep starts (ch. 5.3)."""
-    segs = [ArcPath.line((0, 0), (200, 0)), ArcPath.line((200, 0), (200, 150)),
-            ArcPath.line((200, 150), (0, 150)), ArcPath.line((0, 150), (0, 300)),
-            ArcPath.line((0, 300), (300, 300))]
-    labels = ["sweep", "transit", "sweep", "transit", "sweep"]
-    return Plan.from_segments(segs, labels, 10.0, earliest_start_s=[5.0, 0, 60.0, 0, 100.0])
-
-
-def test_waits_speed_and_schedule(zurich: LocalFrame) -> None:
-    plan = _selective_like_plan()
-    mission = M.mission_items(plan, zurich, 40.0, camera_trigger_m=30.0)
-    kinds = [it.kind for it in mission.items]
-    assert kinds[:2] == ["takeoff", "speed"] and kinds[-1] == "rtl"
-    speed = mission.items[1]
-    assert speed.params == (M.SPEED_TYPE_GROUNDSPEED, 10.0, -1.0, 0.0)
-    waits = [it for it in mission.items if it.kind == "wait"]
-    # sweep 1 may start at 5 s; sweep 2 at 60 s, reached at 40 s; sweep 3 at 100 s, reached at 95
-    assert [w.hold_s for w in waits] == pytest.approx([5.0, 20.0, 5.0])
-    assert sum(w.hold_s for w in waits) == pytest.approx(plan.wait_s)
-    assert all(w.params[0] == w.hold_s for w in waits)  # NAV_WAYPOINT param1 = hold [s]
-    # the schedule: leaving a waypoint at t + hold, arriving at the next leg / speed later
-    wps = mission.plan_waypoints()
-    for a, b in itertools.pairwise(wps):
-        leg = math.hypot(b.x_m - a.x_m, b.y_m - a.y_m)
-        assert b.t_s == pytest.approx(a.t_s + a.hold_s + leg / plan.speed_mps)
-    assert wps[-1].t_s + wps[-1].hold_s == pytest.approx(plan.end_time_s)
-    # the camera goes on right after each sweep start (after its hold), off after its end
-    cams = [(i, it) for i, it in enumerate(mission.items) if it.command ==
-            M.MAV_CMD_DO_SET_CAM_TRIGG_DIST]
-    assert [it.kind for _, it in cams] == ["camera_on", "camera_off"] * 3
-    for i, it in cams:
-        before = mission.items[i - 1]
-        assert before.has_position
-        if it.kind == "camera_on":
-            assert it.params[:3] == (30.0, 0.0, 1.0)
-            assert it.t_s == pytest.approx(before.t_s + before.hold_s)
-        else:
-            assert it.params[0] == 0.0
-    on_xy = [(mission.items[i - 1].x_m, mission.items[i - 1].y_m) for i, it in cams
-             if it.kind == "camera_on"]
-    assert np.allclose(on_xy, [(0.0, 0.0), (200.0, 150.0), (0.0, 300.0)], atol=1e-9)
-
-
-def test_fixed_wing_waits_are_loiters(tmp_path: Path, zurich: LocalFrame) -> None:
-    plan = _selective_like_plan()
-    mission = M.mission_items(plan, zurich, 120.0, vehicle="fixed_wing", loiter_radius_m=60.0)
-    loiters = [it for it in mission.items if it.command == M.MAV_CMD_NAV_LOITER_TIME]
-    assert [it.params[0] for it in loiters] == pytest.approx([5.0, 20.0, 5.0])
-    assert all(it.params[2] == 60.0 for it in loiters)
-    path = tmp_path / "fw.plan"
-    M.write_qgc_plan(mission, path)
-    obj = json.loads(path.read_text())["mission"]
-    assert obj["vehicleType"] == 1
-    assert sum(1 for it in obj["items"] if it["command"] == 19) == 3
-
-
-def test_plan_rows_reconstruct_waits_and_path(tmp_path: Path, zurich: LocalFrame,
-                                              curved_plan: Plan) -> None:
-    for plan in (_selective_like_plan(), curved_plan):
-        csv_path = tmp_path / "plan.csv"
-        write_plan_csv(plan, csv_path)
-        rows = read_plan_csv(csv_path)
-        exact = M.mission_items(plan, zurich, 50.0)
-        from_rows = M.mission_items(rows, zurich, 50.0)
-        assert [w.hold_s for w in from_rows.items if w.kind == "wait"] == pytest.approx(
-            [w.hold_s for w in exact.items if w.kind == "wait"], abs=1e-5)
-        wp = from_rows.plan_waypoints_xy_m()
-        dense = plan.sample(1.0)[:, 1:3]
-        assert _polyline_distance(dense, wp).max() <= from_rows.max_chord_error_m + 1e-5
-        assert abs(_length(wp) - plan.distance_m) / plan.distance_m < 1e-3
-        assert from_rows.speed_mps == pytest.approx(plan.speed_mps, rel=1e-6)
-        assert sum(1 for it in from_rows.items if it.kind == "speed") == 1
-        t = np.array([w.t_s for w in from_rows.plan_waypoints()])
-        px, py, _ = plan.pose_at(t)
-        assert np.max(np.hypot(px - wp[:, 0], py - wp[:, 1])) < 1e-4
-        assert from_rows.notes
-
-
-def test_rows_with_a_speed_change_get_a_second_speed_command(zurich: LocalFrame) -> None:
-    t = np.array([0.0, 10.0, 20.0, 25.0])
-    xy = np.array([[0.0, 0.0], [100.0, 0.0], [200.0, 0.0], [300.0, 0.0]])
-    rows = np.column_stack([t, xy, np.zeros(4)])
-    mission = M.mission_items(rows, zurich, 30.0, camera_trigger_m=10.0)
-    speeds = [it for it in mission.items if it.kind == "speed"]
-    assert [s.params[1] for s in speeds] == pytest.approx([10.0, 20.0])
-    i = mission.items.index(speeds[1])
-    assert mission.items[i - 1].x_m == pytest.approx(200.0)  # changed where the rows did
-
-
 # ---------------------------------------------------------------------- other formats
 def test_geojson_kml_csv_exports(tmp_path: Path, zurich: LocalFrame, curved_plan: Plan) -> None:
-    mission = M.mission_items(curved_plan, zurich, 70.0, camera_trigger_m=40.0)
+    mission = B.mission_items(curved_plan, zurich, 70.0, MissionOptions(camera_trigger_m=40.0))
     wps = mission.plan_waypoints()
     for ext in ("geojson", "kml", "csv"):
-        assert M.write_mission(mission, tmp_path / f"m.{ext}") == ext
+        assert F.write_mission(mission, tmp_path / f"m.{ext}") == ext
     gj = json.loads((tmp_path / "m.geojson").read_text())
     line = np.asarray(gj["features"][0]["geometry"]["coordinates"])
     assert gj["features"][0]["properties"]["kind"] == "mission_path"
     assert line.shape == (len(wps), 3) and np.all(line[:, 2] == 70.0)
     assert np.max(np.abs(line[:, 1] - [w.lat_deg for w in wps])) < 1e-9  # [lon, lat] order
     xy = zurich.lonlat_to_xy(line[:, :2])
-    assert abs(_length(xy) - curved_plan.distance_m) / curved_plan.distance_m < 1e-3
+    assert abs(length(xy) - curved_plan.distance_m) / curved_plan.distance_m < 1e-3
     points = [f for f in gj["features"] if f["geometry"]["type"] == "Point"]
     assert points[0]["properties"]["kind"] == "home"
     assert len(points) == 1 + sum(it.has_position for it in mission.items)
@@ -439,48 +308,31 @@ def test_geojson_kml_csv_exports(tmp_path: Path, zurich: LocalFrame, curved_plan
 
     with (tmp_path / "m.csv").open() as fh:
         table = list(csv.DictReader(fh))
-    assert tuple(table[0]) == M.CSV_HEADER
+    assert tuple(table[0]) == F.CSV_HEADER
     assert len(table) == len(mission.items) + 1 and table[0]["kind"] == "home"
     assert [int(r["command"]) for r in table[1:]] == [it.command for it in mission.items]
 
 
-def test_format_selection_and_bad_options(tmp_path: Path, zurich: LocalFrame,
-                                          straight_plan: Plan) -> None:
-    assert M.format_for_path("x.PLAN") == "qgc-plan"
-    assert M.format_for_path("x.waypoints") == "wpl"
-    assert M.format_for_path("x.out", "kml") == "kml"
+def test_format_selection(tmp_path: Path, zurich: LocalFrame, straight_plan: Plan) -> None:
+    assert F.format_for_path("x.PLAN") == "qgc-plan"
+    assert F.format_for_path("x.waypoints") == "wpl"
+    assert F.format_for_path("x.out", "kml") == "kml"
     with pytest.raises(ParameterError, match=r"cannot tell the mission format from '\.out'"):
-        M.export_mission(straight_plan, zurich, tmp_path / "x.out", altitude_m=50.0)
+        F.export_mission(straight_plan, zurich, tmp_path / "x.out", altitude_m=50.0)
     assert not (tmp_path / "x.out").exists()
     with pytest.raises(ParameterError, match="not a valid mission format"):
-        M.format_for_path("x.plan", "mavlink")
-    bad = [({"altitude_m": 0.0}, "altitude must be a finite number > 0"),
-           ({"altitude_m": 50.0, "vehicle": "blimp"}, "not a valid vehicle"),
-           ({"altitude_m": 50.0, "wait_command": "sleep"}, "not a valid wait command"),
-           ({"altitude_m": 50.0, "max_chord_error_m": -1.0}, "max chord error"),
-           ({"altitude_m": 50.0, "camera_trigger_m": float("nan")}, "camera trigger distance"),
-           ({"altitude_m": 50.0, "loiter_radius_m": -3.0}, "loiter radius"),
-           ({"altitude_m": 50.0, "home_xy_m": (9e5, 0.0)}, "km from the origin")]
-    for kwargs, match in bad:
-        with pytest.raises((ParameterError, FileFormatError), match=match):
-            M.mission_items(straight_plan, zurich, **kwargs)
-    with pytest.raises(ParameterError, match="do not move"):
-        M.mission_items(np.array([[0, 1, 1, 0], [5, 1, 1, 0.0]]), zurich, 50.0)
-    with pytest.raises(ParameterError, match="jump"):
-        M.mission_items(np.array([[0, 0, 0, 0], [0, 100, 0, 0.0]]), zurich, 50.0)
-    with pytest.raises(ParameterError, match=r"\(N >= 2, 4\)"):
-        M.mission_items(np.zeros((1, 4)), zurich, 50.0)
+        F.format_for_path("x.plan", "mavlink")
 
 
 def test_read_wpl_rejects_foreign_headers(tmp_path: Path, zurich: LocalFrame,
                                           straight_plan: Plan) -> None:
     good = tmp_path / "m.waypoints"
-    mission = M.export_mission(straight_plan, zurich, good, altitude_m=50.0)
-    assert len(M.read_wpl(good)) == len(mission.items) + 1
+    mission = F.export_mission(straight_plan, zurich, good, altitude_m=50.0)
+    assert len(F.read_wpl(good)) == len(mission.items) + 1
     assert good.read_text().splitlines()[0] == "QGC WPL 110"
     bad = tmp_path / "bad.waypoints"
     bad.write_text(good.read_text().replace("QGC WPL 110", "QGC WPL 120", 1))
     with pytest.raises(FileFormatError, match="Unsupported waypoint format 'QGC WPL 120'"):
-        M.read_wpl(bad)
+        F.read_wpl(bad)
     with pytest.raises(FileFormatError, match="not found"):
-        M.read_wpl(tmp_path / "none.waypoints")
+        F.read_wpl(tmp_path / "none.waypoints")

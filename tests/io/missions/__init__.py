@@ -1,0 +1,1 @@
+"""The mission tests: building items (build.py) and writing files (formats.py)."""
