@@ -85,11 +85,11 @@ def test_the_bisection_ends_within_its_step_cap_at_the_finest_tolerance(
 
     calls = []
 
-    def fake(planner, corridor, raster, v, orientation):
-        calls.append(v)
-        return SimpleNamespace(coverage_fraction=1.0 if v >= threshold else 0.5)
+    def fake(plan, raster, orientation="heading", progress=None):
+        calls.append(plan.speed_mps)
+        return SimpleNamespace(coverage_fraction=1.0 if plan.speed_mps >= threshold else 0.5)
 
-    monkeypatch.setattr(speed, "coverage_at", fake)
+    monkeypatch.setattr(speed, "simulate", fake)
     ras = rasterize(straight_corridor, 20.0)
     res = min_uav_speed(ConformalPlanner(), straight_corridor, raster=ras,
                         tolerance_mps=MIN_TOLERANCE_MPS)
@@ -97,14 +97,18 @@ def test_the_bisection_ends_within_its_step_cap_at_the_finest_tolerance(
     assert len(calls) <= 2 + MAX_BISECTION_STEPS
 
 
-def test_cover_is_the_plan_simulated_on_the_corridor_raster(straight_corridor):
+def test_cover_is_the_plan_simulated_on_the_corridor_raster():
     """The façade computes exactly what the two steps compute, and plans at the given speed."""
     import numpy as np
 
     from aheadcover.coverage import cover
+    from aheadcover.geometry.corridor import Corridor
+    from aheadcover.geometry.route import Route
     from aheadcover.plans.trimmed import TrimmedPlanner
     from aheadcover.simulation.simulate import simulate
 
+    # 600 m: the trimmed planner plans three times here, seconds each on 2 km (issue 21)
+    straight_corridor = Corridor(Route.straight(600.0), 400.0, 5.0, 100.0)
     for planner, speed in ((ConformalPlanner(), 24.0), (TrimmedPlanner(), 21.5)):
         ras = rasterize(straight_corridor, 8.0)
         want = simulate(planner.plan(straight_corridor, speed), ras)

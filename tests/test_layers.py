@@ -25,6 +25,8 @@ FORBIDDEN = {
     "optw": (*ABOVE, "aheadcover.selective", "aheadcover.coverage"),
     "selective": ABOVE,
     "io": (*ABOVE, "aheadcover.coverage"),
+    # live operation sits on the computing layers (the LiveSession will drive the planners)
+    "live": ABOVE,
     "coverage.py": ABOVE,
 }
 

@@ -69,7 +69,9 @@ def test_cuts_lose_nothing_the_trimmed_plan_sees(scurve):
     more, and sees in time every cell the trimmed plan sees in time (2 m cells)."""
     c, ref = scurve
     ras = rasterize(c, 2.0)
-    trim_at, ref_at = ref.trimmed.plans_by_speed(c), ref.plans_by_speed(c)
+    base = ref.trimmed.commitments(c)  # one trimmed planning run for both
+    trim_at = ref.trimmed.plans_by_speed(c, commitments=base)
+    ref_at = ref.plans_by_speed(c, base=base)
     total_cuts = 0
     for v in (22.0, 24.0, 27.0, 40.0):
         pt, pr = trim_at(v), ref_at(v)
@@ -104,7 +106,9 @@ def _lost_cells(route: Route, speeds: tuple[float, ...]) -> tuple[int, int]:
     c = Corridor(route, W, V, F)
     ras = rasterize(c, 2.0)
     ref = RefinedPlanner()
-    trim_at, ref_at = ref.trimmed.plans_by_speed(c), ref.plans_by_speed(c)
+    base = ref.trimmed.commitments(c)
+    trim_at = ref.trimmed.plans_by_speed(c, commitments=base)
+    ref_at = ref.plans_by_speed(c, base=base)
     lost = cuts = 0
     for v in speeds:
         seen_t = _seen(trim_at(v), ras)
@@ -135,7 +139,7 @@ def test_cut_teeth_keep_their_normals_and_rim_ends(scurve):
     old = ref.trimmed.commitments(c)
     new, cuts = ref.refine(old, c, 24.0)
     assert cuts and len(new) == len(old)
-    assert tuple(cuts) == ref.plan(c, 24.0).info["cuts"]
+    assert tuple(cuts) == ref.plans_by_speed(c, base=old)(24.0).info["cuts"]
     for cut in cuts:
         a, k, b = cut.connection - 1, cut.connection, cut.connection + 1
         for i in (a, b):
@@ -163,7 +167,9 @@ def test_plan_never_uses_route_beyond_window():
     a = Route.from_primitives([*common, ARC, ("straight", 100.0)])
     b = Route.from_primitives([*common, ("straight", 200.0), ARC_R])
     s_star = 100.0 + 2 * W / 2 * np.pi / 2
-    ca, cb = _commitments(a, 24.0), _commitments(b, 24.0)
+    corr_a = Corridor(a, W, V, F)
+    base = TrimmedPlanner().commitments(corr_a)  # the trimmed plan the refined one cuts
+    ca, cb = RefinedPlanner().refine(base, corr_a, 24.0)[0], _commitments(b, 24.0)
     info_a = np.maximum.accumulate([m.info_s for m in ca])
     info_b = np.maximum.accumulate([m.info_s for m in cb])
     ea = [m for m, i in zip(ca, info_a, strict=True) if i <= s_star]
@@ -172,14 +178,14 @@ def test_plan_never_uses_route_beyond_window():
     for x, y in zip(ea, eb, strict=True):
         assert x.label == y.label and x.info_s == y.info_s
         assert np.allclose(x.segment.piece_ends(), y.segment.piece_ends())
-    base = TrimmedPlanner().commitments(Corridor(a, W, V, F))
     pairs = zip(ea, base[:len(ea)], strict=True)
     assert any(x.segment.total_length < y.segment.total_length - 1.0 for x, y in pairs)
 
 
 def test_segments_start_only_after_their_information_exists(scurve):
     c, pl = scurve
-    at, base = pl.plans_by_speed(c), pl.trimmed.commitments(c)
+    base = pl.trimmed.commitments(c)
+    at = pl.plans_by_speed(c, base=base)
     for v in (24.0, 200.0):
         plan = at(v)
         com = pl.refine(base, c, v)[0]

@@ -12,7 +12,7 @@ from aheadcover.geometry.route import Route
 from aheadcover.plans.base import RouteWindow, info_time_s
 from aheadcover.plans.conformal import ConformalPlanner
 from aheadcover.plans.refined import RefinedPlanner
-from aheadcover.plans.trimmed import TrimmedPlanner
+from aheadcover.plans.trimmed import TrimmedPlanner, _TrimmedRun
 from aheadcover.routes.generators import s_curve, spiral
 from aheadcover.simulation.raster import rasterize
 from aheadcover.simulation.simulate import simulate
@@ -232,7 +232,7 @@ def test_a_planner_that_cannot_advance_says_so(monkeypatch):
     def stuck(self, window, e, s_from, s_to, edge_lat):
         return s_from + 1e-9, False
 
-    monkeypatch.setattr(TrimmedPlanner, "_max_valid_s", stuck)
+    monkeypatch.setattr(_TrimmedRun, "_max_valid_s", stuck)  # the search of one plan
     c = Corridor(Route.straight(600.0), W, V, F)
     with pytest.raises(SolverError, match="no progress at route position"):
         TrimmedPlanner().plan(c, 30.0)

@@ -259,10 +259,16 @@ class WindowPlanner(CorridorPlanner):
         return collect_commitments(self.start(corridor), corridor,
                                    self.default_lookahead_m(corridor), progress, self.name)
 
-    def plans_by_speed(self, corridor: Corridor, progress: Callable[[float], None] | None = None
+    def plans_by_speed(self, corridor: Corridor, progress: Callable[[float], None] | None = None,
+                       *, commitments: Sequence[Commitment] | None = None
                        ) -> Callable[[float], Plan]:
-        """``at(v)``: the :meth:`commitments`, computed once, timed at speed ``v`` [m/s]."""
-        commits = self.commitments(corridor, progress)
+        """``at(v)``: the :meth:`commitments`, computed once, timed at speed ``v`` [m/s].
+
+        ``commitments``: this planner's over ``corridor``, if the caller has them already
+        (they do not depend on the speed).
+        """
+        commits = (list(commitments) if commitments is not None
+                   else self.commitments(corridor, progress))
         lookahead = self.default_lookahead_m(corridor)
 
         def at(uav_speed_mps: float) -> Plan:

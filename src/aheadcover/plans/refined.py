@@ -168,21 +168,24 @@ class RefinedPlanner(CorridorPlanner):
         self.debt_weight = check_nonnegative("debt weight", debt_weight)
 
     # ---------------------------------------------------------------- Planner API
-    def plans_by_speed(self, corridor: Corridor, progress: Callable[[float], None] | None = None
-                       ) -> Callable[[float], Plan]:
+    def plans_by_speed(self, corridor: Corridor, progress: Callable[[float], None] | None = None,
+                       *, base: Sequence[Commitment] | None = None) -> Callable[[float], Plan]:
         """The plan at any speed: the trimmed plan is computed once, the cuts at each speed.
 
-        The cuts depend on the speed (the decision instants and the deadlines do).
+        The cuts depend on the speed (the decision instants and the deadlines do). ``base``:
+        :attr:`trimmed`'s commitments over ``corridor``, if the caller has them already.
         """
         if corridor.footprint_m >= corridor.width_m:
             return self.trimmed.plans_by_speed(corridor, progress)
         lookahead = self.default_lookahead_m(corridor)
-        base = self.trimmed.commitments(
-            corridor, None if progress is None else (lambda x: progress(0.8 * x)))
+        if base is None:
+            base = self.trimmed.commitments(
+                corridor, None if progress is None else (lambda x: progress(0.8 * x)))
+        trimmed = list(base)
 
         def at(uav_speed_mps: float) -> Plan:
             v = check_positive("UAV speed", uav_speed_mps)
-            commits, cuts = self.refine(base, corridor, v, progress)
+            commits, cuts = self.refine(trimmed, corridor, v, progress)
             return timed_plan(commits, corridor, v, lookahead, self.name,
                               info={"cuts": tuple(cuts)})
 

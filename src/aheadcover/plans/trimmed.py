@@ -60,7 +60,7 @@ to it).
 from __future__ import annotations
 
 import itertools
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -176,7 +176,8 @@ class TrimmedPlanner(WindowPlanner):
         if self.edge_samples < 2:
             raise ParameterError(f"edge_samples must be >= 2, got {edge_samples!r}")
 
-    def plans_by_speed(self, corridor: Corridor, progress: Callable[[float], None] | None = None
+    def plans_by_speed(self, corridor: Corridor, progress: Callable[[float], None] | None = None,
+                       *, commitments: Sequence[Commitment] | None = None
                        ) -> Callable[[float], Plan]:
         """The plan at any speed: the geometry does not depend on it, only the timing does.
 
@@ -186,7 +187,7 @@ class TrimmedPlanner(WindowPlanner):
             conformal = ConformalPlanner(start_side=self.start_side,
                                          lookahead_m=self.default_lookahead_m(corridor))
             return conformal.plans_by_speed(corridor, progress)
-        return super().plans_by_speed(corridor, progress)
+        return super().plans_by_speed(corridor, progress, commitments=commitments)
 
     def start(self, corridor: Corridor) -> _TrimmedRun:
         """A new trimmed plan over ``corridor`` (parameters only; no route access yet)."""
