@@ -421,3 +421,29 @@ def test_error_messages_stay_one_line_whatever_the_input(capsys, name):
     assert code == 2
     assert len(err.splitlines()) == 1 and err.startswith("aheadcover: error: scenario file")
     assert all(repr(c)[1:-1] in err for c in name if not c.isprintable())
+
+
+def test_the_vehicle_choices_are_the_mission_builders_vehicles():
+    from aheadcover.cli.known import VEHICLES, mission_vehicle
+    from aheadcover.io.missions.build import VEHICLE_TYPES
+
+    assert sorted(mission_vehicle(v) for v in VEHICLES) == sorted(VEHICLE_TYPES)
+
+
+def test_cover_writes_a_fixed_wing_mission(tmp_path, capsys):
+    """``--vehicle fixed-wing`` was offered but refused by the writer after all the planning
+    (issue 22 item 2): the mission is a fixed wing's, its waits loiters (MAV_CMD 19)."""
+    route = tmp_path / "r.csv"
+    route.write_text("x_m,y_m\n0,0\n600,0\n")
+    mission = tmp_path / "m.plan"
+    code, _out, err = run(capsys, "cover", "--route", str(route), "--width", "200",
+                         "--footprint", "100", "--gv-speed", "5", "--uav-speed", "200",
+                         "--cell", "10", "--altitude", "100", "--origin", "47.4,8.5",
+                         "--vehicle", "fixed-wing", "--mission-out", str(mission), "--json")
+    assert code == 0, err
+    plan = json.loads(mission.read_text())
+    assert plan["mission"]["vehicleType"] == 1  # MAV_TYPE_FIXED_WING
+    items = plan["mission"]["items"]
+    # a UAV this fast waits for the window: as loiter time (19), never as a waypoint hold
+    assert any(item["command"] == 19 for item in items)
+    assert all(item["params"][0] == 0 for item in items if item["command"] == 16)

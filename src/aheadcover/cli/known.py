@@ -98,6 +98,17 @@ def _add_geo_args(p: argparse.ArgumentParser, required: bool) -> None:
                    required=required, help="flight altitude above ground/home [m]")
 
 
+#: The ``--vehicle`` names: the mission builder's ``VEHICLE_TYPES`` spelt as options are
+#: (``fixed-wing`` for ``fixed_wing``; the parser does not import the builder, a test checks
+#: that the two lists agree).
+VEHICLES = ("multirotor", "fixed-wing")
+
+
+def mission_vehicle(option: str) -> str:
+    """The mission builder's name of the ``--vehicle`` choice ``option``."""
+    return option.replace("-", "_")
+
+
 def _add_mission_args(p: argparse.ArgumentParser, required: bool) -> None:
     if required:
         _add_geo_args(p, required=True)
@@ -105,7 +116,7 @@ def _add_mission_args(p: argparse.ArgumentParser, required: bool) -> None:
         p.add_argument("--mission-out", metavar="FILE",
                        help="also write the plan as a mission (.plan, .waypoints, .geojson, .kml); "
                             "needs --altitude and --origin (or a WGS84 route)")
-    p.add_argument("--vehicle", choices=("multirotor", "fixed-wing"), default="multirotor",
+    p.add_argument("--vehicle", choices=VEHICLES, default="multirotor",
                    help="waits as hold time (multirotor) or loiter time (fixed wing)")
     p.add_argument("--max-chord-error", type=positive("max-chord-error"), default=None,
                    metavar="M", help="largest distance of the flown arcs from the waypoint legs [m]")
@@ -140,7 +151,7 @@ def _export(plan: Any, args: argparse.Namespace, path: str, fmt: str | None = No
     if frame is None or altitude is None:
         raise ParameterError("writing a mission needs --altitude and --origin LAT,LON (or a "
                              "WGS84 route with --geo)")
-    opts: dict[str, Any] = {"vehicle": args.vehicle}
+    opts: dict[str, Any] = {"vehicle": mission_vehicle(args.vehicle)}
     if args.max_chord_error is not None:
         opts["max_chord_error_m"] = args.max_chord_error
     mission = export_mission(plan, frame, path, fmt, altitude_m=altitude,

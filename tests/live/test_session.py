@@ -1,0 +1,122 @@
+"""LiveSession and replay (issue 19): the deadline's real progress drives the plan."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from aheadcover.coverage import min_uav_speed
+from aheadcover.errors import InputError, ParameterError
+from aheadcover.geometry.corridor import Corridor
+from aheadcover.geometry.route import Route
+from aheadcover.live.profiles import parse_profile
+from aheadcover.live.replay import replay
+from aheadcover.live.session import LiveOptions, LiveSession
+from aheadcover.plans.conformal import ConformalPlanner
+from aheadcover.plans.lawnmower import LawnmowerPlanner
+from aheadcover.simulation.raster import rasterize
+
+W, F, V = 400.0, 100.0, 5.0
+CELL = 8.0
+
+
+def _route() -> Route:
+    return Route.from_primitives([("straight", 200.0), ("arc", 400.0, 0.8), ("straight", 150.0),
+                                  ("arc", 300.0, -1.0), ("straight", 300.0)])
+
+
+def _corridor(v: float = V) -> Corridor:
+    return Corridor(_route(), W, v, F)
+
+
+def _motion(spec: str, c: Corridor = None):  # type: ignore[assignment]
+    c = c or _corridor()
+    return parse_profile(spec, V, c.length_m, start_delay_s=c.delay_s)
+
+
+def test_a_gv_on_schedule_gives_the_offline_plan_late_by_at_most_one_fix_and_one_step():
+    c = _corridor()
+    pl = ConformalPlanner()
+    offline = pl.plan(c, 30.0)
+    rate = 2.0
+    res = replay(c, pl, 30.0, _motion("constant", c), rate_hz=rate, cell_m=CELL)
+    live = res.live.plan
+    assert np.array_equal(live.path.piece_ends(), offline.path.piece_ends())
+    lag = live.start_time_s - offline.start_time_s
+    step_s = pl.search_step(c) / V  # the run sees the window in whole steps
+    assert np.all(lag >= -1e-9) and np.all(lag <= 1.0 / rate + step_s + 1e-9)
+    assert lag.max() > 0.0  # the test is not vacuous: live information comes late
+    assert res.live.coverage_fraction >= res.fixed.coverage_fraction - 0.002
+
+
+@pytest.mark.parametrize(("spec", "fixed_loses"), [("surge:300,700,1.2", False),
+                                                   ("sine:0.3,200", False),
+                                                   ("surge:100,1200,1.3", True)])
+def test_a_faster_gv_within_its_bound_loses_nothing_live(spec, fixed_loses):
+    """The UAV at the offline minimum speed for v_gv = the bound covers the corridor live, no
+    cell late; the schedule made for the planned v_gv falls behind a GV that stays faster
+    (measured: 72 % of cells in time on the long surge; a 200-m surge it absorbs)."""
+    c = _corridor()
+    m = _motion(spec, c)
+    v_max = m.max_speed_mps
+    ras = rasterize(c, CELL)
+    fast = Corridor(c.route, W, v_max, F)
+    v_uav = min_uav_speed(ConformalPlanner(), fast, rasterize(fast, CELL),
+                          tolerance_mps=0.1).min_uav_speed_mps
+    assert v_uav is not None
+    res = replay(c, ConformalPlanner(), v_uav, m, rate_hz=1.0, raster=ras,
+                 options=LiveOptions(gv_max_speed_mps=v_max))
+    assert res.live.coverage_fraction >= 0.995 and res.summary()["cells_expired"] == 0
+    assert res.fixed.coverage_fraction <= res.live.coverage_fraction + 1e-12
+    if fixed_loses:
+        assert res.fixed.coverage_fraction < 0.9
+
+
+def test_a_stopped_gv_holds_the_uav_within_range():
+    """A 90-s stop: live, the UAV waits within ``max_range_m`` of the GV; the fixed schedule
+    flies on, away from it."""
+    c = _corridor()
+    m = _motion("stop:40,90", c)
+    opts = LiveOptions(max_range_m=900.0)
+    res = replay(c, ConformalPlanner(), 40.0, m, rate_hz=1.0, cell_m=CELL, options=opts)
+    assert res.live.coverage_fraction >= 0.995
+    # the check is on segment ends when they are given: a segment may start a little farther
+    assert res.live_max_uav_gv_distance_m <= 900.0 + F
+    assert res.fixed_max_uav_gv_distance_m > res.live_max_uav_gv_distance_m + 100.0
+    assert res.live.plan.wait_s > res.fixed.plan.wait_s + 60.0
+
+
+def test_the_whole_route_known_makes_no_later_plan():
+    c = _corridor()
+    m = _motion("constant", c)
+    win = replay(c, ConformalPlanner(), 30.0, m, cell_m=CELL)
+    whole = replay(c, ConformalPlanner(), 30.0, m, cell_m=CELL,
+                   options=LiveOptions(route_known="all"))
+    assert whole.live.plan.end_time_s <= win.live.plan.end_time_s + 1e-9
+
+
+def test_bad_feeds_and_options_are_one_line_errors():
+    c = _corridor()
+    s = LiveSession(c, ConformalPlanner(), 30.0)
+    s.advance(10.0, 0.0)
+    with pytest.raises(InputError, match="time went backwards"):
+        s.advance(9.0, 10.0)
+    with pytest.raises(InputError, match="finite"):
+        s.advance(11.0, float("nan"))
+    s.advance(12.0, 5.0)
+    s.advance(13.0, 1.0)  # a smaller deadline is no progress, never a step back
+    assert s.deadline_m == 5.0
+    with pytest.raises(ParameterError, match="window planner"):
+        LiveSession(c, LawnmowerPlanner(), 30.0)  # type: ignore[arg-type]
+    for bad in ({"max_range_m": 0.0}, {"gv_max_speed_mps": -1.0}, {"route_known": "some"}):
+        with pytest.raises(ParameterError):
+            LiveOptions(**bad)  # type: ignore[arg-type]
+    with pytest.raises(ParameterError, match="nothing to fly"):
+        LiveSession(c, ConformalPlanner(), 30.0).plan()
+
+
+def test_a_range_that_can_never_be_met_is_an_error_not_a_hang():
+    c = _corridor()
+    with pytest.raises(ParameterError, match="max_range_m"):
+        replay(c, ConformalPlanner(), 30.0, _motion("constant", c), cell_m=CELL,
+               options=LiveOptions(max_range_m=50.0))
