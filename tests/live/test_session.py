@@ -120,3 +120,26 @@ def test_a_range_that_can_never_be_met_is_an_error_not_a_hang():
     with pytest.raises(ParameterError, match="max_range_m"):
         replay(c, ConformalPlanner(), 30.0, _motion("constant", c), cell_m=CELL,
                options=LiveOptions(max_range_m=50.0))
+
+
+def test_the_replay_command_reports_live_and_fixed(tmp_path, capsys):
+    import json
+
+    from aheadcover.cli import main
+
+    route = tmp_path / "r.csv"
+    route.write_text("x_m,y_m\n0,0\n900,0\n")
+    argv = ["replay", "--route", str(route), "--width", "400", "--footprint", "100",
+            "--gv-speed", "5", "--uav-speed", "40", "--cell", "10", "--gv-profile",
+            "stop:30,60", "--max-range", "800", "--json"]
+    assert main(argv) == 0
+    d = json.loads(capsys.readouterr().out)
+    for key in ("coverage_fraction", "cells_total", "cells_expired", "cells_unseen",
+                "uav_distance_m", "max_uav_gv_distance_m", "fixed_schedule_coverage_fraction",
+                "fixed_schedule_max_uav_gv_distance_m"):
+        assert key in d
+    assert d["coverage_fraction"] >= 0.995 and d["max_uav_gv_distance_m"] <= 800.0 + F
+    assert main([*argv[:-1], "--planner", "refined"]) == 2
+    assert "window planner" in capsys.readouterr().err
+    assert main([*argv[:-3], "--gv-profile", "stop:-1,5"]) == 2
+    assert "GV profile" in capsys.readouterr().err

@@ -32,7 +32,8 @@ PLANNERS = tuple(_PLANNER_NAMES)  # the CLI's choices: aheadcover.plans.registry
 
 
 # ---------------------------------------------------------------------- shared options
-def _add_corridor_args(p: argparse.ArgumentParser, uav_speed: bool) -> None:
+def add_corridor_args(p: argparse.ArgumentParser, uav_speed: bool) -> None:
+    """The corridor, camera, planner and output options of the known-route commands."""
     p.add_argument("--route", required=True, metavar="FILE",
                    help="route file: GeoJSON LineString or CSV with header x_m,y_m (local metres); "
                         "WGS84 GeoJSON/CSV with --geo; .gpx and .kml are WGS84")
@@ -191,7 +192,8 @@ def load_inputs(args: argparse.Namespace) -> KnownRouteInputs:
     return KnownRouteInputs(corridor, frame, altitude)
 
 
-def _make_planner(args: argparse.Namespace) -> Any:
+def make_planner_of(args: argparse.Namespace) -> Any:
+    """The planner the ``--planner``, ``--uavs``, ``--turn-radius``, … options describe."""
     from aheadcover.plans.registry import make_planner
 
     return make_planner(args.planner, uavs=getattr(args, "uavs", 1),
@@ -233,7 +235,7 @@ def cmd_cover(args: argparse.Namespace) -> int:
     inputs = load_inputs(args)
     corridor = inputs.corridor
     prog = Progress("simulating", not args.quiet)
-    result = cover(corridor, _make_planner(args), args.uav_speed, cell_m=args.cell,
+    result = cover(corridor, make_planner_of(args), args.uav_speed, cell_m=args.cell,
                    orientation=args.orientation, progress=prog)
     plan = result.plan
     prog.done()
@@ -291,7 +293,7 @@ def cmd_animate(args: argparse.Namespace) -> int:
     corridor = load_inputs(args).corridor
     if args.uavs != 1:
         raise ParameterError("animate shows one UAV; use --uavs 1")
-    result = cover(corridor, _make_planner(args), args.uav_speed, cell_m=args.cell,
+    result = cover(corridor, make_planner_of(args), args.uav_speed, cell_m=args.cell,
                    orientation=args.orientation)
     frames = animate_coverage(result, args.out, frames=args.frames, fps=args.fps)
     data = {"out": str(args.out), "frames": frames, **result.summary()}
@@ -305,7 +307,7 @@ def cmd_min_speed(args: argparse.Namespace) -> int:
     from aheadcover.simulation.raster import rasterize
 
     corridor = load_inputs(args).corridor
-    planner = _make_planner(args)
+    planner = make_planner_of(args)
     raster = rasterize(corridor, args.cell)
     prog = Progress("searching", not args.quiet)
     res = min_uav_speed(planner, corridor, raster, required_fraction=args.required_coverage,
@@ -394,7 +396,7 @@ def _cover_parser(sub: Any) -> None:
     c = sub.add_parser("cover", help="plan and simulate one run on a known route",
                        description="Plan a UAV path over the corridor and simulate which cells "
                                    "are seen before the deadline passes them.")
-    _add_corridor_args(c, uav_speed=True)
+    add_corridor_args(c, uav_speed=True)
     c.add_argument("--plot", metavar="PNG", help="write a coverage figure (PNG or SVG)")
     c.add_argument("--plan-out", metavar="CSV", help="write the flown plan: t_s,x_m,y_m,heading_rad")
     _add_mission_args(c, required=False)
@@ -405,7 +407,7 @@ def _animate_parser(sub: Any) -> None:
     an = sub.add_parser("animate", help="GIF of a run: vehicle, deadline, footprint, cells",
                         description="Plan and simulate like cover, then write an animated GIF of "
                                     "cells turning seen (dark) or expired (light).")
-    _add_corridor_args(an, uav_speed=True)
+    add_corridor_args(an, uav_speed=True)
     an.add_argument("--out", required=True, metavar="GIF", help="output .gif")
     an.add_argument("--frames", type=int_range("frames", 1, MAX_FRAMES), default=80,
                     help=f"frames, 1-{MAX_FRAMES} (default 80)")
@@ -431,7 +433,7 @@ def _min_speed_parser(sub: Any) -> None:
     m = sub.add_parser("min-speed", help="smallest UAV speed for full coverage, with the bounds",
                        description="Bisect the UAV speed until the planner covers the required "
                                    "fraction of cells; report the bounds w/f·v_gv and 2w/f·v_gv.")
-    _add_corridor_args(m, uav_speed=False)
+    add_corridor_args(m, uav_speed=False)
     m.add_argument("--required-coverage", type=fraction, default=0.995, metavar="FRAC",
                    help="fraction of cells that must be seen in time (default 0.995, the "
                         "thesis's own Table 3.2 convention; 1 = every cell)")
