@@ -143,3 +143,33 @@ def test_the_replay_command_reports_live_and_fixed(tmp_path, capsys):
     assert "window planner" in capsys.readouterr().err
     assert main([*argv[:-3], "--gv-profile", "stop:-1,5"]) == 2
     assert "GV profile" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("spec", ["surge:100,1200,1.3", "stop-and-go:3,30"])
+def test_noisy_dropped_fixes_through_the_matcher_keep_the_coverage(spec):
+    """σ = 3 m GPS noise at 1 Hz with 10 % of the fixes dropped: the matched deadline stays
+    within metres of the truth and the live session still covers ≥ 99.5 %, nothing late."""
+    from aheadcover.live.replay import deadline_feed
+
+    c = _corridor()
+    m = _motion(spec, c)
+    t, s = deadline_feed(c, m, 1.0, gps_noise_m=3.0, drop_fraction=0.1, seed=4)
+    assert t.size < 0.95 * (m.end_time_s + 1.0)  # fixes were dropped
+    assert np.all(np.diff(s) >= 0.0) and float(np.abs(s - m.progress_m(t)).max()) < 10.0
+    fast = Corridor(c.route, W, m.max_speed_mps, F)
+    v_uav = min_uav_speed(ConformalPlanner(), fast, rasterize(fast, CELL),
+                          tolerance_mps=0.1).min_uav_speed_mps
+    res = replay(c, ConformalPlanner(), v_uav, m, cell_m=CELL, gps_noise_m=3.0,
+                 drop_fraction=0.1, seed=4,
+                 options=LiveOptions(gv_max_speed_mps=m.max_speed_mps))
+    assert res.live.coverage_fraction >= 0.995 and res.summary()["cells_expired"] == 0
+
+
+def test_the_gv_route_starts_d_map_before_the_corridor():
+    from aheadcover.live.replay import gv_route_of
+
+    c = _corridor()
+    g = gv_route_of(c)
+    assert g.length_m == pytest.approx(c.length_m + c.d_map_m)
+    assert np.allclose(g.position(c.d_map_m), c.route.position(0.0))
+    assert np.allclose(g.position(g.length_m), c.route.position(c.length_m))

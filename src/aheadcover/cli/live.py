@@ -5,9 +5,10 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from aheadcover.cli.common import Progress, clean, emit, positive
+from aheadcover.cli.common import Progress, clean, emit, int_range, nonneg, positive
 from aheadcover.cli.known import add_corridor_args, load_inputs, make_planner_of
 from aheadcover.errors import ParameterError
+from aheadcover.limits import MAX_SEED
 
 __all__ = ["add_parsers", "cmd_replay"]
 
@@ -30,10 +31,14 @@ def cmd_replay(args: argparse.Namespace) -> int:
                           route_known=args.route_known)
     prog = Progress("replaying", not args.quiet)
     res = replay(c, planner, args.uav_speed, motion, rate_hz=args.fix_rate, cell_m=args.cell,
-                 options=options)
+                 options=options, gps_noise_m=args.gps_noise, drop_fraction=args.drop_fixes,
+                 seed=args.seed)
     prog.done()
+    if args.drop_fixes and args.gps_noise is None:
+        raise ParameterError("--drop-fixes needs --gps-noise (the fixes go through the matcher)")
     data: dict[str, Any] = {"planner": planner.name, "uav_speed_mps": args.uav_speed,
-                            "gv_profile": args.gv_profile,
+                            "gv_profile": args.gv_profile, "gps_noise_m": args.gps_noise,
+                            "drop_fixes": args.drop_fixes,
                             "gv_max_speed_mps": options.gv_max_speed_mps or c.gv_speed_mps,
                             "profile_max_speed_mps": motion.max_speed_mps, **res.summary()}
     text = (f"live {data['planner']} at {args.uav_speed:g} m/s, GV {args.gv_profile}: "
@@ -51,8 +56,8 @@ def _replay_parser(sub: Any) -> None:
         "replay", help="a live session against a GV that does not keep to schedule",
         description="Plan live against the deadline's actual progress (a GV speed profile) and "
                     "score it against the actual deadline, beside the fixed schedule made for "
-                    "the planned --gv-speed. Not built yet: recorded tracks, GPS noise, the UAV "
-                    "kinematic model (issue 19).")
+                    "the planned --gv-speed. Not built yet: recorded tracks, the UAV kinematic "
+                    "model (issue 19).")
     add_corridor_args(r, uav_speed=True)
     r.add_argument("--gv-profile", default="constant", metavar="SPEC",
                    help="the GV's speed along the route: constant | sine:AMP,PERIOD | "
@@ -68,6 +73,13 @@ def _replay_parser(sub: Any) -> None:
                         "(default) or all of it")
     r.add_argument("--fix-rate", type=positive("fix-rate"), default=1.0, metavar="HZ",
                    help="how often the GV's position arrives [Hz] (default 1)")
+    r.add_argument("--gps-noise", type=nonneg("gps-noise"), default=None, metavar="SIGMA",
+                   help="feed the session noisy GV fixes (σ per axis [m]) matched to the route, "
+                        "instead of the true progress")
+    r.add_argument("--drop-fixes", type=nonneg("drop-fixes"), default=0.0, metavar="P",
+                   help="with --gps-noise: the share of fixes lost, in [0, 1) (default 0)")
+    r.add_argument("--seed", type=int_range("seed", 0, MAX_SEED), default=0,
+                   help="seed of the GPS noise and of the dropped fixes (default 0)")
     r.set_defaults(func=cmd_replay)
 
 
