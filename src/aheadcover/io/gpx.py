@@ -27,6 +27,23 @@ GPX_NS = "http://www.topografix.com/GPX/1/1"
 GPX_NAMESPACES = (GPX_NS, "http://www.topografix.com/GPX/1/0")
 
 
+def gpx_root(path: Path, what: str) -> ET.Element:
+    """The root ``<gpx>`` element of a GPX 1.0/1.1 file (safely parsed; ``what`` names it in errors).
+
+    Raises
+    ------
+    FileFormatError
+        If the file is not XML, its root is not ``<gpx>`` or its namespace is not GPX's.
+    """
+    root = parse_xml_file(path, what)
+    if local_name(root.tag) != "gpx":
+        raise FileFormatError(f"{path}: root element is <{local_name(root.tag)}>, not <gpx>")
+    ns = root.tag[1:].split("}", 1)[0] if root.tag.startswith("{") else ""
+    if ns and ns not in GPX_NAMESPACES:
+        raise FileFormatError(f"{path}: unknown GPX namespace {ns!r}")
+    return root
+
+
 def read_gpx_lonlat(path: str | Path, kind: str = "auto") -> NDArray[np.float64]:
     """Points of a GPX track or route as ``(N, 2)`` longitude/latitude [deg].
 
@@ -40,12 +57,7 @@ def read_gpx_lonlat(path: str | Path, kind: str = "auto") -> NDArray[np.float64]
     """
     check_choice("GPX point kind", kind, ("auto", "trk", "rte"))
     path = Path(path)
-    root = parse_xml_file(path, "GPX")
-    if local_name(root.tag) != "gpx":
-        raise FileFormatError(f"{path}: root element is <{local_name(root.tag)}>, not <gpx>")
-    ns = root.tag[1:].split("}", 1)[0] if root.tag.startswith("{") else ""
-    if ns and ns not in GPX_NAMESPACES:
-        raise FileFormatError(f"{path}: unknown GPX namespace {ns!r}")
+    root = gpx_root(path, "GPX")
     trkpts = iter_local(root, "trkpt")
     rtepts = iter_local(root, "rtept")
     if kind == "trk" or (kind == "auto" and trkpts):

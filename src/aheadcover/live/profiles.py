@@ -85,7 +85,7 @@ class GVMotion:
     _dt: FloatArray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
-        t, s, v0, v1 = (_vector(name, a) for name, a in (
+        t, s, v0, v1 = (float_vector(name, a) for name, a in (
             ("knot times", self.t_s), ("knot progress", self.s_m),
             ("segment start speeds", self.v_start_mps), ("segment end speeds", self.v_end_mps)))
         n = v0.size
@@ -116,9 +116,9 @@ class GVMotion:
 
         The progress at the knots is the integral of the speed from ``s0_m`` [m].
         """
-        t = _vector("knot times", t_s)
-        v0 = _vector("segment start speeds", v_start_mps)
-        v1 = _vector("segment end speeds", v_end_mps)
+        t = float_vector("knot times", t_s)
+        v0 = float_vector("segment start speeds", v_start_mps)
+        v1 = float_vector("segment end speeds", v_end_mps)
         if t.size < 2 or v0.size != t.size - 1 or v1.size != v0.size:
             raise ParameterError(f"a GV motion needs n + 1 >= 2 knot times and n segment speeds, "
                                  f"got {t.size}, {v0.size}, {v1.size}")
@@ -133,8 +133,8 @@ class GVMotion:
         Raises :class:`~aheadcover.errors.InputError` naming the sample if the times do not
         increase strictly or the progress goes backwards.
         """
-        t = _vector("progress times", t_s, InputError)
-        s = _vector("progress", s_m, InputError)
+        t = float_vector("progress times", t_s, InputError)
+        s = float_vector("progress", s_m, InputError)
         if t.size < 2 or s.size != t.size:
             raise InputError(f"sampled progress needs >= 2 equally many times and progresses, got "
                              f"{t.size} and {s.size}")
@@ -389,15 +389,21 @@ def _numbers(spec: str, text: str, count: int) -> list[float]:
     return out
 
 
-def _vector(name: str, values: ArrayLike, error: type[InputError] = ParameterError) -> FloatArray:
+def float_vector(name: str, values: ArrayLike, error: type[InputError] = ParameterError,
+                 finite: bool = True) -> FloatArray:
+    """``values`` as a 1-D float array, else ``error`` naming ``name`` (and the first NaN/inf)."""
     try:
         a = np.array(values, dtype=float)
     except (TypeError, ValueError):
         raise error(f"{name} must be numbers") from None
     if a.ndim != 1:
         raise error(f"{name} must be a 1-D array, got shape {a.shape}")
-    _first_bad(~np.isfinite(a), f"{name} must be finite: element {{k}}", error)
+    if finite:
+        _first_bad(~np.isfinite(a), f"{name} must be finite: element {{k}}", error)
     return a
+
+
+
 
 
 def _first_bad(bad: NDArray[np.bool_], message: str, error: type[InputError] = ParameterError,

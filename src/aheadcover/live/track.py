@@ -41,11 +41,11 @@ from numpy.typing import ArrayLike, NDArray
 from aheadcover.errors import FileFormatError, InputError, ParameterError, check_nonnegative, check_positive
 from aheadcover.geometry.route import Route
 from aheadcover.io.frame import LocalFrame, validate_lonlat
-from aheadcover.io.gpx import GPX_NAMESPACES
+from aheadcover.io.gpx import gpx_root
 from aheadcover.io.inputs import read_input_text
-from aheadcover.io.safe_xml import iter_local, local_name, parse_xml_file
+from aheadcover.io.safe_xml import iter_local, local_name
 from aheadcover.limits import MAX_SEED
-from aheadcover.live.profiles import GVMotion
+from aheadcover.live.profiles import GVMotion, float_vector
 
 FloatArray = NDArray[np.float64]
 
@@ -147,13 +147,8 @@ def fix_problem(t_s: FloatArray | None, x_m: FloatArray | None, y_m: FloatArray 
 
 
 def _column(name: str, values: ArrayLike) -> FloatArray:
-    try:
-        a = np.array(values, dtype=float)
-    except (TypeError, ValueError):
-        raise InputError(f"fixes: {name} must be numbers") from None
-    if a.ndim != 1:
-        raise InputError(f"fixes: {name} must be a 1-D array, got shape {a.shape}")
-    return a
+    # NaN is reported by fix_problem, with the fix's index
+    return float_vector(f"fixes: {name}", values, InputError, finite=False)
 
 
 # ---------------------------------------------------------------------- synthetic fixes
@@ -333,12 +328,7 @@ def _project(path: Path, lonlat: FloatArray, frame: LocalFrame | None, what: str
 
 
 def _read_gpx(path: Path, frame: LocalFrame | None) -> tuple[Fixes, LocalFrame]:
-    root = parse_xml_file(path, "track")
-    if local_name(root.tag) != "gpx":
-        raise FileFormatError(f"{path}: root element is <{local_name(root.tag)}>, not <gpx>")
-    ns = root.tag[1:].split("}", 1)[0] if root.tag.startswith("{") else ""
-    if ns and ns not in GPX_NAMESPACES:
-        raise FileFormatError(f"{path}: unknown GPX namespace {ns!r}")
+    root = gpx_root(path, "track")
     points = iter_local(root, "trkpt")
     if not points:
         raise FileFormatError(f"{path}: GPX has no track points (trkpt); a track needs trkpt "
