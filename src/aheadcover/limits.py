@@ -66,6 +66,11 @@ OPTION_RANGES: dict[str, tuple[float, float]] = {
     "frames": (1.0, 1e4),
     "time-limit": (1e-3, 1e7),  # s (116 days)
     "solver-time-limit": (1e-3, 1e7),  # s
+    "gv-max-speed": (1e-3, 1e3),  # m/s, as gv-speed
+    "max-range": (1.0, 1e6),  # m: a UAV link of up to 1000 km
+    "fix-rate": (1e-3, 100.0),  # Hz: GNSS receivers report at most tens of fixes a second
+    "gps-noise": (0.0, 1e3),  # m
+    "drop-fixes": (0.0, 0.99),  # share of the fixes
 }
 #: Range of a number option not in OPTION_RANGES.
 DEFAULT_OPTION_RANGE = (0.0, 1e9)

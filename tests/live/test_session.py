@@ -173,3 +173,10 @@ def test_the_gv_route_starts_d_map_before_the_corridor():
     assert g.length_m == pytest.approx(c.length_m + c.d_map_m)
     assert np.allclose(g.position(c.d_map_m), c.route.position(0.0))
     assert np.allclose(g.position(g.length_m), c.route.position(c.length_m))
+
+
+def test_a_replay_too_long_to_run_is_refused_up_front():
+    c = Corridor(Route.straight(1000.0), W, 1e-3, F)  # a GV at 1 mm/s: 10^6 s of drive
+    m = parse_profile("constant", 1e-3, c.length_m, start_delay_s=c.delay_s)
+    with pytest.raises(ParameterError, match="steps"):
+        replay(c, ConformalPlanner(), 30.0, m, rate_hz=20.0, cell_m=CELL)

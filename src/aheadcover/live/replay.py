@@ -152,6 +152,11 @@ def replay(corridor: Corridor, planner: WindowPlanner, uav_speed_mps: float, mot
         taken to be where its motion ends.
     """
     dt = 1.0 / check_positive("rate_hz", rate_hz)
+    need = (motion.end_time_s + 1.0) / dt
+    if not need <= MAX_REPLAY_STEPS:
+        raise ParameterError(f"a replay of {motion.end_time_s:.4g} s at {rate_hz:g} Hz needs "
+                             f"{need:.3g} steps (at most {MAX_REPLAY_STEPS:,}): a lower fix rate "
+                             "or a shorter drive")
     session = LiveSession(corridor, planner, uav_speed_mps, options)
     t_feed, s_feed = deadline_feed(corridor, motion, rate_hz, gps_noise_m, drop_fraction, seed)
     for t, s in zip(t_feed.tolist(), s_feed.tolist(), strict=True):
