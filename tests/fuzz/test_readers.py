@@ -123,6 +123,25 @@ def wpl_text() -> str:
     return p.read_text()
 
 
+@functools.cache
+def track_text(kind: str) -> str:
+    """A small valid GV track: CSV ``t_s,x_m,y_m``, CSV ``t_s,lat,lon`` or GPX with times."""
+    t = np.arange(0.0, 12.0, 2.0)
+    xy = np.column_stack([5.0 * t, 0.3 * t])
+    if kind == "xy":
+        return "t_s,x_m,y_m\n" + "".join(f"{a:g},{x:.3f},{y:.3f}\n"
+                                          for a, (x, y) in zip(t, xy, strict=True))
+    lonlat = FRAME.xy_to_lonlat(xy)
+    if kind == "latlon":
+        return "t_s,lat,lon\n" + "".join(f"{a:g},{la:.7f},{lo:.7f}\n"
+                                          for a, (lo, la) in zip(t, lonlat, strict=True))
+    pts = "".join(f'<trkpt lat="{la:.7f}" lon="{lo:.7f}"><time>2026-12-24T10:00:{int(a):02d}Z'
+                  "</time></trkpt>" for a, (lo, la) in zip(t, lonlat, strict=True))
+    return ('<?xml version="1.0"?><gpx version="1.1" creator="t" '
+            'xmlns="http://www.topografix.com/GPX/1/1"><trk><trkseg>' + pts
+            + "</trkseg></trk></gpx>")
+
+
 # ---------------------------------------------------------------------- local-metre routes
 @examples(60)
 @given(data=json_file_bytes(route_geojson()))
@@ -402,3 +421,14 @@ def test_oscillating_spline_is_a_route_error() -> None:
     path = SCRATCH.write(OSCILLATING_CSV.encode(), "oscillating.csv")
     with pytest.raises(FileFormatError, match="oscillates"):
         geodetic.read_geo_route(path)
+
+
+# ---------------------------------------------------------------------- GV tracks (live)
+@examples(40)
+@given(kind=st.sampled_from(["xy", "latlon", "gpx"]), data=st.data())
+def test_read_track(kind: str, data: st.DataObject) -> None:
+    from aheadcover.live.track import read_track
+
+    raw = data.draw(file_bytes(track_text(kind)))
+    path = SCRATCH.write(raw, "track.gpx" if kind == "gpx" else "track.csv")
+    expect_clean_failure(read_track, path)
