@@ -34,8 +34,11 @@ def _cross(u, v):
 
 @pytest.fixture(scope="module")
 def scurve():
-    """The radius-w/2 S-curve and one refined planner."""
-    return Corridor(s_curve(W / 2, length_m=1400.0, lead_in_m=100.0), W, V, F), RefinedPlanner()
+    """The radius-w/2 S-curve, one refined planner and its trimmed commitments (computed once
+    for the module: they do not depend on the speed)."""
+    c = Corridor(s_curve(W / 2, length_m=1400.0, lead_in_m=100.0), W, V, F)
+    ref = RefinedPlanner()
+    return c, ref, ref.trimmed.commitments(c)
 
 
 def test_parameters_are_checked():
@@ -67,9 +70,8 @@ def test_seen_times_match_the_simulator_on_its_own_cells():
 def test_cuts_lose_nothing_the_trimmed_plan_sees(scurve):
     """On the radius-w/2 S-curve: at every speed the refined plan is no longer, never waits
     more, and sees in time every cell the trimmed plan sees in time (2 m cells)."""
-    c, ref = scurve
+    c, ref, base = scurve
     ras = rasterize(c, 2.0)
-    base = ref.trimmed.commitments(c)  # one trimmed planning run for both
     trim_at = ref.trimmed.plans_by_speed(c, commitments=base)
     ref_at = ref.plans_by_speed(c, base=base)
     total_cuts = 0
@@ -135,8 +137,7 @@ def test_cuts_lose_nothing_on_random_tight_routes(seed):
 
 
 def test_cut_teeth_keep_their_normals_and_rim_ends(scurve):
-    c, ref = scurve
-    old = ref.trimmed.commitments(c)
+    c, ref, old = scurve
     new, cuts = ref.refine(old, c, 24.0)
     assert cuts and len(new) == len(old)
     assert tuple(cuts) == ref.plans_by_speed(c, base=old)(24.0).info["cuts"]
@@ -183,8 +184,7 @@ def test_plan_never_uses_route_beyond_window():
 
 
 def test_segments_start_only_after_their_information_exists(scurve):
-    c, pl = scurve
-    base = pl.trimmed.commitments(c)
+    c, pl, base = scurve
     at = pl.plans_by_speed(c, base=base)
     for v in (24.0, 200.0):
         plan = at(v)
