@@ -17,7 +17,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-__all__ = ["MinSpeedResult", "bisect_speed", "cover", "coverage_at", "min_uav_speed"]
+__all__ = ["MinSpeedResult", "bisect_speed", "cover", "min_uav_speed"]
 
 from aheadcover.errors import ParameterError, check_positive
 from aheadcover.geometry.corridor import Corridor
@@ -72,12 +72,6 @@ def cover(corridor: Corridor, planner: Planner, uav_speed_mps: float, *,
     ras = raster if raster is not None else rasterize(corridor, cell_m)
     return simulate(planner.plan(corridor, uav_speed_mps), ras, orientation=orientation,
                     progress=progress)
-
-
-def coverage_at(planner: Planner, corridor: Corridor, raster: CorridorRaster, speed_mps: float,
-                orientation: str = "heading") -> CoverageResult:
-    """Plan and simulate at one speed (:func:`cover` on a given raster)."""
-    return cover(corridor, planner, speed_mps, raster=raster, orientation=orientation)
 
 
 def bisect_speed(ok: Callable[[float], bool], lo_mps: float, hi_mps: float,

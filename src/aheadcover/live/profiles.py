@@ -403,9 +403,6 @@ def float_vector(name: str, values: ArrayLike, error: type[InputError] = Paramet
     return a
 
 
-
-
-
 def _first_bad(bad: NDArray[np.bool_], message: str, error: type[InputError] = ParameterError,
                offset: int = 0) -> None:
     """Raise ``error(message)`` with ``{k}`` = the index of the first true element + ``offset``."""
