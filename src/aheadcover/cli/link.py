@@ -112,8 +112,8 @@ def cmd_live(args: argparse.Namespace) -> int:
     if not args.json_lines and not args.quiet:
         sys.stderr.write("\n")
     print(f"live run ended: {reason} (GV {link.state.gv_state}, UAV {link.state.uav_state}, "
-          f"{len(session.flown)} segments given, {link.state.setpoints_sent} setpoints, "
-          f"{link.state.uploads} mission uploads)" if not args.json_lines else
+          f"{len(session.flown)} segments given, {link.setpoints_sent} setpoints, "
+          f"{link.uploads} mission uploads)" if not args.json_lines else
           json.dumps(clean({"kind": "summary", "reason": reason, **link.status()})))
     return EXIT_CODES[reason]
 

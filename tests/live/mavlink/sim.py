@@ -193,3 +193,69 @@ class UAVSim(_Loop):
         self.stop()
         if self.vehicle is not None:
             self.vehicle.close()
+
+
+class MissionUAVSim(UAVSim):
+    """The UAV in mission mode: flies the newest uploaded mission from its first item.
+
+    DO_CHANGE_SPEED sets the speed; NAV_WAYPOINT is flown to in a straight line at that speed
+    (reached within one step), then held for its param1 [s]; NAV_LOITER_UNLIM is held.
+    """
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self._mission_n = 0
+        self._items: list[dict[str, Any]] = []
+        self._k = 0
+        self._speed = 0.0
+        self._hold_until: float | None = None
+
+    def _next_target(self, t: float) -> tuple[float, float] | None:
+        """The point flown to now (None: hover), stepping through the mission."""
+        while self._k < len(self._items):
+            it = self._items[self._k]
+            cmd = int(it["command"])
+            if cmd == 178:  # DO_CHANGE_SPEED
+                self._speed = float(it["param2"])
+                self._k += 1
+                continue
+            xy = self.frame.lonlat_to_xy(np.array([[it["y"] * 1e-7, it["x"] * 1e-7]]))[0]
+            target = (float(xy[0]), float(xy[1]))
+            if cmd == 17:  # LOITER_UNLIM
+                return target
+            if math.hypot(target[0] - self.state.x_m, target[1] - self.state.y_m) > 1e-6:
+                return target
+            hold = float(it["param1"] or 0.0)
+            if hold > 0 and self._hold_until is None:
+                self._hold_until = t + hold
+            if self._hold_until is not None and t < self._hold_until:
+                return None
+            self._hold_until = None
+            self._k += 1
+        return None
+
+    def tick(self) -> None:
+        t = self.clock.now()
+        with self._lock:
+            if self.vehicle is not None:
+                missions = self.vehicle.missions
+                if len(missions) > self._mission_n:
+                    self._mission_n = len(missions)
+                    self._items, self._k, self._hold_until = missions[-1], 0, None
+            while self.state.t_s + self.dt_s <= t:
+                tt = self.state.t_s + self.dt_s
+                target = self._next_target(tt)
+                x, y, h, v = self.state.x_m, self.state.y_m, self.state.heading_rad, 0.0
+                if target is not None and self._speed > 0:
+                    d = math.hypot(target[0] - x, target[1] - y)
+                    step_m = min(d, self._speed * self.dt_s)
+                    if d > 0:
+                        h = math.atan2(target[1] - y, target[0] - x)
+                        x, y = x + step_m * math.cos(h), y + step_m * math.sin(h)
+                        v = step_m / self.dt_s
+                self.state = UAVState(tt, x, y, h, min(v, self.limits.max_speed_mps))
+                self.flown.append((tt, x, y, h, self.state.speed_mps))
+            if t >= self._next_pub and t >= self.silent_until and self.vehicle is not None:
+                self._next_pub = t + 1.0 / self.publish_hz
+                lat, lon = self.frame.xy_to_latlon(np.array([[self.state.x_m, self.state.y_m]]))
+                self.vehicle.publish_position(float(lat[0]), float(lon[0]), 100.0)

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import os
 import re
+import threading
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -101,6 +102,7 @@ class Endpoint:
                 raise ParameterError(f"{name}: cannot open {conn!r} ({exc})") from None
             self._mav = mavutil.mavlink
         self._next_heartbeat = 0.0
+        self._send_lock = threading.Lock()  # the setpoint thread and the loop both send
         self.sent = 0
         self.received = 0
         self.bad = 0
@@ -134,18 +136,19 @@ class Endpoint:
 
     def send(self, msg: Any) -> bool:
         """Pack ``msg`` with our identity and send it; False (and counted) if the link refused."""
-        if self._conn is None:
-            return False
-        try:
-            self._conn.mav.send(msg)
-        except (OSError, ValueError) as exc:
-            self.send_errors += 1
-            self.last_error = str(exc)
-            return False
-        self.sent += 1
-        if self.tlog is not None:
-            self.tlog.write(msg)
-        return True
+        with self._send_lock:
+            if self._conn is None:
+                return False
+            try:
+                self._conn.mav.send(msg)
+            except (OSError, ValueError) as exc:
+                self.send_errors += 1
+                self.last_error = str(exc)
+                return False
+            self.sent += 1
+            if self.tlog is not None:
+                self.tlog.write(msg)
+            return True
 
     def heartbeat(self, now_s: float | None = None) -> None:
         """Send our GCS HEARTBEAT if :data:`HEARTBEAT_PERIOD_S` has passed since the last."""

@@ -23,7 +23,6 @@ timeout counts).
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import time
 from collections.abc import Callable
@@ -33,29 +32,22 @@ from typing import Any, Protocol
 import numpy as np
 
 from aheadcover.errors import ParameterError, check_choice, check_positive
+from aheadcover.geometry.path import ArcPath
 from aheadcover.io.frame import LocalFrame
-from aheadcover.io.missions.build import (
-    MAV_CMD_DO_CHANGE_SPEED,
-    MAV_CMD_NAV_WAYPOINT,
-    MAV_FRAME_MISSION,
-    SPEED_TYPE_GROUNDSPEED,
-    MissionItem,
-)
 from aheadcover.live.gv import LiveEvent
+from aheadcover.live.mavlink.commands import MissionCommander, SetpointStreamer, Snapshot
 from aheadcover.live.mavlink.endpoint import Endpoint
 from aheadcover.live.mavlink.gvfeed import GVFeed, GVFix
+from aheadcover.live.mavlink.record import write_header
 from aheadcover.live.mavlink.setpoints import (
     ALTITUDE_FRAMES,
-    FRAME_RELATIVE,
-    Setpoint,
     SetpointLimits,
-    hold_setpoint,
-    limited,
-    reference_setpoint,
-    setpoint_message,
 )
-from aheadcover.live.mavlink.upload import MissionUpload, hold_items
+from aheadcover.live.risk import RiskMonitor, RiskReport
 from aheadcover.live.session import LiveSession
+from aheadcover.plans.plan import Plan
+from aheadcover.simulation.raster import CorridorRaster, subset_raster
+from aheadcover.simulation.simulate import simulate
 
 #: ``--command`` choices.
 COMMAND_MODES = ("setpoints", "mission")
@@ -66,14 +58,18 @@ EXIT_CODES = {"finished": 0, "max-duration": 3, "gv-lost": 4, "uav-lost": 5,
 TICK_S = 0.1
 #: Status reports, at most this often [s of wall time].
 STATUS_EVERY_S = 1.0
-#: A UAV later than this on its schedule is led along the path, not to where it should be [s].
-FOLLOW_LAG_S = 1.0
-#: The UAV has joined the plan once it is this close to the plan's start [m].
-JOIN_M = 15.0
-#: How far ahead of the UAV's place on the schedule its carrot is then [s].
-CARROT_S = 1.0
-#: Hold setpoints sent after a stop, over this long [s of wall time].
-FINAL_HOLD_S = 0.5
+
+
+def warm_up(raster: CorridorRaster) -> None:
+    """Run the simulator once on a few cells of ``raster``.
+
+    Its first call (loading the compiled kernels, ~0.2 s) must not stall the loop mid-run.
+    """
+    keep = np.zeros(raster.n_cells, dtype=bool)
+    keep[: min(10, raster.n_cells)] = True
+    x, y = float(raster.x[0]), float(raster.y[0])
+    simulate(Plan.from_segments([ArcPath.line((x, y), (x + 1.0, y))], ["warm-up"], 1.0, [0.0]),
+             subset_raster(raster, keep))
 
 
 class GVSource(Protocol):
@@ -193,14 +189,8 @@ class LinkState:
     uav_xy: tuple[float, float] | None = None
     gv_lost: bool = False
     uav_lost: bool = False
-    hold_xy: tuple[float, float] | None = None
-    yaw_rad: float = 0.0
     gv_fixes: list[tuple[float, float, float]] = field(default_factory=list)
     uav_track: list[tuple[float, float, float]] = field(default_factory=list)
-    setpoints_sent: int = 0
-    uploads: int = 0
-    refused: int = 0
-    joined: bool = False
     stop: str | None = None
 
     @property
@@ -212,27 +202,6 @@ class LinkState:
     def uav_state(self) -> str:
         """``'waiting'``, ``'ok'`` or ``'lost'``."""
         return "waiting" if self.last_uav_s is None else ("lost" if self.uav_lost else "ok")
-
-
-def waypoint_items(session: LiveSession, t_s: float, horizon_s: float, frame: LocalFrame,
-                   altitude_m: float) -> list[MissionItem]:
-    """The next ``horizon_s`` of the session's commands as mission items (speeds, waypoints, holds)."""
-    wps = session.commands(t_s, horizon_s)
-    items: list[MissionItem] = []
-    speed = math.nan
-    for k, w in enumerate(wps):
-        nxt = wps[k + 1] if k + 1 < len(wps) else None
-        hold = 0.0 if nxt is None or w.speed_mps > 0 else max(0.0, nxt.t_s - w.t_s)
-        if w.speed_mps > 0 and w.speed_mps != speed:
-            speed = w.speed_mps
-            items.append(MissionItem(MAV_CMD_DO_CHANGE_SPEED, MAV_FRAME_MISSION,
-                                     (float(SPEED_TYPE_GROUNDSPEED), speed, -1.0, 0.0),
-                                     kind="speed", t_s=w.t_s))
-        lat, lon = frame.xy_to_latlon(np.array([[w.x_m, w.y_m]]))
-        items.append(MissionItem(MAV_CMD_NAV_WAYPOINT, FRAME_RELATIVE, (hold, 0.0, 0.0, math.nan),
-                                 float(lat[0]), float(lon[0]), altitude_m,
-                                 "wait" if hold > 0 else "waypoint", w.x_m, w.y_m, w.t_s, hold))
-    return items
 
 
 class LiveLink:
@@ -251,29 +220,48 @@ class LiveLink:
         …}``) as a JSON-ready mapping.
     start_monotonic_s : float, optional
         The ``time.monotonic()`` at which link time is 0 (default: now), e.g. a simulator's.
+    raster : CorridorRaster, optional
+        Cells of the session's corridor: with it, the status says what is lost and at risk and
+        the margin (:class:`~aheadcover.live.risk.RiskMonitor`, every ``risk_every_s``).
+    risk_every_s : float
+        Link seconds between two risk checks.
     """
 
     def __init__(self, session: LiveSession, frame: LocalFrame, gv: GVSource, uav: Endpoint,
                  options: LinkOptions, report: Callable[[dict[str, Any]], None] | None = None,
-                 start_monotonic_s: float | None = None) -> None:
+                 start_monotonic_s: float | None = None, raster: CorridorRaster | None = None,
+                 risk_every_s: float = 10.0) -> None:
         self.session, self.frame, self.gv, self.uav, self.options = session, frame, gv, uav, options
         self.report = report or (lambda _d: None)
         self.state = LinkState()
         v_max = options.max_speed_mps or 1.25 * session.uav_speed_mps
         self.limits = SetpointLimits(v_max, session.options.max_range_m, options.max_lead_m)
         self._t0 = time.monotonic() if start_monotonic_s is None else float(start_monotonic_s)
-        self._next_sp = 0.0
         self._next_status = 0.0
         self._next_tick = 0.0
-        self._upload: MissionUpload | None = None
-        self._uploaded_until = -math.inf
         self._told = 0
+        self._plan_key: tuple[int, float] = (0, 0.0)
+        self._plan: Plan | None = None
+        self.streamer: SetpointStreamer | None = None
+        self.mission: MissionCommander | None = None
+        if options.command == "setpoints":
+            self.streamer = SetpointStreamer(uav, frame, options.altitude_m,
+                                             ALTITUDE_FRAMES[options.altitude_frame],
+                                             options.setpoint_rate_hz, self.limits,
+                                             session.uav_speed_mps, self.now)
+        else:
+            self.mission = MissionCommander(uav, frame, options.altitude_m,
+                                            options.mission_horizon_s)
         self.uav_system_id = options.uav_system_id
         self.events: list[LiveEvent] = []
-
-    def _tx(self, msg: Any) -> None:
-        """Send on the UAV link (a refused send is counted by the endpoint)."""
-        self.uav.send(msg)
+        self._monitor = None if raster is None else RiskMonitor(raster)
+        if raster is not None:
+            warm_up(raster)
+        self._risk_every = check_positive("risk_every_s", risk_every_s)
+        self._next_risk = 0.0
+        self.risk: RiskReport | None = None
+        if uav.tlog is not None:
+            write_header(uav.tlog, options.clock_rate, time.time() - (time.monotonic() - self._t0))
 
     # ------------------------------------------------------------------ time
     def now(self) -> float:
@@ -288,6 +276,8 @@ class LiveLink:
     # ------------------------------------------------------------------ one step
     def step(self) -> str | None:
         """One pass of the loop; the reason to stop, or None."""
+        if self.streamer is not None:
+            self.streamer.start()
         st = self.state
         t = max(self.now(), st.t_s)
         st.t_s = t
@@ -299,6 +289,9 @@ class LiveLink:
                 and s.uav_free_at_s <= t and not s.holding):
             s.tick(t)
             self._next_tick = t + TICK_S
+        if self._monitor is not None and t >= self._next_risk and s.flown:
+            self.risk = self._monitor.check(s)
+            self._next_risk = t + self._risk_every
         self._take_events()
         self._command(t)
         wall = time.monotonic()
@@ -320,7 +313,6 @@ class LiveLink:
         st.last_gv_s = t
         if st.gv_lost:
             st.gv_lost = False
-            st.hold_xy = None
             self._event(t, "gv-back", "GV positions again: the UAV flies on")
         self.session.feed_fix(t_fix, fix.x_m, fix.y_m)
 
@@ -336,8 +328,8 @@ class LiveLink:
                 continue
             if kind == "GLOBAL_POSITION_INT":
                 self._uav_position(t, msg)
-            elif self._upload is not None:
-                self._upload.on_message(msg, self._tx, time.monotonic())
+            elif self.mission is not None:
+                self.mission.on_message(msg)
 
     def _uav_position(self, t: float, msg: Any) -> None:
         st = self.state
@@ -361,7 +353,6 @@ class LiveLink:
         st, o = self.state, self.options
         if st.last_gv_s is not None and not st.gv_lost and t - st.last_gv_s > o.gv_timeout_s:
             st.gv_lost = True
-            st.hold_xy = st.uav_xy
             self._event(t, "gv-lost", f"no GV position for {o.gv_timeout_s:g} s: the UAV holds")
         if st.last_uav_s is not None and not st.uav_lost and t - st.last_uav_s > o.uav_timeout_s:
             st.uav_lost = True
@@ -395,84 +386,33 @@ class LiveLink:
         """Whether the UAV is to hold now (GV lost, or the session holds: GV off the route)."""
         return self.state.gv_lost or self.session.holding
 
-    def target(self, t: float) -> Setpoint | None:
-        """The setpoint for link time ``t`` (None: nothing to send yet)."""
-        st, s = self.state, self.session
-        if self.holding() or not s.flown:
-            if st.hold_xy is None:
-                st.hold_xy = st.uav_xy
-            if st.hold_xy is None:
-                return None
-            return hold_setpoint(t, *st.hold_xy, st.yaw_rad)
-        st.hold_xy = None
-        if not st.joined:  # first to where the plan starts, then along it
-            first = s.flown[0].segment.position(np.array([0.0]))[0]
-            start = (float(first[0]), float(first[1]))
-            if st.uav_xy is not None and math.hypot(st.uav_xy[0] - start[0],
-                                                    st.uav_xy[1] - start[1]) > JOIN_M:
-                return hold_setpoint(t, *start, st.yaw_rad)
-            st.joined = True
-            self._event(t, "uav-joined", "the UAV is at the plan's start: it flies the plan")
-        lag = s.uav_lag_s
-        if lag > FOLLOW_LAG_S:  # behind: a carrot on the path ahead of it, at the catch-up speed
-            tau = t - lag + CARROT_S
-            sp = reference_setpoint(s.plan(since_s=tau), tau, st.yaw_rad)
-            k = self.limits.max_speed_mps / s.uav_speed_mps
-            sp = dataclasses.replace(sp, t_s=t, ve_mps=k * sp.ve_mps, vn_mps=k * sp.vn_mps)
-        else:
-            sp = reference_setpoint(s.plan(since_s=t), t, st.yaw_rad)
-        sp, why = limited(sp, st.uav_xy, tuple(s.gv_position()), self.limits)
-        if why is not None:
-            st.refused += 1
-        st.yaw_rad = sp.yaw_rad
-        return sp
+    def _snapshot(self, t: float) -> Snapshot:
+        """The loop's state for the setpoint thread (the plan rebuilt only when it grew)."""
+        s, st = self.session, self.state
+        key = (len(s.flown), s.flown[-1].start_s if s.flown else 0.0)
+        if key != self._plan_key:
+            self._plan_key, self._plan = key, (s.plan() if s.flown else None)
+        gx, gy = (float(v) for v in s.gv_position())
+        send = not st.uav_lost and st.last_uav_s is not None and self.uav_system_id is not None
+        return Snapshot(t, self._plan, s.uav_lag_s, self.holding(), (gx, gy), st.uav_xy, send,
+                        self.uav_system_id or 1)
 
     def _command(self, t: float) -> None:
         st = self.state
+        if self.streamer is not None:
+            self.streamer.publish(self._snapshot(t))
+            for ev in self.streamer.take_events():
+                self._event(ev.t_s, ev.kind, ev.message)
+            if self.streamer.error is not None:
+                raise self.streamer.error
+            return
         if st.uav_lost or st.last_uav_s is None or self.uav_system_id is None:
             return
-        if self.options.command == "setpoints":
-            wall = time.monotonic()
-            if wall < self._next_sp:
-                return
-            self._next_sp = wall + 1.0 / self.options.setpoint_rate_hz
-            sp = self.target(t)
-            if sp is not None:
-                self._send_setpoint(sp)
-            return
-        self._mission(t)
-
-    def _send_setpoint(self, sp: Setpoint) -> None:
-        o = self.options
-        msg = setpoint_message(self.uav.mav, sp, self.frame, o.altitude_m,
-                               ALTITUDE_FRAMES[o.altitude_frame], self.uav_system_id or 1, 1,
-                               int(1000 * (time.monotonic() - self._t0)))
-        if self.uav.send(msg):
-            self.state.setpoints_sent += 1
-
-    def _mission(self, t: float) -> None:
-        up, st, o, now = self._upload, self.state, self.options, time.monotonic()
-        if up is not None and not (up.done or up.failed):
-            up.poll(self._tx, now)
-            return
-        if up is not None and up.failed:
-            self._event(t, "upload-failed", up.error or "the mission upload failed")
+        assert self.mission is not None
+        err = self.mission.step(self.session, t, self.holding(), st.uav_xy, self.uav_system_id)
+        if err is not None:
+            self._event(t, "upload-failed", err)
             st.stop = "upload-failed"
-            return
-        items: list[MissionItem] = []
-        if self.holding():
-            if st.hold_xy is None and st.uav_xy is not None:
-                st.hold_xy = st.uav_xy
-                lat, lon = self.frame.xy_to_latlon(np.array([st.hold_xy]))
-                items = hold_items(float(lat[0]), float(lon[0]), o.altitude_m)
-        elif self.session.flown and t >= self._uploaded_until - o.mission_horizon_s / 2:
-            st.hold_xy = None
-            items = waypoint_items(self.session, t, o.mission_horizon_s, self.frame, o.altitude_m)
-            self._uploaded_until = t + o.mission_horizon_s
-        if items:
-            self._upload = MissionUpload(items, self.uav_system_id or 1, 1)
-            self._upload.start(self._tx, now)
-            st.uploads += 1
 
     # ------------------------------------------------------------------ run
     def status(self) -> dict[str, Any]:
@@ -482,30 +422,45 @@ class LiveLink:
                 "gv": st.gv_state, "uav": st.uav_state,
                 "mode": "hold" if self.holding() else ("fly" if s.flown else "wait"),
                 "uav_lag_s": round(s.uav_lag_s, 2), "segments": len(s.flown),
-                "setpoints": st.setpoints_sent, "uploads": st.uploads, "limited": st.refused}
+                "setpoints": self.setpoints_sent, "uploads": self.uploads,
+                "limited": 0 if self.streamer is None else self.streamer.track.limited,
+                **self._risk_status()}
+
+    def _risk_status(self) -> dict[str, Any]:
+        r = self.risk
+        if r is None or self._monitor is None:
+            return {}
+        behind = int(np.count_nonzero(self._monitor.raster.s_m <= r.deadline_m))
+        return {"coverage_so_far": None if behind == 0 else round(1.0 - r.cells_lost / behind, 5),
+                "cells_lost": r.cells_lost, "cells_at_risk": r.cells_at_risk,
+                "margin_s": None if math.isinf(r.margin_s) else round(r.margin_s, 2)}
+
+    @property
+    def setpoints_sent(self) -> int:
+        """Setpoints sent so far."""
+        return 0 if self.streamer is None else self.streamer.track.sent
+
+    @property
+    def uploads(self) -> int:
+        """Mission uploads started so far."""
+        return 0 if self.mission is None else self.mission.uploads
 
     def final_hold(self) -> None:
         """After a stop: hold where the UAV is (a burst of setpoints, or a hold mission)."""
         st = self.state
+        if self.streamer is not None:
+            self.streamer.stop()
         if st.uav_lost or st.uav_xy is None or self.uav_system_id is None:
             return
-        t = st.t_s
-        if self.options.command == "setpoints":
-            end = time.monotonic() + FINAL_HOLD_S
-            while time.monotonic() < end:
-                self._send_setpoint(hold_setpoint(t, *st.uav_xy, st.yaw_rad))
-                time.sleep(1.0 / self.options.setpoint_rate_hz)
+        if self.streamer is not None:
+            self.streamer.final_hold(st.uav_xy, self.uav_system_id)
             return
-        lat, lon = self.frame.xy_to_latlon(np.array([st.uav_xy]))
-        up = MissionUpload(hold_items(float(lat[0]), float(lon[0]), self.options.altitude_m),
-                           self.uav_system_id, 1)
-        up.start(self._tx, time.monotonic())
-        while not (up.done or up.failed):
-            for msg in self.uav.poll():
-                if int(msg.get_srcSystem()) == self.uav_system_id:
-                    up.on_message(msg, self._tx, time.monotonic())
-            up.poll(self._tx, time.monotonic())
-            time.sleep(0.01)
+        assert self.mission is not None
+        sysid = self.uav_system_id
+        err = self.mission.final_hold(st.uav_xy, sysid, lambda: [
+            m for m in self.uav.poll() if int(m.get_srcSystem()) == sysid])
+        if err is not None:
+            self._event(st.t_s, "upload-failed", f"the hold mission failed: {err}")
 
     def run(self, idle_s: float = 0.002) -> str:
         """Loop until the run ends; the reason (a key of :data:`EXIT_CODES`).
@@ -521,10 +476,13 @@ class LiveLink:
         except KeyboardInterrupt:
             reason = "interrupted"
         self._event(self.state.t_s, "stop", f"the run ends: {reason}")
-        if reason != "finished":
-            try:
+        try:
+            if reason == "finished":
+                if self.streamer is not None:
+                    self.streamer.stop()
+            else:
                 self.final_hold()
-            except KeyboardInterrupt:
-                pass
+        except KeyboardInterrupt:
+            pass
         self.report(self.status())
         return reason

@@ -11,6 +11,7 @@ ours), so a log replays the whole conversation.
 from __future__ import annotations
 
 import struct
+import threading
 import time
 from pathlib import Path
 from typing import Any, BinaryIO
@@ -46,27 +47,30 @@ class Tlog:
                                   f"({exc.strerror or exc})") from None
         self._pending = 0
         self._flushed = time.monotonic()
+        self._lock = threading.Lock()  # two links and the setpoint thread write to one log
         self.records = 0
 
     def write(self, msg: Any, t_unix_s: float | None = None) -> None:
         """Append one message (a pymavlink message that has been packed or received)."""
         buf = msg.get_msgbuf()
-        if self._f is None or not buf:
-            return
         t = time.time() if t_unix_s is None else t_unix_s
-        self._f.write(struct.pack(">Q", int(t * 1e6)) + bytes(buf))
-        self.records += 1
-        self._pending += 1
-        now = time.monotonic()
-        if self._pending >= FLUSH_RECORDS or now - self._flushed >= FLUSH_S:
-            self._f.flush()
-            self._pending, self._flushed = 0, now
+        with self._lock:
+            if self._f is None or not buf:
+                return
+            self._f.write(struct.pack(">Q", int(t * 1e6)) + bytes(buf))
+            self.records += 1
+            self._pending += 1
+            now = time.monotonic()
+            if self._pending >= FLUSH_RECORDS or now - self._flushed >= FLUSH_S:
+                self._f.flush()
+                self._pending, self._flushed = 0, now
 
     def close(self) -> None:
         """Flush and close (idempotent)."""
-        if self._f is not None:
-            self._f.close()
-            self._f = None
+        with self._lock:
+            if self._f is not None:
+                self._f.close()
+                self._f = None
 
     def __enter__(self) -> Tlog:
         return self

@@ -1,0 +1,305 @@
+"""The UAV's commands: setpoints streamed from their own thread, or a rolling mission.
+
+**Setpoints** (:class:`SetpointStreamer`) go out at a steady rate whatever the planner is
+doing: the loop publishes an immutable :class:`Snapshot` (the plan given to the UAV, its lag,
+whether to hold, where the GV and the UAV are) after every step, and a thread turns the newest
+snapshot into a setpoint at ``rate_hz`` of wall time — a replan that takes a second does not
+starve PX4's offboard mode (which fails safe after ``COM_OF_LOSS_T``) of setpoints. The target:
+
+* nothing given yet, or a hold (GV lost, GV off the route): hover where the UAV was when it
+  began (``hold``);
+* before the UAV has *joined* the plan: the plan's first point (the UAV is flown there first,
+  not made to chase a schedule that has started without it);
+* on the plan: the schedule's position and velocity now; when the UAV is more than
+  :data:`FOLLOW_LAG_S` late, a carrot :data:`CARROT_S` ahead of its own place on the schedule,
+  at the catch-up speed (``max_speed_mps``): it follows the path rather than cutting across;
+* then :func:`~aheadcover.live.mavlink.setpoints.limited`: speed, link range, lead.
+
+**Missions** (:class:`MissionCommander`): the next ``horizon_s`` of commands as waypoints with
+speeds and holds, uploaded (:class:`~aheadcover.live.mavlink.upload.MissionUpload`) and
+replaced whenever the session has given the UAV more (the planner commits segments as the GV's
+progress reveals the route, so a horizon is rarely full) or half of it is flown, one upload at
+a time; a hold is a one-item NAV_LOITER_UNLIM mission.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from aheadcover.io.frame import LocalFrame
+from aheadcover.io.missions.build import (
+    MAV_CMD_DO_CHANGE_SPEED,
+    MAV_CMD_NAV_WAYPOINT,
+    MAV_FRAME_MISSION,
+    SPEED_TYPE_GROUNDSPEED,
+    MissionItem,
+)
+from aheadcover.live.gv import LiveEvent
+from aheadcover.live.mavlink.endpoint import Endpoint
+from aheadcover.live.mavlink.setpoints import (
+    FRAME_RELATIVE,
+    Setpoint,
+    SetpointLimits,
+    hold_setpoint,
+    limited,
+    reference_setpoint,
+    setpoint_message,
+)
+from aheadcover.live.mavlink.upload import MissionUpload, hold_items
+from aheadcover.live.session import LiveSession
+from aheadcover.plans.plan import Plan
+
+#: A UAV later than this on its schedule is led along the path, not to where it should be [s].
+FOLLOW_LAG_S = 1.0
+#: How far ahead of the UAV's place on the schedule its carrot is then [s].
+CARROT_S = 1.0
+#: The UAV has joined the plan once it is this close to the plan's start [m].
+JOIN_M = 15.0
+#: Hold setpoints sent after a stop, over this long [s of wall time].
+FINAL_HOLD_S = 0.5
+
+
+@dataclass(frozen=True)
+class Snapshot:
+    """What the setpoint thread needs from the loop, taken at link time ``t_s``."""
+
+    t_s: float
+    plan: Plan | None
+    lag_s: float
+    hold: bool
+    gv_xy: tuple[float, float]
+    uav_xy: tuple[float, float] | None
+    send: bool
+    target_system: int
+
+
+@dataclass
+class _Track:
+    """The streamer's own state (its thread only, and the loop after it stopped)."""
+
+    yaw_rad: float = 0.0
+    hold_xy: tuple[float, float] | None = None
+    joined: bool = False
+    sent: int = 0
+    limited: int = 0
+
+
+class SetpointStreamer:
+    """Setpoints at ``rate_hz`` from the newest :class:`Snapshot` (see the module docstring).
+
+    Parameters
+    ----------
+    endpoint : Endpoint
+        The UAV link.
+    frame : LocalFrame
+    altitude_m : float
+    mav_frame : int
+        ``MAV_FRAME_GLOBAL_RELATIVE_ALT_INT`` or ``MAV_FRAME_GLOBAL_INT``.
+    rate_hz : float
+        Setpoints per wall-clock second.
+    limits : SetpointLimits
+    uav_speed_mps : float
+        The plan's speed (the catch-up speed is ``limits.max_speed_mps``).
+    now : callable
+        Link time now [s].
+    """
+
+    def __init__(self, endpoint: Endpoint, frame: LocalFrame, altitude_m: float, mav_frame: int,
+                 rate_hz: float, limits: SetpointLimits, uav_speed_mps: float,
+                 now: Callable[[], float]) -> None:
+        self.endpoint, self.frame, self.altitude_m, self.mav_frame = endpoint, frame, altitude_m, mav_frame
+        self.rate_hz, self.limits, self.uav_speed_mps, self.now = rate_hz, limits, uav_speed_mps, now
+        self.track = _Track()
+        self._snap: Snapshot | None = None
+        self._lock = threading.Lock()
+        self._events: list[LiveEvent] = []
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self._wall0 = time.monotonic()
+        self.error: BaseException | None = None
+
+    def publish(self, snap: Snapshot) -> None:
+        """The loop's newest state (replaces the last)."""
+        self._snap = snap
+
+    def take_events(self) -> list[LiveEvent]:
+        """The events since the last call."""
+        with self._lock:
+            out, self._events = self._events, []
+        return out
+
+    def target(self, snap: Snapshot, t: float) -> Setpoint | None:
+        """The setpoint for link time ``t`` (None: nothing to send yet)."""
+        tr = self.track
+        if snap.hold or snap.plan is None:
+            if tr.hold_xy is None:
+                tr.hold_xy = snap.uav_xy
+            return None if tr.hold_xy is None else hold_setpoint(t, *tr.hold_xy, tr.yaw_rad)
+        tr.hold_xy = None
+        plan = snap.plan
+        if not tr.joined:  # first to where the plan starts, then along it
+            x0, y0, _ = plan.pose_at(np.array([float(plan.start_time_s[0])]))
+            start = (float(x0[0]), float(y0[0]))
+            if snap.uav_xy is not None and math.hypot(snap.uav_xy[0] - start[0],
+                                                      snap.uav_xy[1] - start[1]) > JOIN_M:
+                return hold_setpoint(t, *start, tr.yaw_rad)
+            tr.joined = True
+            with self._lock:
+                self._events.append(LiveEvent(t, "uav-joined", "the UAV is at the plan's start: "
+                                                               "it flies the plan"))
+        if snap.lag_s > FOLLOW_LAG_S:  # behind: a carrot ahead of it on the path, faster
+            tau = t - snap.lag_s + CARROT_S
+            sp = reference_setpoint(plan, tau, tr.yaw_rad)
+            k = self.limits.max_speed_mps / self.uav_speed_mps
+            sp = dataclasses.replace(sp, t_s=t, ve_mps=k * sp.ve_mps, vn_mps=k * sp.vn_mps)
+        else:
+            sp = reference_setpoint(plan, t, tr.yaw_rad)
+        sp, why = limited(sp, snap.uav_xy, snap.gv_xy, self.limits)
+        if why is not None:
+            tr.limited += 1
+        tr.yaw_rad = sp.yaw_rad
+        return sp
+
+    def send(self, sp: Setpoint, target_system: int) -> None:
+        """Send one setpoint."""
+        msg = setpoint_message(self.endpoint.mav, sp, self.frame, self.altitude_m, self.mav_frame,
+                               target_system, 1, int(1000 * (time.monotonic() - self._wall0)))
+        if self.endpoint.send(msg):
+            self.track.sent += 1
+
+    def send_once(self) -> None:
+        """The setpoint of the newest snapshot now, if there is one to send."""
+        snap = self._snap
+        if snap is None or not snap.send:
+            return
+        sp = self.target(snap, self.now())
+        if sp is not None:
+            self.send(sp, snap.target_system)
+
+    def _run(self) -> None:
+        period = 1.0 / self.rate_hz
+        nxt = time.monotonic()
+        try:
+            while not self._stop.is_set():
+                self.send_once()
+                nxt = max(nxt + period, time.monotonic())
+                self._stop.wait(max(0.0, nxt - time.monotonic()))
+        except BaseException as exc:  # the loop reports it; the stream stops
+            self.error = exc
+
+    def start(self) -> None:
+        """Start the thread (idempotent)."""
+        if self._thread is None:
+            self._thread = threading.Thread(target=self._run, daemon=True, name="setpoints")
+            self._thread.start()
+
+    def stop(self) -> None:
+        """Stop the thread; nothing is sent after this returns."""
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(5.0)
+
+    def final_hold(self, xy: tuple[float, float], target_system: int) -> None:
+        """After :meth:`stop`: hover at ``xy`` — a burst over :data:`FINAL_HOLD_S`, then silence."""
+        end = time.monotonic() + FINAL_HOLD_S
+        while time.monotonic() < end:
+            self.send(hold_setpoint(self.now(), *xy, self.track.yaw_rad), target_system)
+            time.sleep(1.0 / self.rate_hz)
+
+
+def waypoint_items(session: LiveSession, t_s: float, horizon_s: float, frame: LocalFrame,
+                   altitude_m: float) -> list[MissionItem]:
+    """The next ``horizon_s`` of the session's commands as mission items (speeds, waypoints, holds)."""
+    wps = session.commands(t_s, horizon_s)
+    items: list[MissionItem] = []
+    speed = math.nan
+    for k, w in enumerate(wps):
+        nxt = wps[k + 1] if k + 1 < len(wps) else None
+        hold = 0.0 if nxt is None or w.speed_mps > 0 else max(0.0, nxt.t_s - w.t_s)
+        if w.speed_mps > 0 and w.speed_mps != speed:
+            speed = w.speed_mps
+            items.append(MissionItem(MAV_CMD_DO_CHANGE_SPEED, MAV_FRAME_MISSION,
+                                     (float(SPEED_TYPE_GROUNDSPEED), speed, -1.0, 0.0),
+                                     kind="speed", t_s=w.t_s))
+        lat, lon = frame.xy_to_latlon(np.array([[w.x_m, w.y_m]]))
+        items.append(MissionItem(MAV_CMD_NAV_WAYPOINT, FRAME_RELATIVE, (hold, 0.0, 0.0, math.nan),
+                                 float(lat[0]), float(lon[0]), altitude_m,
+                                 "wait" if hold > 0 else "waypoint", w.x_m, w.y_m, w.t_s, hold))
+    return items
+
+
+class MissionCommander:
+    """The rolling mission of ``--command mission`` (see the module docstring)."""
+
+    def __init__(self, endpoint: Endpoint, frame: LocalFrame, altitude_m: float,
+                 horizon_s: float) -> None:
+        self.endpoint, self.frame, self.altitude_m, self.horizon_s = (endpoint, frame, altitude_m,
+                                                                      horizon_s)
+        self.upload: MissionUpload | None = None
+        self.uploads = 0
+        self._until = -math.inf
+        self._given = 0
+        self._held_at: tuple[float, float] | None = None
+
+    def _tx(self, msg: Any) -> None:
+        self.endpoint.send(msg)
+
+    def on_message(self, msg: Any) -> None:
+        """A message from the UAV (the upload's answers)."""
+        if self.upload is not None:
+            self.upload.on_message(msg, self._tx, time.monotonic())
+
+    def step(self, session: LiveSession, t: float, hold: bool,
+             uav_xy: tuple[float, float] | None, target_system: int) -> str | None:
+        """Upload what is due; the error if an upload failed."""
+        up, now = self.upload, time.monotonic()
+        if up is not None and not (up.done or up.failed):
+            up.poll(self._tx, now)
+            return None
+        if up is not None and up.failed:
+            return up.error or "the mission upload failed"
+        items: list[MissionItem] = []
+        if hold:
+            if self._held_at is None and uav_xy is not None:
+                self._held_at = uav_xy
+                items = self._hold_items(uav_xy)
+        elif session.flown and (len(session.flown) > self._given or self._held_at is not None
+                                or t >= self._until - self.horizon_s / 2):
+            self._held_at = None
+            self._given = len(session.flown)
+            # from where the UAV is on its schedule: a new mission continues the flight, it
+            # does not send the UAV back (ahead) or make it cut across (behind)
+            t0 = max(t - session.uav_lag_s, session.flown[0].start_s)
+            items = waypoint_items(session, t0, self.horizon_s, self.frame, self.altitude_m)
+            self._until = t + self.horizon_s
+        if items:
+            self.upload = MissionUpload(items, target_system, 1)
+            self.upload.start(self._tx, now)
+            self.uploads += 1
+        return None
+
+    def _hold_items(self, xy: tuple[float, float]) -> list[MissionItem]:
+        lat, lon = self.frame.xy_to_latlon(np.array([xy]))
+        return hold_items(float(lat[0]), float(lon[0]), self.altitude_m)
+
+    def final_hold(self, xy: tuple[float, float], target_system: int,
+                   poll: Callable[[], list[Any]]) -> str | None:
+        """Upload a hold at ``xy`` and wait for it (its error, or None)."""
+        up = MissionUpload(self._hold_items(xy), target_system, 1)
+        self.upload = up
+        up.start(self._tx, time.monotonic())
+        self.uploads += 1
+        while not (up.done or up.failed):
+            for msg in poll():
+                up.on_message(msg, self._tx, time.monotonic())
+            up.poll(self._tx, time.monotonic())
+            time.sleep(0.01)
+        return up.error
