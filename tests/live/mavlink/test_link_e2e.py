@@ -98,7 +98,8 @@ def run_link(route: Route, *, uav_speed: float = 48.0, rate: float = 10.0,
                                      start_delay_s=corridor.delay_s)
     gp, up = free_udp_port(), free_udp_port()
     # an agile multirotor: Conformal's 90° corners at ~50 m/s need it (issue 19: a 3 m/s²
-    # quad loses half the cells whatever commands it); the link is what is tested here
+    # quad loses half the cells whatever commands it); the link is what is tested here. The
+    # model brakes at half its acceleration far from the track: brake_mps2 = 50 below
     limits = vehicle_limits("multirotor", uav_speed, max_accel_mps2=100.0)
     x0, y0 = gv_route.position(0.0)
     gv = GVSim(gp, gv_route, motion, ZURICH, clock, system_id=GV_SYS)
@@ -109,7 +110,7 @@ def run_link(route: Route, *, uav_speed: float = 48.0, rate: float = 10.0,
     gv_ep = Endpoint(f"udpin:127.0.0.1:{gp}", "GV link", log)
     uav_ep = Endpoint(f"udpin:127.0.0.1:{up}", "UAV link", log)
     opts = LinkOptions(command=command, clock_rate=rate, setpoint_rate_hz=50.0,
-                       max_duration_s=max_duration_s, **link_kw)
+                       max_duration_s=max_duration_s, brake_mps2=50.0, **link_kw)
     link = LiveLink(session, ZURICH, MavlinkGV(gv_ep, GVFeed(ZURICH, gv_route.sample(20.0))),
                     uav_ep, opts, reports.append, start_monotonic_s=clock.t0,
                     raster=rasterize(corridor, 20.0), risk_every_s=30.0)

@@ -6,8 +6,9 @@ whether to hold, where the GV and the UAV are) after every step, and a thread tu
 snapshot into a setpoint at ``rate_hz`` of wall time — a replan that takes a second does not
 starve PX4's offboard mode (which fails safe after ``COM_OF_LOSS_T``) of setpoints. The target:
 
-* nothing given yet, or a hold (GV lost, GV off the route): hover where the UAV was when it
-  began (``hold``);
+* nothing given yet, or a hold (GV lost, GV off the route): hover where the UAV stops when
+  it brakes at ``brake_mps2`` from its last reported velocity (:meth:`~SetpointStreamer.
+  stopping_point`);
 * before the UAV has *joined* the plan: the plan's first point (the UAV is flown there first,
   not made to chase a schedule that has started without it);
 * on the plan: the schedule's position and velocity now; when the UAV is more than
@@ -79,6 +80,7 @@ class Snapshot:
     uav_xy: tuple[float, float] | None
     send: bool
     target_system: int
+    uav_v: tuple[float, float] = (0.0, 0.0)
 
 
 @dataclass
@@ -110,13 +112,16 @@ class SetpointStreamer:
         The plan's speed (the catch-up speed is ``limits.max_speed_mps``).
     now : callable
         Link time now [s].
+    brake_mps2 : float
+        The UAV's braking deceleration, for where a hold is placed [m/s²].
     """
 
     def __init__(self, endpoint: Endpoint, frame: LocalFrame, altitude_m: float, mav_frame: int,
                  rate_hz: float, limits: SetpointLimits, uav_speed_mps: float,
-                 now: Callable[[], float]) -> None:
+                 now: Callable[[], float], brake_mps2: float = 3.0) -> None:
         self.endpoint, self.frame, self.altitude_m, self.mav_frame = endpoint, frame, altitude_m, mav_frame
         self.rate_hz, self.limits, self.uav_speed_mps, self.now = rate_hz, limits, uav_speed_mps, now
+        self.brake_mps2 = brake_mps2
         self.track = _Track()
         self._snap: Snapshot | None = None
         self._lock = threading.Lock()
@@ -140,8 +145,8 @@ class SetpointStreamer:
         """The setpoint for link time ``t`` (None: nothing to send yet)."""
         tr = self.track
         if snap.hold or snap.plan is None:
-            if tr.hold_xy is None:
-                tr.hold_xy = snap.uav_xy
+            if tr.hold_xy is None and snap.uav_xy is not None:
+                tr.hold_xy = self.stopping_point(snap.uav_xy, snap.uav_v)
             return None if tr.hold_xy is None else hold_setpoint(t, *tr.hold_xy, tr.yaw_rad)
         tr.hold_xy = None
         plan = snap.plan
@@ -167,6 +172,18 @@ class SetpointStreamer:
             tr.limited += 1
         tr.yaw_rad = sp.yaw_rad
         return sp
+
+    def stopping_point(self, xy: tuple[float, float], v: tuple[float, float]) -> tuple[float, float]:
+        """Where a UAV at ``xy`` flying at ``v`` stops braking at ``brake_mps2``.
+
+        A hold there is flown straight into; a hold where the UAV was when told would make it
+        overshoot and come back.
+        """
+        speed = math.hypot(*v)
+        if speed < 1e-6:
+            return xy
+        d = speed / (2.0 * self.brake_mps2)  # braking distance / speed
+        return (xy[0] + v[0] * d, xy[1] + v[1] * d)
 
     def send(self, sp: Setpoint, target_system: int) -> None:
         """Send one setpoint."""

@@ -9,9 +9,10 @@
 * a position that is a position: not the (0, 0) of "no fix", inside ±90°/±180°, within
   ``max_distance_m`` of the route (a GV 1000 km away is a wrong origin or a corrupt message,
   not a detour);
-* ``time_boot_ms`` going forward: a repeat or an older message (a duplicate, a reordered
-  datagram) is dropped; a jump back by more than :data:`REBOOT_MS` is the GV's autopilot
-  restarting, and its new clock is taken from then on.
+* ``time_boot_ms`` going forward: a repeat or an older message (a duplicate, a reordered or
+  replayed datagram) is dropped; a jump back by more than :data:`REBOOT_MS` that goes on — a
+  new clock, :data:`REBOOT_CONFIRM` positions in a row with none on the old one between —
+  is the GV's autopilot restarting, and its new clock is taken from then on.
 
 What it drops it counts and reports as events, at most one per kind every
 :data:`REPORT_EVERY_S` (a flood of bad messages gives a line a few seconds, not one per message).
@@ -30,6 +31,8 @@ from aheadcover.live.gv import LiveEvent
 
 #: ``time_boot_ms`` falling back by more than this is a restart of the GV's autopilot [ms].
 REBOOT_MS = 3000
+#: Positions in a row on a new clock that confirm a restart.
+REBOOT_CONFIRM = 3
 #: Smallest GPS fix type whose positions are used (3 = 3D fix).
 MIN_FIX_TYPE = 3
 #: Shortest time between two reports of one kind of dropped message [s].
@@ -92,6 +95,7 @@ class GVFeed:
         self.accepted = 0
         self._reports = _Reports()
         self._foreign: set[int] = set()
+        self._candidate: tuple[int, int] | None = None  # a new clock: its last boot_ms, count
 
     @property
     def dropped(self) -> dict[str, int]:
@@ -145,13 +149,16 @@ class GVFeed:
             return None
         last = self.last
         if last is not None and boot <= last.boot_ms:
-            if last.boot_ms - boot <= REBOOT_MS:
+            if not self._rebooted(boot, last.boot_ms):
                 self._drop(t, "fix-stale", "GV position repeated or out of order (time_boot_ms "
                                            f"{boot} after {last.boot_ms}): dropped")
                 return None
             self.events.append(LiveEvent(t, "gv-reboot", (
-                f"the GV's clock restarted (time_boot_ms {boot} after {last.boot_ms}): its "
-                "autopilot rebooted or its publisher restarted")))
+                f"the GV's clock restarted (time_boot_ms {boot} after {last.boot_ms}, "
+                f"{REBOOT_CONFIRM} positions in a row on the new clock): its autopilot rebooted "
+                "or its publisher restarted")))
+        else:
+            self._candidate = None  # the old clock goes on: no reboot
         x, y = self._local(lat, lon)
         if x is None or y is None:
             self._drop(t, "fix-rejected", (
@@ -162,6 +169,26 @@ class GVFeed:
         self.last = fix
         self.accepted += 1
         return fix
+
+    def _rebooted(self, boot: int, last_ms: int) -> bool:
+        """Whether ``boot``, earlier than the last accepted ``last_ms``, confirms a new clock.
+
+        A restart is a clock that jumped back by more than :data:`REBOOT_MS` *and goes on*:
+        :data:`REBOOT_CONFIRM` positions in a row, each later than the one before, and none on
+        the old clock between them. A lone old datagram (a duplicate link, a replay) is not one.
+        """
+        if last_ms - boot <= REBOOT_MS:
+            return False
+        c = self._candidate
+        if c is not None and c[0] < boot:
+            c = (boot, c[1] + 1)
+        else:
+            c = (boot, 1)
+        self._candidate = c
+        if c[1] >= REBOOT_CONFIRM:
+            self._candidate = None
+            return True
+        return False
 
     def _local(self, lat: float, lon: float) -> tuple[float | None, float | None]:
         """Local metres of a position, or Nones when it is too far from the route."""

@@ -5,7 +5,8 @@ links (or a recorded track in place of the GV's). Each :meth:`LiveLink.step`:
 
 1. reads what the GV link has (:class:`~aheadcover.live.mavlink.gvfeed.GVFeed`) and feeds the
    newest good fix to the session (at most one per step: a flood of messages costs a read,
-   not a replan per message);
+   not a replan per message) — from the first UAV position on: the plan starts when there is a
+   UAV to fly it;
 2. reads the UAV's ``GLOBAL_POSITION_INT`` and tells the session where the UAV is (it re-times
    what the UAV has not started when it falls behind, :meth:`LiveSession.observe_uav`);
 3. watches both links: no GV position for ``gv_timeout_s`` → the UAV **holds** where it is
@@ -165,12 +166,13 @@ class LinkOptions:
     uav_system_id: int | None = None
     max_speed_mps: float | None = None
     max_lead_m: float = 150.0
+    brake_mps2: float = 3.0
 
     def __post_init__(self) -> None:
         check_choice("--command", self.command, COMMAND_MODES)
         check_choice("--altitude-frame", self.altitude_frame, tuple(ALTITUDE_FRAMES))
         for name in ("altitude_m", "mission_horizon_s", "gv_timeout_s", "uav_timeout_s",
-                     "give_up_s", "clock_rate", "max_lead_m"):
+                     "give_up_s", "clock_rate", "max_lead_m", "brake_mps2"):
             check_positive(name, getattr(self, name))
         if not self.setpoint_rate_hz >= 4.0:
             raise ParameterError(f"--setpoint-rate must be at least 4 Hz (offboard modes time "
@@ -248,7 +250,8 @@ class LiveLink:
             self.streamer = SetpointStreamer(uav, frame, options.altitude_m,
                                              ALTITUDE_FRAMES[options.altitude_frame],
                                              options.setpoint_rate_hz, self.limits,
-                                             session.uav_speed_mps, self.now)
+                                             session.uav_speed_mps, self.now,
+                                             options.brake_mps2)
         else:
             self.mission = MissionCommander(uav, frame, options.altitude_m,
                                             options.mission_horizon_s)
@@ -308,21 +311,24 @@ class LiveLink:
         fix = fixes[-1]  # the newest: one replan per step, whatever arrived
         if st.gv_fixes and t <= st.gv_fixes[-1][0]:
             return
-        t_fix = t
-        st.gv_fixes.append((t_fix, fix.x_m, fix.y_m))
         st.last_gv_s = t
         if st.gv_lost:
             st.gv_lost = False
             self._event(t, "gv-back", "GV positions again: the UAV flies on")
-        self.session.feed_fix(t_fix, fix.x_m, fix.y_m)
+        if st.last_uav_s is None:  # the plan starts once the UAV is there to fly it
+            return
+        st.gv_fixes.append((t, fix.x_m, fix.y_m))
+        self.session.feed_fix(t, fix.x_m, fix.y_m)
 
     def _read_uav(self, t: float) -> None:
         self.uav.heartbeat()
         for msg in self.uav.poll():
             kind = msg.get_type()
             src = int(msg.get_srcSystem())
-            if kind == "HEARTBEAT" and self.uav_system_id is None and int(msg.type) != 6:
-                self.uav_system_id = src  # the first vehicle heard (MAV_TYPE_GCS = 6 is not one)
+            if self.uav_system_id is None and (
+                    kind == "GLOBAL_POSITION_INT"
+                    or (kind == "HEARTBEAT" and int(msg.type) != 6)):  # 6: MAV_TYPE_GCS
+                self.uav_system_id = src  # the first vehicle heard
                 self._event(t, "uav-link", f"the UAV is MAVLink system {src}")
             if src != self.uav_system_id:
                 continue
@@ -395,7 +401,15 @@ class LiveLink:
         gx, gy = (float(v) for v in s.gv_position())
         send = not st.uav_lost and st.last_uav_s is not None and self.uav_system_id is not None
         return Snapshot(t, self._plan, s.uav_lag_s, self.holding(), (gx, gy), st.uav_xy, send,
-                        self.uav_system_id or 1)
+                        self.uav_system_id or 1, self._uav_velocity())
+
+    def _uav_velocity(self) -> tuple[float, float]:
+        """The UAV's velocity from its last two positions [m/s] (0 if not known)."""
+        tr = self.state.uav_track
+        if len(tr) < 2 or tr[-1][0] - tr[-2][0] <= 1e-6:
+            return (0.0, 0.0)
+        dt = tr[-1][0] - tr[-2][0]
+        return ((tr[-1][1] - tr[-2][1]) / dt, (tr[-1][2] - tr[-2][2]) / dt)
 
     def _command(self, t: float) -> None:
         st = self.state
