@@ -27,6 +27,55 @@ def _frame(args: argparse.Namespace, inputs: Any) -> Any:
     return LocalFrame.parse(args.origin)
 
 
+def _known_session(args: argparse.Namespace) -> tuple[Any, Any, Any, Any]:
+    """The session, frame, route points and cells of a known route (the GV drives it from its start)."""
+    from aheadcover.live.session import LiveOptions, LiveSession
+    from aheadcover.plans.base import WindowPlanner
+    from aheadcover.simulation.raster import rasterize
+
+    inputs = load_inputs(args)
+    frame = _frame(args, inputs)
+    c = inputs.corridor
+    planner = make_planner_of(args)
+    if not isinstance(planner, WindowPlanner):
+        raise ParameterError("live needs a window planner: --planner conformal or trimmed, one UAV")
+    route, d = c.route, c.d_map_m
+    if route.length_m <= d + c.footprint_m:
+        raise ParameterError(f"the route ({route.length_m:.0f} m) must be longer than --d-map "
+                             f"({d:g} m) plus the footprint: the GV drives it from its start")
+    corridor = dataclasses.replace(c, route=route.subroute(d, route.length_m))
+    session = LiveSession(corridor, planner, args.uav_speed,
+                          LiveOptions(gv_max_speed_mps=args.gv_max_speed, max_range_m=args.max_range,
+                                      off_route_m=args.off_route),
+                          gv_route=route)
+    return session, frame, route.sample(max(2.0, route.length_m / 2000)), rasterize(
+        corridor, max(args.cell, corridor.footprint_m / 4))
+
+
+def _unknown_session(args: argparse.Namespace) -> tuple[Any, Any, Any, None]:
+    """No route: the arc policy on the GV's fixes (ch. 4), in the frame of ``--origin``."""
+    import numpy as np
+
+    from aheadcover.io.camera import resolve_camera, resolve_footprint
+    from aheadcover.io.frame import LocalFrame
+    from aheadcover.live.mavlink.sessions import UnknownLink
+    from aheadcover.live.unknown import UnknownRouteSession
+    from aheadcover.plans.predictive import ArcPolicyPlanner
+
+    if not args.origin:
+        raise ParameterError("without --route the GV's route is unknown: give --origin LAT,LON[,ALT] "
+                             "(the local frame, near where the GV starts)")
+    if args.d_map <= 0:
+        raise ParameterError("an unknown route needs --d-map > 0 (the arc policy sweeps ahead of "
+                             "the GV by it)")
+    camera = resolve_camera(args.hfov, args.vfov, args.sensor)
+    _, footprint = resolve_footprint(camera, args.altitude, args.footprint)
+    session = UnknownRouteSession(ArcPolicyPlanner(), args.width, footprint, args.d_map,
+                                  args.gv_max_speed or args.gv_speed, args.uav_speed)
+    return (UnknownLink(session, args.max_range), LocalFrame.parse(args.origin),
+            np.zeros((1, 2)), None)
+
+
 def _gv_source(args: argparse.Namespace, frame: Any, route_xy: Any, tlog: Any) -> Any:
     from aheadcover.live.mavlink.endpoint import Endpoint
     from aheadcover.live.mavlink.gvfeed import GVFeed
@@ -70,8 +119,6 @@ def cmd_live(args: argparse.Namespace) -> int:
     from aheadcover.live.mavlink.endpoint import Endpoint, check_connection
     from aheadcover.live.mavlink.runner import EXIT_CODES, LinkOptions, LiveLink
     from aheadcover.live.mavlink.tlog import Tlog
-    from aheadcover.live.session import LiveOptions, LiveSession
-    from aheadcover.plans.base import WindowPlanner
 
     if not args.gv.startswith("replay:"):
         check_connection(args.gv, "--gv")
@@ -82,28 +129,17 @@ def cmd_live(args: argparse.Namespace) -> int:
                             uav_timeout_s=args.uav_timeout, give_up_s=args.give_up,
                             clock_rate=args.clock_rate, max_duration_s=args.max_duration,
                             uav_system_id=args.uav_sysid, max_speed_mps=args.max_speed)
-    inputs = load_inputs(args)
-    frame = _frame(args, inputs)
-    c = inputs.corridor
-    planner = make_planner_of(args)
-    if not isinstance(planner, WindowPlanner):
-        raise ParameterError("live needs a window planner: --planner conformal or trimmed, one UAV")
-    route, d = c.route, c.d_map_m
-    if route.length_m <= d + c.footprint_m:
-        raise ParameterError(f"the route ({route.length_m:.0f} m) must be longer than --d-map "
-                             f"({d:g} m) plus the footprint: the GV drives it from its start")
-    corridor = dataclasses.replace(c, route=route.subroute(d, route.length_m))
-    session = LiveSession(corridor, planner, args.uav_speed,
-                          LiveOptions(gv_max_speed_mps=args.gv_max_speed, max_range_m=args.max_range,
-                                      off_route_m=args.off_route),
-                          gv_route=route)
+    if args.route is None:
+        session, frame, route_xy, raster = _unknown_session(args)
+    else:
+        session, frame, route_xy, raster = _known_session(args)
     tlog = Tlog(args.tlog) if args.tlog else None
     gv = uav = None
     try:
-        gv = _gv_source(args, frame, route.sample(max(2.0, route.length_m / 2000)),
-                        tlog)
+        gv = _gv_source(args, frame, route_xy, tlog)
         uav = Endpoint(args.uav, "UAV link", tlog)
-        link = LiveLink(session, frame, gv, uav, link_opts, _reporter(args))
+        link = LiveLink(session, frame, gv, uav, link_opts, _reporter(args), raster=raster,
+                        risk_every_s=args.risk_every)
         reason = link.run()
     finally:
         for x in (gv, uav, tlog):
@@ -112,9 +148,9 @@ def cmd_live(args: argparse.Namespace) -> int:
     if not args.json_lines and not args.quiet:
         sys.stderr.write("\n")
     print(f"live run ended: {reason} (GV {link.state.gv_state}, UAV {link.state.uav_state}, "
-          f"{len(session.flown)} segments given, {link.setpoints_sent} setpoints, "
+          f"{len(link.session.flown)} segments given, {link.setpoints_sent} setpoints, "
           f"{link.uploads} mission uploads)" if not args.json_lines else
-          json.dumps(clean({"kind": "summary", "reason": reason, **link.status()})))
+          json.dumps(clean({**link.status(), "kind": "summary", "reason": reason})))
     return EXIT_CODES[reason]
 
 
@@ -131,6 +167,11 @@ def add_parsers(sub: Any) -> None:
                     "4 GV lost, 5 UAV lost (each longer than --give-up), 6 a mission upload "
                     "failed, 130 Ctrl-C.")
     add_corridor_args(r, uav_speed=True)
+    for action in r._actions:  # --route is optional here: without it the route is unknown
+        if action.dest == "route":
+            action.required = False
+            action.help = ("the GV's route (as for cover); without it the route is unknown and the "
+                           "arc policy of ch. 4 plans from the GV's past (then --origin is needed)")
     lk = r.add_argument_group("the links")
     lk.add_argument("--gv", required=True, metavar="CONN",
                     help="where the GV's position comes from: udpin:HOST:PORT, udpout:HOST:PORT, "
@@ -171,6 +212,9 @@ def add_parsers(sub: Any) -> None:
                           "--gv-speed)")
     ses.add_argument("--max-range", type=positive("max-range"), default=1500.0, metavar="M",
                      help="largest UAV-GV distance the UAV may be sent to [m] (default 1500)")
+    ses.add_argument("--risk-every", type=positive("risk-every"), default=10.0, metavar="S",
+                     help="how often the status takes the cells lost and at risk and the margin "
+                          "(known route) [s] (default 10)")
     ses.add_argument("--off-route", type=positive("off-route"), default=25.0, metavar="M",
                      help="largest distance of a fix from the route on it [m] (default 25)")
     r.add_argument("--json-lines", action="store_true",

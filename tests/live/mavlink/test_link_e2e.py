@@ -202,3 +202,44 @@ def test_mission_mode_end_to_end() -> None:
     # every upload (each starts where the UAV is on its schedule); it stays near the schedule
     cov, model = run.coverage(), run.model_coverage()
     assert cov >= 0.96 and cov >= model - 0.015, (cov, model)
+
+
+def test_unknown_route_end_to_end() -> None:
+    """No route: the arc policy (ch. 4) plans from the GV's MAVLink positions alone."""
+    from aheadcover.live.mavlink.sessions import UnknownLink
+    from aheadcover.live.unknown import UnknownRouteSession
+    from aheadcover.plans.predictive import ArcPolicyPlanner
+
+    d, speed = 500.0, 190.0  # the arc policy's gap-free speed is of this order (ch. 4)
+    route = Route(ArcPath.from_pieces([ArcPath.line((0.0, 0.0), (700.0, 0.0))]))
+    gv_route = with_lead_in(route, d)
+    corridor = Corridor(route, 400.0, 5.0, 100.0, d_map_m=d)
+    clock = Clock(10.0)
+    motion = parse_profile("constant", 5.0, gv_route.length_m, start_delay_s=5.0)
+    gp, up = free_udp_port(), free_udp_port()
+    limits = vehicle_limits("multirotor", speed, max_accel_mps2=100.0)
+    gv = GVSim(gp, gv_route, motion, ZURICH, clock, system_id=GV_SYS)
+    x0, y0 = gv_route.position(0.0)
+    uav = UAVSim(up, ZURICH, clock, limits, (float(x0), float(y0)), system_id=UAV_SYS)
+    session = UnknownLink(UnknownRouteSession(ArcPolicyPlanner(), 400.0, 100.0, d, 5.0, speed))
+    reports: list[dict[str, Any]] = []
+    gv_ep, uav_ep = Endpoint(f"udpin:127.0.0.1:{gp}", "GV"), Endpoint(f"udpin:127.0.0.1:{up}", "UAV")
+    end = float(motion.time_at_m(gv_route.length_m))
+    link = LiveLink(session, ZURICH, MavlinkGV(gv_ep, GVFeed(ZURICH, np.zeros((1, 2)))), uav_ep,
+                    LinkOptions(clock_rate=10.0, setpoint_rate_hz=50.0, max_duration_s=end,
+                                brake_mps2=50.0), reports.append, start_monotonic_s=clock.t0)
+    gv.start()
+    uav.start()
+    try:
+        reason = link.run()
+    finally:
+        for x in (gv, uav, gv_ep, uav_ep):
+            x.close()
+    assert reason == "max-duration"  # an unknown route has no end: the operator ends the run
+    assert len(session.flown) > 100
+    run = Run(link, reason, gv, uav, corridor, gv_route, 0.0, reports)
+    cov, model = run.coverage(), run.model_coverage()
+    assert cov > 0.5 and cov >= model - 0.02, (cov, model)
+    sps = uav.vehicle.setpoints if uav.vehicle else []
+    v = np.hypot([sp["vx"] for sp in sps], [sp["vy"] for sp in sps])
+    assert v.max() <= link.limits.max_speed_mps + 1e-3

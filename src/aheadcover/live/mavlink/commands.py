@@ -45,6 +45,7 @@ from aheadcover.io.missions.build import (
 )
 from aheadcover.live.gv import LiveEvent
 from aheadcover.live.mavlink.endpoint import Endpoint
+from aheadcover.live.mavlink.sessions import LinkSession
 from aheadcover.live.mavlink.setpoints import (
     FRAME_RELATIVE,
     Setpoint,
@@ -55,7 +56,6 @@ from aheadcover.live.mavlink.setpoints import (
     setpoint_message,
 )
 from aheadcover.live.mavlink.upload import MissionUpload, hold_items
-from aheadcover.live.session import LiveSession
 from aheadcover.plans.plan import Plan
 
 #: A UAV later than this on its schedule is led along the path, not to where it should be [s].
@@ -232,7 +232,7 @@ class SetpointStreamer:
             time.sleep(1.0 / self.rate_hz)
 
 
-def waypoint_items(session: LiveSession, t_s: float, horizon_s: float, frame: LocalFrame,
+def waypoint_items(session: LinkSession, t_s: float, horizon_s: float, frame: LocalFrame,
                    altitude_m: float) -> list[MissionItem]:
     """The next ``horizon_s`` of the session's commands as mission items (speeds, waypoints, holds)."""
     wps = session.commands(t_s, horizon_s)
@@ -274,7 +274,7 @@ class MissionCommander:
         if self.upload is not None:
             self.upload.on_message(msg, self._tx, time.monotonic())
 
-    def step(self, session: LiveSession, t: float, hold: bool,
+    def step(self, session: LinkSession, t: float, hold: bool,
              uav_xy: tuple[float, float] | None, target_system: int) -> str | None:
         """Upload what is due; the error if an upload failed."""
         up, now = self.upload, time.monotonic()

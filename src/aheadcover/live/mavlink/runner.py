@@ -1,6 +1,8 @@
 """The live link's loop: GV positions in, the session's commands out, link loss handled.
 
-:class:`LiveLink` runs one :class:`~aheadcover.live.session.LiveSession` against two MAVLink
+:class:`LiveLink` runs one session — a :class:`~aheadcover.live.session.LiveSession` (known
+route) or an :class:`~aheadcover.live.mavlink.sessions.UnknownLink` (no route: the arc policy) —
+against two MAVLink
 links (or a recorded track in place of the GV's). Each :meth:`LiveLink.step`:
 
 1. reads what the GV link has (:class:`~aheadcover.live.mavlink.gvfeed.GVFeed`) and feeds the
@@ -40,6 +42,7 @@ from aheadcover.live.mavlink.commands import MissionCommander, SetpointStreamer,
 from aheadcover.live.mavlink.endpoint import Endpoint
 from aheadcover.live.mavlink.gvfeed import GVFeed, GVFix
 from aheadcover.live.mavlink.record import write_header
+from aheadcover.live.mavlink.sessions import LinkSession
 from aheadcover.live.mavlink.setpoints import (
     ALTITUDE_FRAMES,
     SetpointLimits,
@@ -211,7 +214,7 @@ class LiveLink:
 
     Parameters
     ----------
-    session : LiveSession
+    session : LiveSession or UnknownLink
     frame : LocalFrame
         The local frame of the session's metres.
     gv : GVSource
@@ -229,7 +232,7 @@ class LiveLink:
         Link seconds between two risk checks.
     """
 
-    def __init__(self, session: LiveSession, frame: LocalFrame, gv: GVSource, uav: Endpoint,
+    def __init__(self, session: LinkSession, frame: LocalFrame, gv: GVSource, uav: Endpoint,
                  options: LinkOptions, report: Callable[[dict[str, Any]], None] | None = None,
                  start_monotonic_s: float | None = None, raster: CorridorRaster | None = None,
                  risk_every_s: float = 10.0) -> None:
@@ -288,11 +291,12 @@ class LiveLink:
         self._read_uav(t)
         self._watch_links(t)
         s = self.session
-        if (not st.gv_lost and st.last_gv_s is not None and t >= self._next_tick
+        if (not st.gv_lost and st.gv_fixes and t >= self._next_tick
                 and s.uav_free_at_s <= t and not s.holding):
             s.tick(t)
             self._next_tick = t + TICK_S
-        if self._monitor is not None and t >= self._next_risk and s.flown:
+        if (self._monitor is not None and isinstance(s, LiveSession) and t >= self._next_risk
+                and s.flown):
             self.risk = self._monitor.check(s)
             self._next_risk = t + self._risk_every
         self._take_events()
