@@ -105,8 +105,14 @@ def _reporter(args: argparse.Namespace) -> Any:
             sys.stderr.write(("\n" if tty else "") + f"{d['t_s']:9.1f} s  {d['event']}: "
                              f"{d['message']}\n")
         else:
+            risk = ""
+            if d.get("coverage_so_far") is not None:
+                margin = d.get("margin_s")
+                risk = (f"  covered {100 * d['coverage_so_far']:.2f} %  at risk "
+                        f"{d['cells_at_risk']}  margin "
+                        + ("-" if margin is None else f"{margin:.0f} s"))
             line = (f"t {d['t_s']:8.1f} s  deadline {d['deadline_m']:7.1f} m  GV {d['gv']}  UAV "
-                    f"{d['uav']}  {d['mode']}  lag {d['uav_lag_s']:.1f} s  segments "
+                    f"{d['uav']}  {d['mode']}  lag {d['uav_lag_s']:.1f} s{risk}  segments "
                     f"{d['segments']}  sent {d['setpoints']}/{d['uploads']}")
             sys.stderr.write(("\r" + line) if tty else (line + "\n"))
         sys.stderr.flush()
@@ -128,7 +134,9 @@ def cmd_live(args: argparse.Namespace) -> int:
                             mission_horizon_s=args.horizon, gv_timeout_s=args.gv_timeout,
                             uav_timeout_s=args.uav_timeout, give_up_s=args.give_up,
                             clock_rate=args.clock_rate, max_duration_s=args.max_duration,
-                            uav_system_id=args.uav_sysid, max_speed_mps=args.max_speed)
+                            uav_system_id=args.uav_sysid, max_speed_mps=args.max_speed,
+                            brake_mps2=args.brake, take_control=args.take_control,
+                            autopilot=args.autopilot)
     if args.route is None:
         session, frame, route_xy, raster = _unknown_session(args)
     else:
@@ -147,10 +155,13 @@ def cmd_live(args: argparse.Namespace) -> int:
                 x.close()
     if not args.json_lines and not args.quiet:
         sys.stderr.write("\n")
-    print(f"live run ended: {reason} (GV {link.state.gv_state}, UAV {link.state.uav_state}, "
-          f"{len(link.session.flown)} segments given, {link.setpoints_sent} setpoints, "
-          f"{link.uploads} mission uploads)" if not args.json_lines else
-          json.dumps(clean({**link.status(), "kind": "summary", "reason": reason})))
+    summary = clean({**link.status(), "kind": "summary", "reason": reason})
+    if args.json_lines or args.json:
+        print(json.dumps(summary))
+    else:
+        print(f"live run ended: {reason} (GV {link.state.gv_state}, UAV {link.state.uav_state}, "
+              f"{len(link.session.flown)} segments given, {link.setpoints_sent} setpoints, "
+              f"{link.uploads} mission uploads)")
     return EXIT_CODES[reason]
 
 
@@ -163,7 +174,8 @@ def add_parsers(sub: Any) -> None:
                     "guided) or a rolling mission (--uav, --command), read the UAV's position "
                     "back. No GV position for --gv-timeout s: the UAV holds. No UAV telemetry: "
                     "nothing is sent. Ctrl-C leaves the UAV holding. Mode changes and arming are "
-                    "the pilot's (docs/guide-live.md). Exit status: 0 finished, 3 --max-duration, "
+                    "the pilot's unless --take-control (docs/guide-live.md). Exit status: 0 "
+                    "finished, 2 bad input, 3 --max-duration, "
                     "4 GV lost, 5 UAV lost (each longer than --give-up), 6 a mission upload "
                     "failed, 130 Ctrl-C.")
     add_corridor_args(r, uav_speed=True)
@@ -205,6 +217,14 @@ def add_parsers(sub: Any) -> None:
                     help="link seconds per wall second (a SITL speed-up; default 1)")
     lk.add_argument("--max-speed", type=positive("max-speed"), default=None, metavar="V",
                     help="largest speed a setpoint may ask for [m/s] (default 1.25 × --uav-speed)")
+    lk.add_argument("--take-control", action="store_true",
+                    help="arm the UAV and switch it to OFFBOARD/GUIDED (setpoints) or AUTO "
+                         "(mission) once commands flow; default: the pilot does both")
+    lk.add_argument("--autopilot", choices=("px4", "ardupilot"), default=None,
+                    help="the UAV's firmware for --take-control (default from its HEARTBEAT)")
+    lk.add_argument("--brake", type=positive("brake"), default=3.0, metavar="A",
+                    help="the UAV's braking deceleration: a hold is placed where it stops "
+                         "[m/s²] (default 3, PX4's MPC_ACC_HOR)")
     lk.add_argument("--tlog", metavar="FILE", help="log every MAVLink message in and out")
     ses = r.add_argument_group("the live session")
     ses.add_argument("--gv-max-speed", type=positive("gv-max-speed"), default=None, metavar="V",

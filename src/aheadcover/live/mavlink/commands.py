@@ -35,6 +35,7 @@ from typing import Any
 
 import numpy as np
 
+from aheadcover.errors import ParameterError
 from aheadcover.io.frame import LocalFrame
 from aheadcover.io.missions.build import (
     MAV_CMD_DO_CHANGE_SPEED,
@@ -320,3 +321,91 @@ class MissionCommander:
             up.poll(self._tx, time.monotonic())
             time.sleep(0.01)
         return up.error
+
+
+#: ``MAV_CMD_DO_SET_MODE`` parameters (base mode, custom main mode, custom sub mode) of the mode
+#: the UAV flies our commands in, by autopilot, command mode and vehicle kind. PX4: custom main
+#: modes AUTO = 4 (sub MISSION = 4) and OFFBOARD = 6; ArduCopter GUIDED = 4, AUTO = 3; ArduPlane
+#: GUIDED = 15, AUTO = 10 (the firmwares' mode tables).
+CONTROL_MODES = {
+    ("px4", "setpoints", "multirotor"): (1.0, 6.0, 0.0),
+    ("px4", "setpoints", "fixed-wing"): (1.0, 6.0, 0.0),
+    ("px4", "mission", "multirotor"): (1.0, 4.0, 4.0),
+    ("px4", "mission", "fixed-wing"): (1.0, 4.0, 4.0),
+    ("ardupilot", "setpoints", "multirotor"): (1.0, 4.0, 0.0),
+    ("ardupilot", "mission", "multirotor"): (1.0, 3.0, 0.0),
+    ("ardupilot", "setpoints", "fixed-wing"): (1.0, 15.0, 0.0),
+    ("ardupilot", "mission", "fixed-wing"): (1.0, 10.0, 0.0),
+}
+#: ``MAV_AUTOPILOT`` values of the autopilots ``--take-control`` knows.
+AUTOPILOTS = {12: "px4", 3: "ardupilot"}
+#: ``MAV_TYPE`` of fixed wings (the rest are taken as multirotors).
+FIXED_WING_TYPES = {1, 19, 20, 21, 22, 23, 24, 25}
+#: ``MAV_CMD_COMPONENT_ARM_DISARM`` and ``MAV_CMD_DO_SET_MODE``.
+CMD_ARM, CMD_SET_MODE = 400, 176
+
+
+class TakeControl:
+    """``--take-control``: arm the UAV and put it in the mode that flies our commands.
+
+    After ``after_s`` of streaming (PX4 refuses OFFBOARD without setpoints), it sends
+    COMMAND_LONG ARM, then DO_SET_MODE (:data:`CONTROL_MODES`), each until its COMMAND_ACK
+    (resent every ``timeout_s``, at most ``retries`` times). ``state`` ends ``'done'`` or
+    ``'failed'`` with ``error`` saying why; :attr:`events` tell the operator each step.
+    """
+
+    def __init__(self, endpoint: Endpoint, target_system: int, autopilot: str, command: str,
+                 vehicle: str, start_s: float, *, after_s: float = 1.0, timeout_s: float = 1.0,
+                 retries: int = 3) -> None:
+        key = (autopilot, command, vehicle)
+        if key not in CONTROL_MODES:
+            raise ParameterError(f"--take-control knows PX4 and ArduPilot, not {autopilot!r}: "
+                                 "switch the mode and arm yourself")
+        self.endpoint, self.target_system = endpoint, target_system
+        base, main, sub = CONTROL_MODES[key]
+        self._steps = [(CMD_ARM, (1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0), "arm"),
+                       (CMD_SET_MODE, (base, main, sub, 0.0, 0.0, 0.0, 0.0),
+                        f"mode {'OFFBOARD/GUIDED' if command == 'setpoints' else 'AUTO'}")]
+        self._k = 0
+        self._next_s = start_s + after_s
+        self._tries = 0
+        self.timeout_s, self.retries = timeout_s, retries
+        self.state = "waiting"
+        self.error: str | None = None
+        self.events: list[tuple[str, str]] = []
+
+    def step(self, now_s: float) -> None:
+        """Send what is due (wall-clock seconds)."""
+        if self.state in ("done", "failed") or now_s < self._next_s:
+            return
+        cmd, params, what = self._steps[self._k]
+        if self._tries > self.retries:
+            self.state, self.error = "failed", (f"no COMMAND_ACK for {what} from system "
+                                                f"{self.target_system} after {self.retries} retries")
+            self.events.append(("control-failed", self.error))
+            return
+        m = self.endpoint.mav
+        self.endpoint.send(m.MAVLink_command_long_message(self.target_system, 1, cmd,
+                                                          self._tries, *params))
+        self.state = "sending"
+        self._tries += 1
+        self._next_s = now_s + self.timeout_s
+
+    def on_message(self, msg: Any, now_s: float) -> None:
+        """A COMMAND_ACK from the UAV."""
+        if self.state != "sending" or msg.get_type() != "COMMAND_ACK":
+            return
+        cmd, _, what = self._steps[self._k]
+        if int(msg.command) != cmd:
+            return
+        if int(msg.result) != 0:  # MAV_RESULT_ACCEPTED
+            self.state = "failed"
+            self.error = f"system {self.target_system} refused to {what} (MAV_RESULT {int(msg.result)})"
+            self.events.append(("control-failed", self.error))
+            return
+        self.events.append(("control", f"the UAV accepted: {what}"))
+        self._k += 1
+        self._tries = 0
+        self._next_s = now_s
+        if self._k == len(self._steps):
+            self.state = "done"

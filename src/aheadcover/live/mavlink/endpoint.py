@@ -1,8 +1,8 @@
 """One MAVLink connection of the live link: non-blocking reads, logged sends, our heartbeat.
 
 A thin layer over pymavlink's ``mavutil.mavlink_connection`` (MAVLink 2, the ``common``
-dialect). Connection strings are pymavlink's: ``udpin:HOST:PORT`` (listen; replies go to the
-last sender — what a ground station uses for PX4 SITL's 14540 / 14550), ``udpout:HOST:PORT``,
+dialect). Connection strings are pymavlink's: ``udpin:HOST:PORT`` (listen; what we send goes to
+every peer heard on it — what a ground station uses for PX4 SITL's 14540 / 14550), ``udpout:HOST:PORT``,
 ``tcp:HOST:PORT``, ``tcpin:HOST:PORT``, or a serial device ``/dev/ttyUSB0[,BAUD]`` (default
 57600, the usual telemetry-radio rate). Every message read or sent goes to the link's
 :class:`~aheadcover.live.mavlink.tlog.Tlog`. Nothing here blocks: :meth:`Endpoint.poll` returns
@@ -115,9 +115,11 @@ class Endpoint:
         return self._mav
 
     def poll(self, max_messages: int = MAX_POLL) -> list[Any]:
-        """The messages that have arrived (at most ``max_messages``; BAD_DATA skipped)."""
+        """The messages that have arrived: at most ``max_messages`` reads (BAD_DATA skipped, counted)."""
         out: list[Any] = []
-        while self._conn is not None and len(out) < max_messages:
+        for _ in range(max_messages):  # reads, not messages: a flood of garbage is bounded too
+            if self._conn is None:
+                break
             try:
                 msg = self._conn.recv_msg()
             except (OSError, ValueError) as exc:  # a closed TCP peer, a serial glitch

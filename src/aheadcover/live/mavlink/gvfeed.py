@@ -113,7 +113,9 @@ class GVFeed:
         if kind not in ("GLOBAL_POSITION_INT", "GPS_RAW_INT"):
             return None
         src = int(msg.get_srcSystem())
-        if self.system_id is None and kind == "GLOBAL_POSITION_INT":
+        if self.system_id is None:
+            if kind != "GLOBAL_POSITION_INT":
+                return None  # not known yet whose it is (PX4 sends GPS_RAW_INT first, too)
             self.system_id = src
             self.events.append(LiveEvent(t_s, "gv-link", f"the GV is MAVLink system {src}"))
         if src != self.system_id:
@@ -177,13 +179,13 @@ class GVFeed:
         :data:`REBOOT_CONFIRM` positions in a row, each later than the one before, and none on
         the old clock between them. A lone old datagram (a duplicate link, a replay) is not one.
         """
-        if last_ms - boot <= REBOOT_MS:
-            return False
         c = self._candidate
-        if c is not None and c[0] < boot:
+        if c is not None and c[0] < boot <= last_ms:  # the new clock goes on (even close to the old)
             c = (boot, c[1] + 1)
-        else:
+        elif last_ms - boot > REBOOT_MS:
             c = (boot, 1)
+        else:
+            return False
         self._candidate = c
         if c[1] >= REBOOT_CONFIRM:
             self._candidate = None

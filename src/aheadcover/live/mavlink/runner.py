@@ -26,6 +26,7 @@ timeout counts).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Callable
@@ -38,7 +39,14 @@ from aheadcover.errors import ParameterError, check_choice, check_positive
 from aheadcover.geometry.path import ArcPath
 from aheadcover.io.frame import LocalFrame
 from aheadcover.live.gv import LiveEvent
-from aheadcover.live.mavlink.commands import MissionCommander, SetpointStreamer, Snapshot
+from aheadcover.live.mavlink.commands import (
+    AUTOPILOTS,
+    FIXED_WING_TYPES,
+    MissionCommander,
+    SetpointStreamer,
+    Snapshot,
+    TakeControl,
+)
 from aheadcover.live.mavlink.endpoint import Endpoint
 from aheadcover.live.mavlink.gvfeed import GVFeed, GVFix
 from aheadcover.live.mavlink.record import write_header
@@ -170,10 +178,14 @@ class LinkOptions:
     max_speed_mps: float | None = None
     max_lead_m: float = 150.0
     brake_mps2: float = 3.0
+    take_control: bool = False
+    autopilot: str | None = None
 
     def __post_init__(self) -> None:
         check_choice("--command", self.command, COMMAND_MODES)
         check_choice("--altitude-frame", self.altitude_frame, tuple(ALTITUDE_FRAMES))
+        if self.autopilot is not None:
+            check_choice("--autopilot", self.autopilot, ("px4", "ardupilot"))
         for name in ("altitude_m", "mission_horizon_s", "gv_timeout_s", "uav_timeout_s",
                      "give_up_s", "clock_rate", "max_lead_m", "brake_mps2"):
             check_positive(name, getattr(self, name))
@@ -247,6 +259,8 @@ class LiveLink:
         self._told = 0
         self._plan_key: tuple[int, float] = (0, 0.0)
         self._plan: Plan | None = None
+        self.control: TakeControl | None = None
+        self._heartbeat: tuple[int, int] | None = None  # the UAV's (autopilot, type)
         self.streamer: SetpointStreamer | None = None
         self.mission: MissionCommander | None = None
         if options.command == "setpoints":
@@ -301,6 +315,8 @@ class LiveLink:
             self._next_risk = t + self._risk_every
         self._take_events()
         self._command(t)
+        if self.options.take_control:
+            self._take_control(t)
         wall = time.monotonic()
         if wall >= self._next_status:
             self._next_status = wall + STATUS_EVERY_S
@@ -338,7 +354,12 @@ class LiveLink:
                 continue
             if kind == "GLOBAL_POSITION_INT":
                 self._uav_position(t, msg)
-            elif self.mission is not None:
+                continue
+            if kind == "HEARTBEAT":
+                self._heartbeat = (int(msg.autopilot), int(msg.type))
+            if self.control is not None:
+                self.control.on_message(msg, time.monotonic())
+            if self.mission is not None:
                 self.mission.on_message(msg)
 
     def _uav_position(self, t: float, msg: Any) -> None:
@@ -431,6 +452,28 @@ class LiveLink:
         if err is not None:
             self._event(t, "upload-failed", err)
             st.stop = "upload-failed"
+
+    def _take_control(self, t: float) -> None:
+        """``--take-control``: arm and switch mode once commands are flowing."""
+        if self.control is None:
+            flowing = self.setpoints_sent > 0 or self.uploads > 0
+            if not flowing or self.uav_system_id is None or (
+                    self._heartbeat is None and self.options.autopilot is None):
+                return
+            hb = self._heartbeat or (0, 2)
+            autopilot = self.options.autopilot or AUTOPILOTS.get(hb[0], f"MAV_AUTOPILOT {hb[0]}")
+            vehicle = "fixed-wing" if hb[1] in FIXED_WING_TYPES else "multirotor"
+            try:
+                self.control = TakeControl(self.uav, self.uav_system_id, autopilot,
+                                           self.options.command, vehicle, time.monotonic())
+            except ParameterError as exc:
+                self.options = dataclasses.replace(self.options, take_control=False)
+                self._event(t, "control-failed", str(exc))
+                return
+        self.control.step(time.monotonic())
+        for kind, message in self.control.events:
+            self._event(t, kind, message)
+        self.control.events.clear()
 
     # ------------------------------------------------------------------ run
     def status(self) -> dict[str, Any]:

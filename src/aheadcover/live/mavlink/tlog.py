@@ -53,8 +53,8 @@ class Tlog:
     def write(self, msg: Any, t_unix_s: float | None = None) -> None:
         """Append one message (a pymavlink message that has been packed or received)."""
         buf = msg.get_msgbuf()
-        t = time.time() if t_unix_s is None else t_unix_s
         with self._lock:
+            t = time.time() if t_unix_s is None else t_unix_s  # in the lock: records in order
             if self._f is None or not buf:
                 return
             self._f.write(struct.pack(">Q", int(t * 1e6)) + bytes(buf))
