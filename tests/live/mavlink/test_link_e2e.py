@@ -192,8 +192,11 @@ def test_r200_tlog_replays_to_the_same_result(r200_run: Run, tmp_path_factory: A
 
 def test_mission_mode_end_to_end() -> None:
     """Rolling missions through MAVSDK's MissionRawServer: uploaded, replaced, flown, covered."""
-    route = Route(ArcPath.from_pieces([ArcPath.line((0.0, 0.0), (900.0, 0.0))]))
-    run = run_link(route, command="mission", uav_cls=MissionUAVSim, mission_horizon_s=40.0)
+    route = Route(ArcPath.from_pieces([ArcPath.line((0.0, 0.0), (600.0, 0.0))]))
+    # link time at 5 × the wall clock: an upload's round trips (tens of ms of wall time on a
+    # loaded machine) stay a fraction of a second of flight
+    run = run_link(route, command="mission", uav_cls=MissionUAVSim, mission_horizon_s=40.0,
+                   rate=5.0)
     assert run.reason == "finished"
     missions = run.uav.vehicle.missions if run.uav.vehicle else []
     assert len(missions) >= 3 and run.link.uploads == len(missions)
