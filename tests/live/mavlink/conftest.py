@@ -8,7 +8,12 @@ from collections.abc import Callable, Iterator
 from typing import Any
 
 import pytest
+from mavsdk import mavsdk as msdk
+from mavsdk.component_type import ComponentType
+from mavsdk.plugins.action_server.action_server import ActionServer, AllowableFlightModes
+from mavsdk.plugins.telemetry_server.telemetry_server import TelemetryServer
 
+from aheadcover.live.mavlink.endpoint import Endpoint
 from live.mavlink.vehicle import FakeVehicle, connect, free_udp_port
 
 GCS_SYSTEM, GCS_COMPONENT = 255, 190
@@ -66,3 +71,26 @@ def vehicle_link(gcs: Callable[..., Any]) -> Iterator[Callable[..., tuple[FakeVe
     yield make
     for vehicle in vehicles:
         vehicle.close()
+
+
+@pytest.fixture
+def px4_like() -> Iterator[tuple[Endpoint, list[tuple[str, Any]], Any]]:
+    """A MAVSDK autopilot (system 2) with an ActionServer that accepts arming and every mode."""
+    port = free_udp_port()
+    cfg = msdk.Configuration.create_with_component_type(ComponentType.AUTOPILOT)
+    cfg.system_id = 2
+    sdk = msdk.Mavsdk(cfg)
+    assert sdk.add_any_connection(f"udpout://127.0.0.1:{port}") == 0
+    comp = sdk.server_component()
+    act, tele = ActionServer(comp), TelemetryServer(comp)
+    act.set_armable(True, True)
+    act.set_allowable_flight_modes(AllowableFlightModes(True, True, True, True, True, True, True))
+    got: list[tuple[str, Any]] = []
+    act.subscribe_arm_disarm(lambda _r, d, _u: got.append(("arm", d.arm)))
+    act.subscribe_flight_mode_change(lambda _r, mode, _u: got.append(("mode", mode)))
+    ep = Endpoint(f"udpin:127.0.0.1:{port}", "UAV")
+    try:
+        yield ep, got, tele
+    finally:
+        ep.close()
+        sdk.destroy()

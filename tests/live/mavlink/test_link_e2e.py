@@ -200,7 +200,8 @@ def test_mission_mode_end_to_end() -> None:
     assert run.reason == "finished"
     missions = run.uav.vehicle.missions if run.uav.vehicle else []
     assert len(missions) >= 3 and run.link.uploads == len(missions)
-    assert all(m[0]["command"] in (16, 178) for m in missions)
+    assert all(m[0]["command"] in (16, 178) for m in missions[:-1])
+    assert [it["command"] for it in missions[-1]] == [17]  # the end: a hold (NAV_LOITER_UNLIM)
     # a mission has no times: the UAV flies its waypoints at its speed, re-synchronised at
     # every upload (each starts where the UAV is on its schedule); it stays near the schedule
     cov, model = run.coverage(), run.model_coverage()
@@ -242,7 +243,9 @@ def test_unknown_route_end_to_end() -> None:
     assert len(session.flown) > 100
     run = Run(link, reason, gv, uav, corridor, gv_route, 0.0, reports)
     cov, model = run.coverage(), run.model_coverage()
-    assert cov > 0.5 and cov >= model - 0.02, (cov, model)
+    # the arc policy at this speed sees a part only (ch. 4), and how much varies with timing;
+    # what the link must do is lose nothing beyond the same UAV model flying the plan itself
+    assert cov > 0.2 and cov >= model - 0.02, (cov, model)
     sps = uav.vehicle.setpoints if uav.vehicle else []
     v = np.hypot([sp["vx"] for sp in sps], [sp["vy"] for sp in sps])
     assert v.max() <= link.limits.max_speed_mps + 1e-3

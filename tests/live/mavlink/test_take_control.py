@@ -7,51 +7,21 @@ decodes our DO_SET_MODE's custom modes into its own FlightMode names.
 from __future__ import annotations
 
 import time
-from collections.abc import Iterator
 from typing import Any
 
 import pytest
-from mavsdk import mavsdk as msdk
-from mavsdk.component_type import ComponentType
 from mavsdk.plugins.action_server.action_server import (
-    ActionServer,
-    AllowableFlightModes,
     FlightMode,
 )
 from mavsdk.plugins.telemetry_server.telemetry_server import (
     Heading,
     Position,
-    TelemetryServer,
     VelocityNed,
 )
 
 from aheadcover.errors import ParameterError
 from aheadcover.live.mavlink.commands import CMD_ARM, CMD_SET_MODE, CONTROL_MODES, TakeControl
 from aheadcover.live.mavlink.endpoint import Endpoint, mavlink2
-from live.mavlink.vehicle import free_udp_port
-
-
-@pytest.fixture
-def px4_like() -> Iterator[tuple[Endpoint, list[tuple[str, Any]], Any]]:
-    """A MAVSDK autopilot (system 2) with an ActionServer that accepts arming and every mode."""
-    port = free_udp_port()
-    cfg = msdk.Configuration.create_with_component_type(ComponentType.AUTOPILOT)
-    cfg.system_id = 2
-    sdk = msdk.Mavsdk(cfg)
-    assert sdk.add_any_connection(f"udpout://127.0.0.1:{port}") == 0
-    comp = sdk.server_component()
-    act, tele = ActionServer(comp), TelemetryServer(comp)
-    act.set_armable(True, True)
-    act.set_allowable_flight_modes(AllowableFlightModes(True, True, True, True, True, True, True))
-    got: list[tuple[str, Any]] = []
-    act.subscribe_arm_disarm(lambda _r, d, _u: got.append(("arm", d.arm)))
-    act.subscribe_flight_mode_change(lambda _r, mode, _u: got.append(("mode", mode)))
-    ep = Endpoint(f"udpin:127.0.0.1:{port}", "UAV")
-    try:
-        yield ep, got, tele
-    finally:
-        ep.close()
-        sdk.destroy()
 
 
 def _drive(ep: Endpoint, tele: Any, tc: TakeControl, seconds: float) -> None:

@@ -156,7 +156,10 @@ class SetpointStreamer:
             start = (float(x0[0]), float(y0[0]))
             if snap.uav_xy is not None and math.hypot(snap.uav_xy[0] - start[0],
                                                       snap.uav_xy[1] - start[1]) > JOIN_M:
-                return hold_setpoint(t, *start, tr.yaw_rad)
+                sp, why = limited(hold_setpoint(t, *start, tr.yaw_rad), snap.uav_xy, snap.gv_xy,
+                                  self.limits)
+                tr.limited += why is not None
+                return sp
             tr.joined = True
             with self._lock:
                 self._events.append(LiveEvent(t, "uav-joined", "the UAV is at the plan's start: "
@@ -234,8 +237,11 @@ class SetpointStreamer:
 
 
 def waypoint_items(session: LinkSession, t_s: float, horizon_s: float, frame: LocalFrame,
-                   altitude_m: float) -> list[MissionItem]:
-    """The next ``horizon_s`` of the session's commands as mission items (speeds, waypoints, holds)."""
+                   altitude_m: float, mav_frame: int = FRAME_RELATIVE) -> list[MissionItem]:
+    """The next ``horizon_s`` of the session's commands as mission items (speeds, waypoints, holds).
+
+    ``mav_frame``: the waypoints' altitude frame (above home, or AMSL for ``MAV_FRAME_GLOBAL_INT``).
+    """
     wps = session.commands(t_s, horizon_s)
     items: list[MissionItem] = []
     speed = math.nan
@@ -248,24 +254,45 @@ def waypoint_items(session: LinkSession, t_s: float, horizon_s: float, frame: Lo
                                      (float(SPEED_TYPE_GROUNDSPEED), speed, -1.0, 0.0),
                                      kind="speed", t_s=w.t_s))
         lat, lon = frame.xy_to_latlon(np.array([[w.x_m, w.y_m]]))
-        items.append(MissionItem(MAV_CMD_NAV_WAYPOINT, FRAME_RELATIVE, (hold, 0.0, 0.0, math.nan),
+        items.append(MissionItem(MAV_CMD_NAV_WAYPOINT, mav_frame, (hold, 0.0, 0.0, math.nan),
                                  float(lat[0]), float(lon[0]), altitude_m,
                                  "wait" if hold > 0 else "waypoint", w.x_m, w.y_m, w.t_s, hold))
     return items
 
 
 class MissionCommander:
-    """The rolling mission of ``--command mission`` (see the module docstring)."""
+    """The rolling mission of ``--command mission`` (see the module docstring).
+
+    ``mav_frame`` is the waypoints' altitude frame. With ``home_slot`` (ArduPilot: a mission's
+    item 0 is the vehicle's home, never flown) every upload starts with a placeholder item 0 and
+    the mission is started at item 1.
+    """
 
     def __init__(self, endpoint: Endpoint, frame: LocalFrame, altitude_m: float,
-                 horizon_s: float) -> None:
+                 horizon_s: float, mav_frame: int = FRAME_RELATIVE) -> None:
         self.endpoint, self.frame, self.altitude_m, self.horizon_s = (endpoint, frame, altitude_m,
                                                                       horizon_s)
+        self.mav_frame = mav_frame
+        self.home_slot = False
         self.upload: MissionUpload | None = None
         self.uploads = 0
         self._until = -math.inf
         self._given = 0
         self._held_at: tuple[float, float] | None = None
+
+    def _start(self, items: list[MissionItem], target_system: int, now: float) -> MissionUpload:
+        """Upload ``items`` (after ArduPilot's home slot) and start the mission at the first."""
+        first = 0
+        if self.home_slot:
+            it = next((i for i in items if i.has_position), items[0])
+            items = [MissionItem(MAV_CMD_NAV_WAYPOINT, self.mav_frame, (0.0, 0.0, 0.0, math.nan),
+                                 it.lat_deg, it.lon_deg, it.alt_m, "home"), *items]
+            first = 1
+        up = MissionUpload(items, target_system, 1, set_current=first)
+        up.start(self._tx, now)
+        self.upload = up
+        self.uploads += 1
+        return up
 
     def _tx(self, msg: Any) -> None:
         self.endpoint.send(msg)
@@ -296,25 +323,22 @@ class MissionCommander:
             # from where the UAV is on its schedule: a new mission continues the flight, it
             # does not send the UAV back (ahead) or make it cut across (behind)
             t0 = max(t - session.uav_lag_s, session.flown[0].start_s)
-            items = waypoint_items(session, t0, self.horizon_s, self.frame, self.altitude_m)
+            items = waypoint_items(session, t0, self.horizon_s, self.frame, self.altitude_m,
+                                   self.mav_frame)
             self._until = t + self.horizon_s
         if items:
-            self.upload = MissionUpload(items, target_system, 1)
-            self.upload.start(self._tx, now)
-            self.uploads += 1
+            self._start(items, target_system, now)
         return None
 
     def _hold_items(self, xy: tuple[float, float]) -> list[MissionItem]:
         lat, lon = self.frame.xy_to_latlon(np.array([xy]))
-        return hold_items(float(lat[0]), float(lon[0]), self.altitude_m)
+        return [dataclasses.replace(it, frame=self.mav_frame)
+                for it in hold_items(float(lat[0]), float(lon[0]), self.altitude_m)]
 
     def final_hold(self, xy: tuple[float, float], target_system: int,
                    poll: Callable[[], list[Any]]) -> str | None:
         """Upload a hold at ``xy`` and wait for it (its error, or None)."""
-        up = MissionUpload(self._hold_items(xy), target_system, 1)
-        self.upload = up
-        up.start(self._tx, time.monotonic())
-        self.uploads += 1
+        up = self._start(self._hold_items(xy), target_system, time.monotonic())
         while not (up.done or up.failed):
             for msg in poll():
                 up.on_message(msg, self._tx, time.monotonic())
@@ -337,6 +361,11 @@ CONTROL_MODES = {
     ("ardupilot", "setpoints", "fixed-wing"): (1.0, 15.0, 0.0),
     ("ardupilot", "mission", "fixed-wing"): (1.0, 10.0, 0.0),
 }
+#: The autopilot's own hold mode (DO_SET_MODE parameters), where ``--take-control`` leaves the
+#: UAV when a run ends: PX4 AUTO.LOITER (4, sub 3), ArduCopter LOITER (5), ArduPlane LOITER (12).
+HOLD_MODES = {("px4", "multirotor"): (1.0, 4.0, 3.0), ("px4", "fixed-wing"): (1.0, 4.0, 3.0),
+              ("ardupilot", "multirotor"): (1.0, 5.0, 0.0),
+              ("ardupilot", "fixed-wing"): (1.0, 12.0, 0.0)}
 #: ``MAV_AUTOPILOT`` values of the autopilots ``--take-control`` knows.
 AUTOPILOTS = {12: "px4", 3: "ardupilot"}
 #: ``MAV_TYPE`` of fixed wings (the rest are taken as multirotors).
@@ -362,6 +391,7 @@ class TakeControl:
             raise ParameterError(f"--take-control knows PX4 and ArduPilot, not {autopilot!r}: "
                                  "switch the mode and arm yourself")
         self.endpoint, self.target_system = endpoint, target_system
+        self.hold_mode = HOLD_MODES[(autopilot, vehicle)]
         base, main, sub = CONTROL_MODES[key]
         self._steps = [(CMD_ARM, (1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0), "arm"),
                        (CMD_SET_MODE, (base, main, sub, 0.0, 0.0, 0.0, 0.0),
@@ -390,6 +420,16 @@ class TakeControl:
         self.state = "sending"
         self._tries += 1
         self._next_s = now_s + self.timeout_s
+
+    def release(self) -> None:
+        """At the end of a run: switch the UAV to its autopilot's hold mode (:data:`HOLD_MODES`).
+
+        Sent whatever the state (an arm or mode switch may be half done); the autopilot then
+        holds by itself, with no commands from us.
+        """
+        m = self.endpoint.mav
+        self.endpoint.send(m.MAVLink_command_long_message(self.target_system, 1, CMD_SET_MODE, 0,
+                                                          *self.hold_mode, 0.0, 0.0, 0.0, 0.0))
 
     def on_message(self, msg: Any, now_s: float) -> None:
         """A COMMAND_ACK from the UAV."""

@@ -271,7 +271,9 @@ class LiveLink:
                                              options.brake_mps2)
         else:
             self.mission = MissionCommander(uav, frame, options.altitude_m,
-                                            options.mission_horizon_s)
+                                            options.mission_horizon_s,
+                                            ALTITUDE_FRAMES[options.altitude_frame])
+            self.mission.home_slot = options.autopilot == "ardupilot"
         self.uav_system_id = options.uav_system_id
         self.events: list[LiveEvent] = []
         self._monitor = None if raster is None else RiskMonitor(raster)
@@ -357,6 +359,8 @@ class LiveLink:
                 continue
             if kind == "HEARTBEAT":
                 self._heartbeat = (int(msg.autopilot), int(msg.type))
+                if self.mission is not None:
+                    self.mission.home_slot = self.autopilot == "ardupilot"
             if self.control is not None:
                 self.control.on_message(msg, time.monotonic())
             if self.mission is not None:
@@ -453,6 +457,13 @@ class LiveLink:
             self._event(t, "upload-failed", err)
             st.stop = "upload-failed"
 
+    @property
+    def autopilot(self) -> str | None:
+        """``'px4'``, ``'ardupilot'`` (``--autopilot``, else the UAV's HEARTBEAT), or None."""
+        if self.options.autopilot is not None:
+            return self.options.autopilot
+        return None if self._heartbeat is None else AUTOPILOTS.get(self._heartbeat[0])
+
     def _take_control(self, t: float) -> None:
         """``--take-control``: arm and switch mode once commands are flowing."""
         if self.control is None:
@@ -507,7 +518,11 @@ class LiveLink:
         return 0 if self.mission is None else self.mission.uploads
 
     def final_hold(self) -> None:
-        """After a stop: hold where the UAV is (a burst of setpoints, or a hold mission)."""
+        """After a stop: hold where the UAV is (a burst of setpoints, or a hold mission).
+
+        With ``--take-control`` the UAV is then put in its autopilot's hold mode
+        (:meth:`~aheadcover.live.mavlink.commands.TakeControl.release`). Nothing is sent after.
+        """
         st = self.state
         if self.streamer is not None:
             self.streamer.stop()
@@ -515,13 +530,16 @@ class LiveLink:
             return
         if self.streamer is not None:
             self.streamer.final_hold(st.uav_xy, self.uav_system_id)
-            return
-        assert self.mission is not None
-        sysid = self.uav_system_id
-        err = self.mission.final_hold(st.uav_xy, sysid, lambda: [
-            m for m in self.uav.poll() if int(m.get_srcSystem()) == sysid])
-        if err is not None:
-            self._event(st.t_s, "upload-failed", f"the hold mission failed: {err}")
+        else:
+            assert self.mission is not None
+            sysid = self.uav_system_id
+            err = self.mission.final_hold(st.uav_xy, sysid, lambda: [
+                m for m in self.uav.poll() if int(m.get_srcSystem()) == sysid])
+            if err is not None:
+                self._event(st.t_s, "upload-failed", f"the hold mission failed: {err}")
+        if self.control is not None:
+            self.control.release()
+            self._event(st.t_s, "control", "the UAV was switched to its autopilot's hold mode")
 
     def run(self, idle_s: float = 0.002) -> str:
         """Loop until the run ends; the reason (a key of :data:`EXIT_CODES`).
@@ -538,11 +556,7 @@ class LiveLink:
             reason = "interrupted"
         self._event(self.state.t_s, "stop", f"the run ends: {reason}")
         try:
-            if reason == "finished":
-                if self.streamer is not None:
-                    self.streamer.stop()
-            else:
-                self.final_hold()
+            self.final_hold()  # finished or not, the UAV is left holding
         except KeyboardInterrupt:
             pass
         self.report(self.status())
