@@ -210,6 +210,14 @@ class LinkState:
     uav_track: list[tuple[float, float, float]] = field(default_factory=list)
     stop: str | None = None
 
+    def uav_velocity(self) -> tuple[float, float]:
+        """The UAV's velocity from its last two positions [m/s] (0 if not known)."""
+        tr = self.uav_track
+        if len(tr) < 2 or tr[-1][0] - tr[-2][0] <= 1e-6:
+            return (0.0, 0.0)
+        dt = tr[-1][0] - tr[-2][0]
+        return ((tr[-1][1] - tr[-2][1]) / dt, (tr[-1][2] - tr[-2][2]) / dt)
+
     @property
     def gv_state(self) -> str:
         """``'waiting'``, ``'ok'`` or ``'lost'``."""
@@ -260,20 +268,8 @@ class LiveLink:
         self._plan_key: tuple[int, float] = (0, 0.0)
         self._plan: Plan | None = None
         self.control: TakeControl | None = None
-        self._heartbeat: tuple[int, int] | None = None  # the UAV's (autopilot, type)
-        self.streamer: SetpointStreamer | None = None
-        self.mission: MissionCommander | None = None
-        if options.command == "setpoints":
-            self.streamer = SetpointStreamer(uav, frame, options.altitude_m,
-                                             ALTITUDE_FRAMES[options.altitude_frame],
-                                             options.setpoint_rate_hz, self.limits,
-                                             session.uav_speed_mps, self.now,
-                                             options.brake_mps2)
-        else:
-            self.mission = MissionCommander(uav, frame, options.altitude_m,
-                                            options.mission_horizon_s,
-                                            ALTITUDE_FRAMES[options.altitude_frame])
-            self.mission.home_slot = options.autopilot == "ardupilot"
+        self.uav_heartbeat: tuple[int, int] | None = None  # the UAV's (autopilot, type)
+        self.streamer, self.mission = _commanders(self, session.uav_speed_mps)
         self.uav_system_id = options.uav_system_id
         self.events: list[LiveEvent] = []
         self._monitor = None if raster is None else RiskMonitor(raster)
@@ -290,7 +286,8 @@ class LiveLink:
         """Link time [s]: ``clock_rate`` × wall seconds since the start."""
         return self.options.clock_rate * (time.monotonic() - self._t0)
 
-    def _event(self, t: float, kind: str, message: str) -> None:
+    def event(self, t: float, kind: str, message: str) -> None:
+        """Report an event (kept in :attr:`events`, passed to ``report``)."""
         ev = LiveEvent(t, kind, message)
         self.events.append(ev)
         self.report({"kind": "event", "t_s": t, "event": kind, "message": message})
@@ -318,7 +315,7 @@ class LiveLink:
         self._take_events()
         self._command(t)
         if self.options.take_control:
-            self._take_control(t)
+            take_control_step(self, t)
         wall = time.monotonic()
         if wall >= self._next_status:
             self._next_status = wall + STATUS_EVERY_S
@@ -336,7 +333,7 @@ class LiveLink:
         st.last_gv_s = t
         if st.gv_lost:
             st.gv_lost = False
-            self._event(t, "gv-back", "GV positions again: the UAV flies on")
+            self.event(t, "gv-back", "GV positions again: the UAV flies on")
         if st.last_uav_s is None:  # the plan starts once the UAV is there to fly it
             return
         st.gv_fixes.append((t, fix.x_m, fix.y_m))
@@ -351,14 +348,14 @@ class LiveLink:
                     kind == "GLOBAL_POSITION_INT"
                     or (kind == "HEARTBEAT" and int(msg.type) != 6)):  # 6: MAV_TYPE_GCS
                 self.uav_system_id = src  # the first vehicle heard
-                self._event(t, "uav-link", f"the UAV is MAVLink system {src}")
+                self.event(t, "uav-link", f"the UAV is MAVLink system {src}")
             if src != self.uav_system_id:
                 continue
             if kind == "GLOBAL_POSITION_INT":
                 self._uav_position(t, msg)
                 continue
             if kind == "HEARTBEAT":
-                self._heartbeat = (int(msg.autopilot), int(msg.type))
+                self.uav_heartbeat = (int(msg.autopilot), int(msg.type))
                 if self.mission is not None:
                     self.mission.home_slot = self.autopilot == "ardupilot"
             if self.control is not None:
@@ -380,7 +377,7 @@ class LiveLink:
         st.uav_track.append((t, x, y))
         if st.uav_lost:
             st.uav_lost = False
-            self._event(t, "uav-back", "UAV telemetry again: commands resume")
+            self.event(t, "uav-back", "UAV telemetry again: commands resume")
         if self.session.flown and t >= self.session.flown[0].start_s:
             self.session.observe_uav(t, x, y)
 
@@ -388,10 +385,10 @@ class LiveLink:
         st, o = self.state, self.options
         if st.last_gv_s is not None and not st.gv_lost and t - st.last_gv_s > o.gv_timeout_s:
             st.gv_lost = True
-            self._event(t, "gv-lost", f"no GV position for {o.gv_timeout_s:g} s: the UAV holds")
+            self.event(t, "gv-lost", f"no GV position for {o.gv_timeout_s:g} s: the UAV holds")
         if st.last_uav_s is not None and not st.uav_lost and t - st.last_uav_s > o.uav_timeout_s:
             st.uav_lost = True
-            self._event(t, "uav-lost", f"no UAV telemetry for {o.uav_timeout_s:g} s: nothing "
+            self.event(t, "uav-lost", f"no UAV telemetry for {o.uav_timeout_s:g} s: nothing "
                                        "is sent to it until it is heard again")
         if st.gv_lost and st.last_gv_s is not None and t - st.last_gv_s > o.give_up_s:
             st.stop = "gv-lost"
@@ -400,11 +397,11 @@ class LiveLink:
 
     def _take_events(self) -> None:
         for ev in self.gv.events:
-            self._event(ev.t_s, ev.kind, ev.message)
+            self.event(ev.t_s, ev.kind, ev.message)
         self.gv.events.clear()
         evs = self.session.events
         for ev in evs[self._told:]:
-            self._event(ev.t_s, ev.kind, ev.message)
+            self.event(ev.t_s, ev.kind, ev.message)
         self._told = len(evs)
 
     def _should_stop(self, t: float) -> str | None:
@@ -430,22 +427,14 @@ class LiveLink:
         gx, gy = (float(v) for v in s.gv_position())
         send = not st.uav_lost and st.last_uav_s is not None and self.uav_system_id is not None
         return Snapshot(t, self._plan, s.uav_lag_s, self.holding(), (gx, gy), st.uav_xy, send,
-                        self.uav_system_id or 1, self._uav_velocity())
-
-    def _uav_velocity(self) -> tuple[float, float]:
-        """The UAV's velocity from its last two positions [m/s] (0 if not known)."""
-        tr = self.state.uav_track
-        if len(tr) < 2 or tr[-1][0] - tr[-2][0] <= 1e-6:
-            return (0.0, 0.0)
-        dt = tr[-1][0] - tr[-2][0]
-        return ((tr[-1][1] - tr[-2][1]) / dt, (tr[-1][2] - tr[-2][2]) / dt)
+                        self.uav_system_id or 1, st.uav_velocity())
 
     def _command(self, t: float) -> None:
         st = self.state
         if self.streamer is not None:
             self.streamer.publish(self._snapshot(t))
             for ev in self.streamer.take_events():
-                self._event(ev.t_s, ev.kind, ev.message)
+                self.event(ev.t_s, ev.kind, ev.message)
             if self.streamer.error is not None:
                 raise self.streamer.error
             return
@@ -454,7 +443,7 @@ class LiveLink:
         assert self.mission is not None
         err = self.mission.step(self.session, t, self.holding(), st.uav_xy, self.uav_system_id)
         if err is not None:
-            self._event(t, "upload-failed", err)
+            self.event(t, "upload-failed", err)
             st.stop = "upload-failed"
 
     @property
@@ -462,29 +451,7 @@ class LiveLink:
         """``'px4'``, ``'ardupilot'`` (``--autopilot``, else the UAV's HEARTBEAT), or None."""
         if self.options.autopilot is not None:
             return self.options.autopilot
-        return None if self._heartbeat is None else AUTOPILOTS.get(self._heartbeat[0])
-
-    def _take_control(self, t: float) -> None:
-        """``--take-control``: arm and switch mode once commands are flowing."""
-        if self.control is None:
-            flowing = self.setpoints_sent > 0 or self.uploads > 0
-            if not flowing or self.uav_system_id is None or (
-                    self._heartbeat is None and self.options.autopilot is None):
-                return
-            hb = self._heartbeat or (0, 2)
-            autopilot = self.options.autopilot or AUTOPILOTS.get(hb[0], f"MAV_AUTOPILOT {hb[0]}")
-            vehicle = "fixed-wing" if hb[1] in FIXED_WING_TYPES else "multirotor"
-            try:
-                self.control = TakeControl(self.uav, self.uav_system_id, autopilot,
-                                           self.options.command, vehicle, time.monotonic())
-            except ParameterError as exc:
-                self.options = dataclasses.replace(self.options, take_control=False)
-                self._event(t, "control-failed", str(exc))
-                return
-        self.control.step(time.monotonic())
-        for kind, message in self.control.events:
-            self._event(t, kind, message)
-        self.control.events.clear()
+        return None if self.uav_heartbeat is None else AUTOPILOTS.get(self.uav_heartbeat[0])
 
     # ------------------------------------------------------------------ run
     def status(self) -> dict[str, Any]:
@@ -496,16 +463,7 @@ class LiveLink:
                 "uav_lag_s": round(s.uav_lag_s, 2), "segments": len(s.flown),
                 "setpoints": self.setpoints_sent, "uploads": self.uploads,
                 "limited": 0 if self.streamer is None else self.streamer.track.limited,
-                **self._risk_status()}
-
-    def _risk_status(self) -> dict[str, Any]:
-        r = self.risk
-        if r is None or self._monitor is None:
-            return {}
-        behind = int(np.count_nonzero(self._monitor.raster.s_m <= r.deadline_m))
-        return {"coverage_so_far": None if behind == 0 else round(1.0 - r.cells_lost / behind, 5),
-                "cells_lost": r.cells_lost, "cells_at_risk": r.cells_at_risk,
-                "margin_s": None if math.isinf(r.margin_s) else round(r.margin_s, 2)}
+                **risk_status(self._monitor, self.risk)}
 
     @property
     def setpoints_sent(self) -> int:
@@ -536,10 +494,10 @@ class LiveLink:
             err = self.mission.final_hold(st.uav_xy, sysid, lambda: [
                 m for m in self.uav.poll() if int(m.get_srcSystem()) == sysid])
             if err is not None:
-                self._event(st.t_s, "upload-failed", f"the hold mission failed: {err}")
+                self.event(st.t_s, "upload-failed", f"the hold mission failed: {err}")
         if self.control is not None:
             self.control.release()
-            self._event(st.t_s, "control", "the UAV was switched to its autopilot's hold mode")
+            self.event(st.t_s, "control", "the UAV was switched to its autopilot's hold mode")
 
     def run(self, idle_s: float = 0.002) -> str:
         """Loop until the run ends; the reason (a key of :data:`EXIT_CODES`).
@@ -554,10 +512,56 @@ class LiveLink:
                 time.sleep(idle_s)
         except KeyboardInterrupt:
             reason = "interrupted"
-        self._event(self.state.t_s, "stop", f"the run ends: {reason}")
+        self.event(self.state.t_s, "stop", f"the run ends: {reason}")
         try:
             self.final_hold()  # finished or not, the UAV is left holding
         except KeyboardInterrupt:
             pass
         self.report(self.status())
         return reason
+
+
+def _commanders(link: LiveLink, uav_speed_mps: float
+                ) -> tuple[SetpointStreamer | None, MissionCommander | None]:
+    """The setpoint stream or the rolling mission of ``link.options.command``."""
+    o = link.options
+    frame = ALTITUDE_FRAMES[o.altitude_frame]
+    if o.command == "setpoints":
+        return SetpointStreamer(link.uav, link.frame, o.altitude_m, frame, o.setpoint_rate_hz,
+                                link.limits, uav_speed_mps, link.now, o.brake_mps2), None
+    mission = MissionCommander(link.uav, link.frame, o.altitude_m, o.mission_horizon_s, frame)
+    mission.home_slot = o.autopilot == "ardupilot"
+    return None, mission
+
+
+def take_control_step(link: LiveLink, t: float) -> None:
+    """``--take-control``: arm and switch mode once commands are flowing."""
+    if link.control is None:
+        flowing = link.setpoints_sent > 0 or link.uploads > 0
+        if not flowing or link.uav_system_id is None or (
+                link.uav_heartbeat is None and link.options.autopilot is None):
+            return
+        hb = link.uav_heartbeat or (0, 2)
+        autopilot = link.options.autopilot or AUTOPILOTS.get(hb[0], f"MAV_AUTOPILOT {hb[0]}")
+        vehicle = "fixed-wing" if hb[1] in FIXED_WING_TYPES else "multirotor"
+        try:
+            link.control = TakeControl(link.uav, link.uav_system_id, autopilot,
+                                       link.options.command, vehicle, time.monotonic())
+        except ParameterError as exc:
+            link.options = dataclasses.replace(link.options, take_control=False)
+            link.event(t, "control-failed", str(exc))
+            return
+    link.control.step(time.monotonic())
+    for kind, message in link.control.events:
+        link.event(t, kind, message)
+    link.control.events.clear()
+
+
+def risk_status(monitor: RiskMonitor | None, r: RiskReport | None) -> dict[str, Any]:
+    """The status's risk values: coverage behind the deadline, cells lost and at risk, margin."""
+    if r is None or monitor is None:
+        return {}
+    behind = int(np.count_nonzero(monitor.raster.s_m <= r.deadline_m))
+    return {"coverage_so_far": None if behind == 0 else round(1.0 - r.cells_lost / behind, 5),
+            "cells_lost": r.cells_lost, "cells_at_risk": r.cells_at_risk,
+            "margin_s": None if math.isinf(r.margin_s) else round(r.margin_s, 2)}
