@@ -271,3 +271,26 @@ def test_reports_of_different_kinds_are_limited_separately():
         feed.on_message(at(0, 0, 5_000), t)
     assert kinds(feed) == ["gv-link", "fix-rejected", "fix-stale"]
     assert feed.dropped == {"fix-rejected": 2, "fix-stale": 2}
+
+
+def test_the_gvs_heartbeats_are_kept_apart_from_other_systems() -> None:
+    from aheadcover.live.mavlink.endpoint import mavlink2
+    from aheadcover.live.mavlink.gvfeed import GVFeed
+
+    with mavlink2() as mavutil:
+        m = mavutil.mavlink
+
+        def packed(msg: object, sysid: int) -> object:
+            link = m.MAVLink(None, srcSystem=sysid, srcComponent=1)
+            return link.decode(bytearray(msg.pack(link)))  # type: ignore[attr-defined]
+
+        pos = m.MAVLink_global_position_int_message(1000, 473977419, 85455938, 0, 0, 0, 0, 0, 0)
+        hb = m.MAVLink_heartbeat_message(10, 12, 0, 0, 4, 3)
+    feed = GVFeed(LocalFrame(47.3977419, 8.5455938, 488.0), [[0.0, 0.0], [100.0, 0.0]])
+    feed.on_message(packed(hb, 1), 0.5)  # before the GV is known: not taken
+    assert feed.last_heartbeat_s is None
+    assert feed.on_message(packed(pos, 1), 1.0) is not None
+    feed.on_message(packed(hb, 9), 2.0)  # another system's
+    assert feed.last_heartbeat_s is None
+    feed.on_message(packed(hb, 1), 3.0)
+    assert feed.last_heartbeat_s == 3.0

@@ -3,7 +3,8 @@
 :class:`GVFeed` takes every message of the GV link and keeps what a planner may trust:
 
 * messages of one system only — ``system_id``, or the first that sends a position (others are
-  ignored and named once);
+  ignored and named once); its HEARTBEATs say whether a silent GV is still on the link
+  (:attr:`GVFeed.last_heartbeat_s`);
 * ``GPS_RAW_INT``'s ``fix_type``: below a 3D fix (3) positions are ignored until it recovers
   (a GV without GPS_RAW_INT is taken at its word);
 * a position that is a position: not the (0, 0) of "no fix", inside ±90°/±180°, within
@@ -92,6 +93,7 @@ class GVFeed:
         self.events: list[LiveEvent] = []
         self.fix_type: int | None = None
         self.last: GVFix | None = None
+        self.last_heartbeat_s: float | None = None
         self.accepted = 0
         self._reports = _Reports()
         self._foreign: set[int] = set()
@@ -110,6 +112,10 @@ class GVFeed:
     def on_message(self, msg: Any, t_s: float) -> GVFix | None:
         """One message of the GV link, received at link time ``t_s`` [s]; a fix if it is one."""
         kind = msg.get_type()
+        if kind == "HEARTBEAT" and self.system_id is not None:
+            if int(msg.get_srcSystem()) == self.system_id:
+                self.last_heartbeat_s = t_s
+            return None
         if kind not in ("GLOBAL_POSITION_INT", "GPS_RAW_INT"):
             return None
         src = int(msg.get_srcSystem())

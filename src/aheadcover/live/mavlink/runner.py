@@ -385,7 +385,11 @@ class LiveLink:
         st, o = self.state, self.options
         if st.last_gv_s is not None and not st.gv_lost and t - st.last_gv_s > o.gv_timeout_s:
             st.gv_lost = True
-            self.event(t, "gv-lost", f"no GV position for {o.gv_timeout_s:g} s: the UAV holds")
+            hb = getattr(getattr(self.gv, "feed", None), "last_heartbeat_s", None)
+            why = ("its heartbeats still arrive: its GPS or its position stream stopped"
+                   if hb is not None and t - hb <= o.gv_timeout_s else "nothing is heard from it")
+            self.event(t, "gv-lost", f"no GV position for {o.gv_timeout_s:g} s ({why}): the UAV "
+                                     "holds")
         if st.last_uav_s is not None and not st.uav_lost and t - st.last_uav_s > o.uav_timeout_s:
             st.uav_lost = True
             self.event(t, "uav-lost", f"no UAV telemetry for {o.uav_timeout_s:g} s: nothing "
