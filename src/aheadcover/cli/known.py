@@ -122,8 +122,17 @@ def _add_mission_args(p: argparse.ArgumentParser, required: bool) -> None:
         p.add_argument("--mission-out", metavar="FILE",
                        help="also write the plan as a mission (.plan, .waypoints, .geojson, .kml); "
                             "needs --altitude and --origin (or a WGS84 route)")
+    if required:
+        p.add_argument("--footprint", type=positive("footprint"), default=None, metavar="F",
+                       help="the camera's footprint side f along track [m], for --overlap")
     p.add_argument("--vehicle", choices=VEHICLES, default="multirotor",
-                   help="waits as hold time (multirotor) or loiter time (fixed wing)")
+                   help="waits as hold time (multirotor) or loiter time (fixed wing); the "
+                        "mission's speeds are checked against what its autopilots fly")
+    p.add_argument("--overlap", type=float_range("overlap", 0.0, 0.95), default=None,
+                   metavar="P", help="trigger the camera every f·(1 − P) m over the sweeps "
+                                     "(DO_SET_CAM_TRIGG_DIST; P the forward overlap in [0, 0.95]; "
+                                     "default 0 when a camera is described by --sensor or "
+                                     "--hfov/--vfov, else no triggers)")
     p.add_argument("--max-chord-error", type=positive("max-chord-error"), default=None,
                    metavar="M", help="largest distance of the planned path from the waypoint legs "
                                      "[m] (default 1)")
@@ -143,11 +152,35 @@ class KnownRouteInputs:
     altitude_m: float | None
 
 
+def trigger_distance(args: argparse.Namespace, footprint_m: float | None,
+                     altitude_m: float | None) -> float | None:
+    """The camera trigger distance of ``--overlap`` and the camera options [m], or None.
+
+    A camera described (``--sensor``, ``--hfov``/``--vfov``) at ``altitude_m``: its along-track
+    footprint × (1 − overlap), overlap 0 by default. Else ``--overlap`` with ``footprint_m``.
+    """
+    from aheadcover.io.camera import resolve_camera
+
+    overlap = args.overlap
+    camera = resolve_camera(getattr(args, "hfov", None), getattr(args, "vfov", None),
+                            getattr(args, "sensor", None))
+    if camera is not None and altitude_m is not None:
+        return camera.trigger_distance_m(altitude_m, overlap or 0.0)
+    if overlap is None:
+        return None
+    if footprint_m is None:
+        raise ParameterError("--overlap needs the footprint: give --footprint (or a camera with "
+                             "--sensor or --hfov/--vfov and --altitude)")
+    return float(footprint_m * (1.0 - overlap))
+
+
 def _export(plan: Any, args: argparse.Namespace, path: str, fmt: str | None = None, *,
-            frame: LocalFrame | None = None, altitude_m: float | None = None) -> dict[str, Any]:
+            frame: LocalFrame | None = None, altitude_m: float | None = None,
+            trigger_m: float | None = None) -> dict[str, Any]:
     """Write ``plan`` as a mission at ``path``; returns its summary for the output.
 
-    ``frame`` and ``altitude_m`` default to ``--origin`` and ``--altitude``.
+    ``frame`` and ``altitude_m`` default to ``--origin`` and ``--altitude``; ``trigger_m``: the
+    camera trigger distance (None: no camera items).
     """
     from aheadcover.io.frame import LocalFrame
     from aheadcover.io.missions import MissionOptions, export_mission
@@ -158,7 +191,7 @@ def _export(plan: Any, args: argparse.Namespace, path: str, fmt: str | None = No
     if frame is None or altitude is None:
         raise ParameterError("writing a mission needs --altitude and --origin LAT,LON (or a "
                              "WGS84 route, or a plan CSV that records its origin)")
-    opts: dict[str, Any] = {"vehicle": mission_vehicle(args.vehicle)}
+    opts: dict[str, Any] = {"vehicle": mission_vehicle(args.vehicle), "camera_trigger_m": trigger_m}
     if args.max_chord_error is not None:
         opts["max_chord_error_m"] = args.max_chord_error
     mission = export_mission(plan, frame, path, fmt, altitude_m=altitude,
@@ -268,8 +301,12 @@ def cmd_cover(args: argparse.Namespace) -> int:
         data["plot"] = str(args.plot)
     if args.mission_out:
         outs = _per_uav(args.mission_out, len(plans))
-        missions = [_export(p, args, o, frame=inputs.frame, altitude_m=inputs.altitude_m)
-                    for p, o in zip(plans, outs, strict=True)]
+        trig = trigger_distance(args, args.footprint or inputs.corridor.footprint_m,
+                                inputs.altitude_m or args.altitude)
+        missions = [_export(p, args, o, frame=inputs.frame, altitude_m=inputs.altitude_m,
+                            trigger_m=trig) for p, o in zip(plans, outs, strict=True)]
+        for m in missions:
+            m["start"] = _start_timing(inputs.corridor, plans[0])
         data["mission"] = missions[0] if len(missions) == 1 else missions
     text = (f"{data['planner']} at {data['uav_speed_mps']:g} m/s: "
             f"{100 * data['coverage_fraction']:.3f} % of {data['cells_total']:,} cells seen in time "
@@ -278,6 +315,13 @@ def cmd_cover(args: argparse.Namespace) -> int:
             f"vehicle {data['gv_distance_m']:.0f} m")
     emit(args, clean(data), text + _cover_context(args, inputs, data))
     return 0
+
+
+def _start_timing(corridor: Any, plan: Any) -> dict[str, float]:
+    """When to start a mission relative to the GV (the corridor's clock, t = 0 at P(0))."""
+    return {"gv_behind_route_start_m": corridor.d_map_m, "gv_starts_s": corridor.delay_s,
+            "gv_speed_mps": corridor.gv_speed_mps,
+            "uav_leaves_first_waypoint_s": float(plan.start_time_s[0])}
 
 
 def _cover_context(args: argparse.Namespace, inputs: KnownRouteInputs, data: dict[str, Any]
@@ -297,6 +341,14 @@ def _cover_context(args: argparse.Namespace, inputs: KnownRouteInputs, data: dic
         missions = data["mission"] if isinstance(data["mission"], list) else [data["mission"]]
         lines.append("wrote mission: " + ", ".join(f"{m['mission_out']} ({m['items']} items)"
                                                    for m in missions))
+        st = missions[0]["start"]
+        lines.append(f"timing: t = 0 when the deadline is at the route's first point — the GV "
+                     f"{st['gv_behind_route_start_m']:g} m before it (--d-map), driving off at "
+                     f"t = {st['gv_starts_s']:g} s at {st['gv_speed_mps']:g} m/s; the UAV leaves "
+                     f"its first waypoint at t = {st['uav_leaves_first_waypoint_s']:.1f} s. A GV "
+                     "off this schedule: aheadcover live (docs/guide-live.md)")
+        for m in missions:
+            lines.extend(f"warning: {n}" for n in m.get("notes", []) if "m/s" in n)
     return "".join(f"\n{line}" for line in lines)
 
 
@@ -334,7 +386,8 @@ def cmd_export(args: argparse.Namespace) -> int:
                     f"{recorded.lon0_deg:.6f}; --origin {args.origin} is {apart / 1000:.3g} km "
                     "from it (LAT,LON swapped?): leave --origin out to use the plan's")
         frame = given
-    data = _export(rows, args, args.out, args.format, frame=frame)
+    data = _export(rows, args, args.out, args.format, frame=frame,
+                   trigger_m=trigger_distance(args, args.footprint, args.altitude))
     if recorded is not None:
         data["origin_from_plan"] = [recorded.lat0_deg, recorded.lon0_deg]
     emit(args, clean(data), f"wrote {args.out}: {data.get('items', '?')} mission items")

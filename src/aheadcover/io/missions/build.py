@@ -98,6 +98,39 @@ ROW_POSITION_TOL_M = 1e-3
 SPEED_CHANGE_REL = 0.01
 
 
+#: Horizontal mission speeds the autopilots fly by default, per vehicle type [m/s], with the
+#: parameters that set them: a multirotor mission is capped at 20 m/s by PX4
+#: (``MPC_XY_VEL_MAX``, at most 20) and ArduCopter (``WPNAV_SPEED``, 10–2000 cm/s); a fixed
+#: wing flies between ``FW_AIRSPD_MIN`` 10 and ``FW_AIRSPD_MAX`` 20 (PX4's defaults; ArduPlane:
+#: ``AIRSPEED_MIN``/``AIRSPEED_MAX``, set per airframe).
+VEHICLE_SPEED_LIMITS = {
+    "multirotor": (0.0, 20.0, "PX4 MPC_XY_VEL_MAX and ArduCopter WPNAV_SPEED cap a mission at "
+                              "20 m/s"),
+    "fixed_wing": (10.0, 20.0, "PX4's default airspeed range is FW_AIRSPD_MIN 10 to "
+                               "FW_AIRSPD_MAX 20 m/s (ArduPlane: AIRSPEED_MIN/AIRSPEED_MAX); "
+                               "check your airframe's"),
+}
+
+
+def speed_warnings(vehicle: str, speeds_mps: Sequence[float]) -> list[str]:
+    """What the vehicle type's autopilots will not fly of the mission's ``speeds_mps`` (one line each)."""
+    lo, hi, why = VEHICLE_SPEED_LIMITS[vehicle]
+    moving = [float(v) for v in speeds_mps if v > 0]
+    if not moving:
+        return []
+    out = []
+    top, low = max(moving), min(moving)
+    name = vehicle.replace("_", "-")
+    if top > hi + 1e-9:
+        out.append(f"a {name} mission at {top:g} m/s is faster than autopilots fly by default "
+                   f"({why}): the UAV will fall behind its schedule; lower --uav-speed, raise "
+                   "the limit on the autopilot, or plan for another vehicle")
+    if low < lo - 1e-9:
+        out.append(f"a {name} mission at {low:g} m/s is slower than a fixed wing can fly by "
+                   f"default ({why})")
+    return out
+
+
 # ---------------------------------------------------------------------- value types
 @dataclass(frozen=True)
 class MissionItem:
@@ -212,7 +245,8 @@ class Mission:
                 "plan_distance_m": self.plan_distance_m, "plan_duration_s": self.plan_duration_s,
                 "altitude_m": self.altitude_m, "speed_mps": self.speed_mps,
                 "max_chord_error_m": self.max_chord_error_m,
-                "home": [self.home_lat_deg, self.home_lon_deg, self.home_alt_m]}
+                "home": [self.home_lat_deg, self.home_lon_deg, self.home_alt_m],
+                "notes": list(self.notes)}
 
 
 @dataclass
@@ -541,6 +575,8 @@ def mission_items(plan: Plan | FloatArray, frame: LocalFrame, altitude_m: float,
     home_ll = (float(hlat[0]), float(hlon[0]))
     items = _item_list(verts, [(float(a), float(o)) for a, o in zip(lat, lon, strict=True)],
                        home, home_ll, alt, speed, opts)
+    notes = [*notes, *speed_warnings(opts.vehicle, [speed, *(it.params[1] for it in items
+                                                            if it.kind == "speed")])]
     return Mission(tuple(items), frame, home, home_ll[0], home_ll[1], frame.alt0_m, alt,
                    speed, opts.max_chord_error_m, opts.vehicle, opts.firmware, float(distance),
                    float(duration), tuple(notes))
