@@ -74,11 +74,40 @@ class Progress:
     for pipelines, a stage name (``progress.stage("visibility")``).
     """
 
-    def __init__(self, label: str, enabled: bool) -> None:
+    def __init__(self, label: str, enabled: bool, budget_s: float | None = None) -> None:
         self.label = label
         self.enabled = enabled and sys.stderr.isatty()
         self._bar: Any = None
         self._last = 0
+        self._budget = None if budget_s is None else float(budget_s)
+        self._ticker: Any = None
+        import threading
+
+        self._lock = threading.Lock()  # the budget's ticker thread and the caller both draw
+        if self.enabled and self._budget is not None:
+            self._start_ticker()
+
+    def _start_ticker(self) -> None:
+        """With a time budget (``--time-limit``), the bar moves with the time spent of it.
+
+        Pipelines report stages, not fractions, and a solver may use all its time: the bar then
+        shows the share of the budget used (an upper bound on the time left), not a standstill.
+        """
+        import threading
+        import time
+
+        t0 = time.monotonic()
+        stop = threading.Event()
+        budget = self._budget
+        assert budget is not None
+
+        def tick() -> None:
+            while not stop.wait(0.5):
+                self((time.monotonic() - t0) / budget)
+
+        thread = threading.Thread(target=tick, daemon=True, name="progress")
+        self._ticker = (stop, thread)
+        thread.start()
 
     def _ensure(self) -> Any:
         if self._bar is None:
@@ -93,17 +122,23 @@ class Progress:
         if not self.enabled:
             return
         pct = int(100 * min(1.0, max(0.0, fraction)))
-        if pct > self._last:
-            self._ensure().update(pct - self._last)
-            self._last = pct
+        with self._lock:
+            if pct > self._last:
+                self._ensure().update(pct - self._last)
+                self._last = pct
 
     def stage(self, name: str) -> None:
         """Show the name of the current stage (for pipelines that report stages, not fractions)."""
         if self.enabled:
-            self._ensure().set_description_str(f"{self.label}: {name}")
+            with self._lock:
+                self._ensure().set_description_str(f"{self.label}: {name}")
 
     def done(self) -> None:
         """Close the bar, if one was shown."""
+        if self._ticker is not None:
+            self._ticker[0].set()
+            self._ticker[1].join(2.0)
+            self._ticker = None
         if self._bar is not None:
             self._bar.close()
             self._bar = None

@@ -205,7 +205,8 @@ def _local_world_from_geo(args: argparse.Namespace) -> str:
 
 def _selective_on_world(args: argparse.Namespace, world: str) -> int:
     """``selective graph`` / ``selective plan`` on a world file in local metres."""
-    prog = Progress("building graph" if args.which == "graph" else "planning", not args.quiet)
+    prog = Progress("building graph" if args.which == "graph" else "planning", not args.quiet,
+                    budget_s=args.time_limit if args.which == "plan" else None)
     params = selective_params(args)
     if args.which == "plan":
         data = plan_command(world, params, graph=args.graph, method=args.method,
