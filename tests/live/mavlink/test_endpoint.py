@@ -287,3 +287,40 @@ def test_making_an_endpoint_leaves_mavlink20_and_the_dialect_as_they_were(env):
         else:
             os.environ["MAVLINK20"] = saved_env
         mavutil.set_dialect(saved_dialect)
+
+
+def test_sending_from_a_thread_while_new_peers_arrive_is_safe() -> None:
+    """The setpoint thread sends while the loop reads; a udpin read adds each new peer to the
+    set a send walks (pymavlink's ``mavudp.clients``): an unguarded pair fails with 'Set changed
+    size during iteration' (seen once in a full run, a UAV endpoint restarting)."""
+    import threading
+
+    port = free_udp_port()
+    ep = Endpoint(f"udpin:127.0.0.1:{port}", "UAV link")
+    stop = threading.Event()
+    errors: list[BaseException] = []
+
+    def sender() -> None:
+        msg = ep.mav.MAVLink_heartbeat_message(6, 8, 0, 0, 4, 3)
+        while not stop.is_set():
+            try:
+                ep.send(msg)
+            except BaseException as exc:  # noqa: BLE001 - the failure under test
+                errors.append(exc)
+                return
+
+    th = threading.Thread(target=sender, daemon=True)
+    th.start()
+    frame = _frame(_pos(1))
+    end = time.monotonic() + 1.5
+    try:
+        while time.monotonic() < end and not errors:
+            with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:  # a new peer each time
+                s.sendto(frame, ("127.0.0.1", port))
+            ep.poll()
+    finally:
+        stop.set()
+        th.join(2.0)
+        ep.close()
+    assert not errors, errors[0]
+    assert ep.received > 10

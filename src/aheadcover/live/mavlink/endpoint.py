@@ -102,7 +102,7 @@ class Endpoint:
                 raise ParameterError(f"{name}: cannot open {conn!r} ({exc})") from None
             self._mav = mavutil.mavlink
         self._next_heartbeat = 0.0
-        self._send_lock = threading.Lock()  # the setpoint thread and the loop both send
+        self._lock = threading.Lock()  # the setpoint thread sends while the loop reads
         self.sent = 0
         self.received = 0
         self.bad = 0
@@ -121,7 +121,8 @@ class Endpoint:
             if self._conn is None:
                 break
             try:
-                msg = self._conn.recv_msg()
+                with self._lock:  # recv changes what send reads (udpin's set of peers)
+                    msg = self._conn.recv_msg()
             except (OSError, ValueError) as exc:  # a closed TCP peer, a serial glitch
                 self.last_error = str(exc)
                 break
@@ -138,7 +139,7 @@ class Endpoint:
 
     def send(self, msg: Any) -> bool:
         """Pack ``msg`` with our identity and send it; False (and counted) if the link refused."""
-        with self._send_lock:
+        with self._lock:
             if self._conn is None:
                 return False
             try:
@@ -164,7 +165,11 @@ class Endpoint:
 
     def close(self) -> None:
         """Close the connection (idempotent)."""
-        conn, self._conn = getattr(self, "_conn", None), None
+        lock = getattr(self, "_lock", None)
+        if lock is None:  # __init__ failed before the connection existed
+            return
+        with lock:
+            conn, self._conn = getattr(self, "_conn", None), None
         if conn is not None:
             try:
                 conn.close()
