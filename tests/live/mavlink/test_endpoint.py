@@ -305,7 +305,7 @@ def test_sending_from_a_thread_while_new_peers_arrive_is_safe() -> None:
         while not stop.is_set():
             try:
                 ep.send(msg)
-            except BaseException as exc:  # noqa: BLE001 - the failure under test
+            except BaseException as exc:  # the failure under test
                 errors.append(exc)
                 return
 

@@ -61,7 +61,9 @@ def test_gv_lost_for_12_s_the_uav_holds_then_flies_on() -> None:
     assert run.reason == "finished", run.reason
     lost, back = run.events("gv-lost"), run.events("gv-back")
     assert len(lost) == 1 and len(back) == 1 and run.events("gv-reboot")
-    assert "nothing is heard" in lost[0]["message"]  # the publisher is gone, heartbeats too
+    # the restarted publisher heartbeats from the start but sends no position until its pause
+    # ends: the operator is told the GV is on the link and its positions stopped
+    assert "heartbeats still arrive" in lost[0]["message"]
     # the hold began within the timeout of the last position (plus a loop step)
     assert lost[0]["t_s"] - marks["pause"] <= run.link.options.gv_timeout_s + 1.5
     # holding within 2 s of the timeout: only hover setpoints, at one point; then the UAV is
