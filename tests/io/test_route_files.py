@@ -52,3 +52,25 @@ def test_unknown_suffix_and_unwritable(tmp_path):
         write_route(random_route(1), tmp_path / "r.txt")
     with pytest.raises(FileFormatError):
         write_route(random_route(1), "/proc/forbidden/r.geojson")
+
+
+def test_read_route_reads_gpx_and_kml_like_the_geo_reader(tmp_path) -> None:
+    """Issue 22 item 9: ``read_route('road.gpx')`` used to fail with 'not valid JSON'."""
+    from pathlib import Path
+
+    from aheadcover.geometry.route import Route
+    from aheadcover.io.frame import LocalFrame
+    from aheadcover.io.geodetic import read_geo_route, write_geo_route
+
+    track = Path(__file__).resolve().parents[1] / "data" / "tracks" / "barefoot_munich_x0001-001.gpx"
+    route = read_route(track)
+    same, _frame = read_geo_route(track)
+    assert route.length_m == pytest.approx(same.length_m) and route.length_m > 10_000
+    # a KML written from a known route reads back in the frame of its first point
+    frame = LocalFrame(47.3977419, 8.5455938, 488.0)
+    truth = Route.from_primitives([("straight", 600.0), ("arc", 400.0, 1.0), ("straight", 300.0)])
+    kml = tmp_path / "road.kml"
+    write_geo_route(truth, frame, kml, spacing_m=5.0)
+    back = read_route(kml)
+    assert back.length_m == pytest.approx(truth.length_m, rel=0.01)
+    assert np.allclose(back.position(0.0), (0.0, 0.0), atol=1e-3)  # its own first point (fitted)

@@ -61,14 +61,20 @@ def write_route(route: Route, path: str | Path, **kwargs: Any) -> None:
 
 
 def read_route(path: str | Path, **fit: Any) -> Route:
-    """Read a route from GeoJSON (LineString, Feature or FeatureCollection) or CSV ``x_m,y_m``.
+    """Read a route from GeoJSON (a LineString, Feature or collection), CSV, GPX or KML.
 
-    ``fit`` is passed to :meth:`Route.from_polyline` for files without exact pieces.
+    GeoJSON and CSV ``x_m,y_m`` are local metres; GPX and KML are WGS84: the route is in the
+    local frame at its first point (:func:`aheadcover.io.geodetic.read_geo_route` also returns
+    that frame, and takes another origin). ``fit`` is passed to :meth:`Route.from_polyline` for files without exact pieces.
     Raises :class:`FileFormatError` (one line) for unreadable or malformed files.
     """
     path = Path(path)
-    text = read_input_text(path, "route")
     suffix = path.suffix.lower()
+    if suffix in (".gpx", ".kml"):
+        from aheadcover.io.geodetic import read_geo_route
+
+        return read_geo_route(path, **fit)[0]
+    text = read_input_text(path, "route")
     try:
         if suffix == ".csv":
             return Route.from_polyline(_csv_points(text, path), **fit)
