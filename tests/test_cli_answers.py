@@ -53,3 +53,32 @@ def test_cover_says_where_what_footprint_and_which_files_it_wrote(tmp_path, caps
     assert lines[3] == f"wrote plan CSV: {tmp_path / 'two_uav1.csv'}, {tmp_path / 'two_uav2.csv'}"
     assert lines[4].startswith(f"wrote mission: {tmp_path / 'two_uav1.plan'} (")
     assert (tmp_path / "two_uav2.plan").exists()
+
+
+def test_each_bounds_command_lists_only_its_own_options(capsys):
+    """Issue 22 item 10: `bounds known --help` used to list the predictive-only options."""
+    assert main(["bounds", "known", "--help"]) == 0
+    known = capsys.readouterr().out
+    assert "--width" in known and "--d-map" not in known and "--rho" not in known
+    assert main(["bounds", "predictive", "--help"]) == 0
+    pred = capsys.readouterr().out
+    assert "--d-map" in pred and "--rho" in pred
+    assert main(["bounds", "predictive", "--width", "200", "--footprint", "100",
+                 "--gv-speed", "5"]) == 2
+    assert "--d-map, --rho" in capsys.readouterr().err
+
+
+def test_selective_takes_d_map_the_name_cover_uses(tmp_path, capsys):
+    """Issue 22 item 10: one name per concept (`selective --d` was `cover --d-map`)."""
+    world = tmp_path / "w.geojson"
+    assert main(["selective", "world", "--obstacles", "8", "--seed", "1", "--out", str(world),
+                 "--quiet"]) == 0
+    capsys.readouterr()
+    outs = []
+    for extra in (["--d-map", "150"], ["--d", "150"], []):  # the old name still works
+        assert main(["selective", "graph", "--world", str(world), "--cell", "10", *extra,
+                     "--json", "--quiet"]) == 0
+        outs.append(json.loads(capsys.readouterr().out))
+    keys = ("hidden_cells", "sweep_lines", "vertices", "t_max_s")
+    assert [outs[0][k] for k in keys] == [outs[1][k] for k in keys]
+    assert [outs[0][k] for k in keys] != [outs[2][k] for k in keys]  # the default d is 300 m

@@ -475,9 +475,6 @@ def cmd_bounds(args: argparse.Namespace) -> int:
     else:
         from aheadcover.theory.predictive import predictive_bounds
 
-        for name in ("d_map", "rho"):
-            if getattr(args, name) is None:
-                raise ParameterError(f"bounds predictive needs --{name.replace('_', '-')}")
         data = predictive_bounds(args.d_map, args.width, args.footprint, args.rho, args.gv_speed)
         text = (f"unknown route: a UAV needs at least {data['necessary_uav_speed_mps']:.1f} m/s "
                 f"(proven: deadline set {data['deadline_set_width_m']:.0f} m wide); the gap-free "
@@ -596,18 +593,30 @@ def _bounds_parser(sub: Any) -> None:
                        description="known: w/f·v_gv and 2w/f·v_gv; predictive: the deadline-set "
                                    "radii and UAV speeds of ch. 4.",
                        epilog="predictive --json keys, the answer first:\n" + keys)
-    b.add_argument("which", choices=("known", "predictive"))
-    b.add_argument("--width", type=positive("width"), required=True, help="corridor width w [m]")
-    b.add_argument("--footprint", type=positive("footprint"), required=True,
-                   help="footprint side f [m]")
-    b.add_argument("--gv-speed", type=positive("gv-speed"), required=True,
-                   help="vehicle speed [m/s]")
-    b.add_argument("--d-map", type=positive("d-map"), default=None,
-                   help="map distance [m] (predictive)")
-    b.add_argument("--rho", type=positive("rho"), default=None,
-                   help="vehicle minimum turning radius [m] (predictive)")
-    add_output_options(b, quiet=False)
-    b.set_defaults(func=cmd_bounds)
+    which = b.add_subparsers(dest="which", required=True, metavar="{known,predictive}",
+                             parser_class=type(b))
+    k = which.add_parser("known", help="known route (ch. 3): w/f·v_gv and 2w/f·v_gv",
+                         description="The known-route bounds of ch. 3.4: w/f·v_gv is necessary "
+                                     "for every cell, 2w/f·v_gv enough for Conformal on routes "
+                                     "in ℙ.")
+    p = which.add_parser("predictive", help="unknown route (ch. 4): deadline-set radii, speeds",
+                         formatter_class=argparse.RawDescriptionHelpFormatter,
+                         description="The unknown-route bounds of ch. 4 and appendix A.",
+                         epilog="--json keys, the answer first:\n" + keys)
+    for q in (k, p):
+        q.add_argument("--width", type=positive("width"), required=True,
+                       help="corridor width w [m]")
+        q.add_argument("--footprint", type=positive("footprint"), required=True,
+                       help="footprint side f [m]")
+        q.add_argument("--gv-speed", type=positive("gv-speed"), required=True,
+                       help="vehicle speed [m/s]")
+    p.add_argument("--d-map", type=positive("d-map"), required=True,
+                   help="map distance from the vehicle to the deadline [m]")
+    p.add_argument("--rho", type=positive("rho"), required=True,
+                   help="vehicle minimum turning radius [m]")
+    for q in (k, p):
+        add_output_options(q, quiet=False)
+        q.set_defaults(func=cmd_bounds)
 
 
 def add_parsers(sub: Any) -> None:

@@ -285,8 +285,10 @@ def _selective_parser(sub: Any) -> None:
                     help=f"cell size [m] (default {D.SELECTIVE_CELL_M:g})")
     sl.add_argument("--width", type=positive("width"), default=D.SELECTIVE_WIDTH_M,
                     help=f"corridor width [m] (default {D.SELECTIVE_WIDTH_M:g})")
-    sl.add_argument("--d", type=positive("d"), default=D.SELECTIVE_D_M,
-                    help=f"observation distance ahead of the vehicle [m] (default {D.SELECTIVE_D_M:g})")
+    sl.add_argument("--d-map", "--d", dest="d", type=positive("d-map"), default=D.SELECTIVE_D_M,
+                    metavar="D", help="map distance from the vehicle to the deadline, ch. 5's d "
+                                      f"(as --d-map of cover; --d is the old name) [m] "
+                                      f"(default {D.SELECTIVE_D_M:g})")
     sl.add_argument("--footprint", type=positive("footprint"), default=D.SELECTIVE_FOOTPRINT_M,
                     help=f"UAV footprint [m] (default {D.SELECTIVE_FOOTPRINT_M:g})")
     sl.add_argument("--gv-speed", type=positive("gv-speed"), default=D.SELECTIVE_GV_SPEED_MPS,
