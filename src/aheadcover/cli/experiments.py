@@ -266,7 +266,9 @@ def _sweep_parser(sub: Any) -> None:
                     help=f"number of trials (seeds), 1-{MAX_TRIALS:,}")
     sw.add_argument("--store", default="results.sqlite", help="SQLite store (default "
                                                               "results.sqlite)")
-    sw.add_argument("--executor", choices=tuple(EXECUTORS), default="local")
+    sw.add_argument("--executor", choices=tuple(EXECUTORS), default="local",
+                    help="where trials run: local processes (default), a Dask cluster "
+                         "(--scheduler), a local Dask cluster, or inline in this process")
     sw.add_argument("--workers", type=int_range("workers", 1, MAX_WORKERS), default=None,
                     help=f"local worker processes, 1-{MAX_WORKERS}")
     sw.add_argument("--scheduler", default=None, metavar="ADDR",
@@ -282,9 +284,12 @@ def _sweep_parser(sub: Any) -> None:
     sw.add_argument("--first-seed", type=int_range("first-seed", 0, MAX_SEED), default=0,
                     help="seed of the first trial; trial k uses first-seed + k (default 0)")
     sw.add_argument("--out", default=None, help="also write the reduced table here")
-    sw.add_argument("--tls-ca-file", default=None)
-    sw.add_argument("--tls-cert", default=None)
-    sw.add_argument("--tls-key", default=None)
+    sw.add_argument("--tls-ca-file", default=None, metavar="PEM",
+                    help="with --scheduler tls://…: the certificate authority to trust")
+    sw.add_argument("--tls-cert", default=None, metavar="PEM",
+                    help="with --scheduler tls://…: this client's certificate")
+    sw.add_argument("--tls-key", default=None, metavar="PEM",
+                    help="with --scheduler tls://…: this client's private key")
     add_output_options(sw)
     sw.set_defaults(func=cmd_sweep)
 
@@ -293,7 +298,8 @@ def _results_parser(sub: Any) -> None:
     rs = sub.add_parser("results", help="show or export a sweep's stored rows")
     rs.add_argument("which", choices=("show", "export"))
     rs.add_argument("experiment", nargs="?", default=None)
-    rs.add_argument("--store", default="results.sqlite")
+    rs.add_argument("--store", default="results.sqlite",
+                    help="SQLite store to read (default results.sqlite)")
     rs.add_argument("--out", default=None, help="export: output file")
     rs.add_argument("--format", choices=("csv", "parquet"), default=None,
                     help="export: file format (default: from --out's extension, .parquet/.pq "
@@ -342,7 +348,8 @@ def _run_parser(sub: Any, run_command: Callable[[argparse.Namespace], int]) -> N
 
 def _init_parser(sub: Any) -> None:
     it = sub.add_parser("init", help="write a commented example scenario (and its route)")
-    it.add_argument("--out", default="scenario.toml", help="scenario file to write")
+    it.add_argument("--out", default="scenario.toml",
+                    help="scenario file to write (default scenario.toml)")
     it.add_argument("--force", action="store_true", help="overwrite existing files")
     add_output_options(it, quiet=False)
     it.set_defaults(func=cmd_init)

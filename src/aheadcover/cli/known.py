@@ -73,7 +73,8 @@ def add_corridor_args(p: argparse.ArgumentParser, uav_speed: bool) -> None:
                         "[m] (thesis 6.4.1); default: turn on the spot")
     p.add_argument("--uavs", type=int_range("uavs", 1, MAX_UAVS), default=1, metavar="K",
                    help="number of UAVs at the same speed, each flying Conformal on one of K "
-                        f"equal lanes (thesis 6.2.1; conformal planner only; 1-{MAX_UAVS})")
+                        f"equal lanes (thesis 6.2.1; conformal planner only; 1-{MAX_UAVS}; "
+                        "default 1)")
     p.add_argument("--tracking-error", type=nonneg("tracking-error"), default=0.0, metavar="D",
                    help="largest distance the UAV may stray from its plan [m]: plan and judge "
                         "with the effective footprint f - D (thesis 6.1.1)")
@@ -127,7 +128,8 @@ def _add_mission_args(p: argparse.ArgumentParser, required: bool) -> None:
                        help="the camera's footprint side f along track [m], for --overlap")
     p.add_argument("--vehicle", choices=VEHICLES, default="multirotor",
                    help="waits as hold time (multirotor) or loiter time (fixed wing); the "
-                        "mission's speeds are checked against what its autopilots fly")
+                        "mission's speeds are checked against what its autopilots fly (default "
+                        "multirotor)")
     p.add_argument("--overlap", type=float_range("overlap", 0.0, 0.95), default=None,
                    metavar="P", help="trigger the camera every f·(1 − P) m over the sweeps "
                                      "(DO_SET_CAM_TRIGG_DIST; P the forward overlap in [0, 0.95]; "
@@ -500,15 +502,15 @@ def _route_parser(sub: Any) -> None:
     r.add_argument("--radius", type=positive("radius"), default=None, metavar="R",
                    help="arc radius [m] (arc, s-curve; default 200)")
     r.add_argument("--angle-deg", type=float, default=90.0, help="arc turning angle [deg]; "
-                                                                 "negative turns right")
+                                                                 "negative turns right (default 90)")
     r.add_argument("--turn-deg", type=positive("turn-deg"), default=90.0,
                    help="turning per arc of an s-curve [deg] (default 90)")
     r.add_argument("--lead-in", type=nonneg("lead-in"), default=200.0,
                    help="straight before the first curve [m] (default 200)")
     r.add_argument("--start-radius", type=positive("start-radius"), default=1000.0,
-                   help="spiral start radius [m]")
+                   help="spiral start radius [m] (default 1000)")
     r.add_argument("--end-radius", type=positive("end-radius"), default=200.0,
-                   help="spiral end radius [m]")
+                   help="spiral end radius [m] (default 200)")
     r.add_argument("--max-curvature", type=float_range("max-curvature", 1e-9, 1.0),
                    default=1 / 200,
                    help="random route curvature bound [1/m], at most 1 (default 1/200)")
@@ -539,7 +541,8 @@ def _animate_parser(sub: Any) -> None:
     an.add_argument("--out", required=True, metavar="GIF", help="output .gif")
     an.add_argument("--frames", type=int_range("frames", 1, MAX_FRAMES), default=80,
                     help=f"frames, 1-{MAX_FRAMES} (default 80)")
-    an.add_argument("--fps", type=positive("fps"), default=12.0, help="frames per second")
+    an.add_argument("--fps", type=positive("fps"), default=12.0,
+                    help="frames per second (default 12)")
     an.set_defaults(func=cmd_animate, cell=4.0)
 
 

@@ -197,7 +197,8 @@ def add_parsers(sub: Any) -> None:
                     help="the UAV's system id (default the first vehicle heard on --uav)")
     lk.add_argument("--command", choices=("setpoints", "mission"), default="setpoints",
                     help="setpoints: SET_POSITION_TARGET_GLOBAL_INT at --setpoint-rate; mission: "
-                         "the next --horizon uploaded as a mission and replaced as it advances")
+                         "the next --horizon uploaded as a mission and replaced as it advances "
+                         "(default setpoints)")
     lk.add_argument("--setpoint-rate", type=positive("setpoint-rate"), default=5.0, metavar="HZ",
                     help="setpoints per second, at least 4 (default 5)")
     lk.add_argument("--horizon", type=positive("horizon"), default=60.0, metavar="S",

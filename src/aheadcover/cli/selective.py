@@ -302,10 +302,14 @@ def _selective_parser(sub: Any) -> None:
                          "(needs the 'cgal' extra, pyvispoly; Linux)")
     sl.add_argument("--cutoff", choices=("close", "open"), default="close",
                     help="hidden if unseen before the close time (default) or the open time")
-    sl.add_argument("--hull", choices=("convex", "concave"), default="convex")
+    sl.add_argument("--hull", choices=("convex", "concave"), default="convex",
+                    help="hull of each hidden region: convex (default, as the thesis) or concave")
     sl.add_argument("--windows", choices=("thesis", "directed"), default="thesis",
-                    help="time windows as printed (5.3.1) or exact per direction of flight")
-    sl.add_argument("--travel", choices=("straight", "dubins"), default="straight")
+                    help="time windows as printed (5.3.1, default) or exact per direction of "
+                         "flight")
+    sl.add_argument("--travel", choices=("straight", "dubins"), default="straight",
+                    help="graph travel costs between sweep lines: straight lines (default) or "
+                         "Dubins paths of --turn-radius")
     sl.add_argument("--turn-radius", type=positive("turn-radius"), default=D.SELECTIVE_TURN_RADIUS_M,
                     help=f"Dubins turn radius [m] (default {D.SELECTIVE_TURN_RADIUS_M:g}, as the thesis)")
     sl.add_argument("--plot", metavar="PNG", help="graph: write the Fig. 5.5-style figure; "
