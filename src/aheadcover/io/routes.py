@@ -66,7 +66,8 @@ def read_route(path: str | Path, **fit: Any) -> Route:
     GeoJSON and CSV ``x_m,y_m`` are local metres; GPX and KML are WGS84: the route is in the
     local frame at its first point (:func:`aheadcover.io.geodetic.read_geo_route` also returns
     that frame, and takes another origin). ``fit`` is passed to :meth:`Route.from_polyline`
-    for files without exact pieces. Raises :class:`FileFormatError` (one line) for unreadable or malformed files.
+    for files without exact pieces. Raises :class:`FileFormatError` (one line) for unreadable
+    or malformed files.
     """
     path = Path(path)
     suffix = path.suffix.lower()
