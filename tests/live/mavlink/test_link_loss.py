@@ -239,3 +239,39 @@ def test_bad_connection_strings_are_refused_before_anything_opens(bad: str) -> N
 
     with pytest.raises(ParameterError, match=r"MAVLink connection|port"):
         Endpoint(bad, "UAV link")
+
+
+def test_an_unexpected_error_mid_run_still_leaves_the_uav_holding(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """Not only Ctrl-C: any exception in the loop (here a socket error at t = 60 s) ends the run
+    with the final hold — hover setpoints at one point, the UAV braking — and is raised again."""
+    sims: list[UAVSim] = []
+    links: list[LiveLink] = []
+    marks: dict[str, float] = {}
+
+    class Recorded(UAVSim):
+        def __init__(self, *a: Any, **kw: Any) -> None:
+            super().__init__(*a, **kw)
+            sims.append(self)
+
+    step = LiveLink.step
+
+    def failing_step(self: LiveLink) -> str | None:
+        reason = step(self)
+        if self.state.t_s >= 60.0 and self.setpoints_sent > 0:
+            marks["fail"] = self.state.t_s
+            links.append(self)
+            raise OSError("the UAV link's socket died")
+        return reason
+
+    monkeypatch.setattr(LiveLink, "step", failing_step)
+    with pytest.raises(OSError, match="socket died"):
+        run_link(STRAIGHT, uav_cls=Recorded, max_duration_s=400.0)
+    uav, clock = sims[0], sims[0].clock
+    after = _setpoints_between(uav, clock, marks["fail"] + 0.05, marks["fail"] + 60.0)
+    assert len(after) >= 3, "no final hold after the error"
+    assert all(np.hypot(sp["vx"], sp["vy"]) == 0 for sp in after)
+    assert len({(sp["lat_int"], sp["lon_int"]) for sp in after}) == 1
+    kinds = [e.kind for e in links[0].events]
+    assert kinds[-2:] == ["error", "stop"], kinds[-4:]
+    assert "socket died" in links[0].events[-2].message

@@ -480,49 +480,65 @@ class LiveLink:
         return 0 if self.mission is None else self.mission.uploads
 
     def final_hold(self) -> None:
-        """After a stop: hold where the UAV is (a burst of setpoints, or a hold mission).
-
-        With ``--take-control`` the UAV is then put in its autopilot's hold mode
-        (:meth:`~aheadcover.live.mavlink.commands.TakeControl.release`). Nothing is sent after.
-        """
-        st = self.state
-        if self.streamer is not None:
-            self.streamer.stop()
-        if st.uav_lost or st.uav_xy is None or self.uav_system_id is None:
-            return
-        if self.streamer is not None:
-            self.streamer.final_hold(st.uav_xy, self.uav_system_id)
-        else:
-            assert self.mission is not None
-            sysid = self.uav_system_id
-            err = self.mission.final_hold(st.uav_xy, sysid, lambda: [
-                m for m in self.uav.poll() if int(m.get_srcSystem()) == sysid])
-            if err is not None:
-                self.event(st.t_s, "upload-failed", f"the hold mission failed: {err}")
-        if self.control is not None:
-            self.control.release()
-            self.event(st.t_s, "control", "the UAV was switched to its autopilot's hold mode")
+        """After a stop: hold where the UAV is (:func:`hold_at_end`). Nothing is sent after."""
+        hold_at_end(self)
 
     def run(self, idle_s: float = 0.002) -> str:
         """Loop until the run ends; the reason (a key of :data:`EXIT_CODES`).
 
-        Ctrl-C (KeyboardInterrupt) ends it as ``'interrupted'``: the UAV is left holding
-        (:meth:`final_hold`), and nothing more is sent.
+        Every exit leaves the UAV holding (:meth:`final_hold`), and nothing more is sent:
+        Ctrl-C (KeyboardInterrupt) ends the run as ``'interrupted'``; any other exception
+        (a socket error, our own bug) is reported as an ``error`` event, the UAV is held,
+        and the exception is raised again.
         """
         reason: str | None = None
+        failure: Exception | None = None
         try:
             while reason is None:
                 reason = self.step()
                 time.sleep(idle_s)
         except KeyboardInterrupt:
             reason = "interrupted"
+        except Exception as exc:  # held first, raised again below
+            failure, reason = exc, "failed"
+            self.event(self.state.t_s, "error", f"{type(exc).__name__}: {exc}")
         self.event(self.state.t_s, "stop", f"the run ends: {reason}")
         try:
             self.final_hold()  # finished or not, the UAV is left holding
         except KeyboardInterrupt:
             pass
+        except Exception as exc:  # the hold failed too: keep the first error
+            self.event(self.state.t_s, "error", f"the final hold failed: {type(exc).__name__}: {exc}")
+            failure = failure or exc
         self.report(self.status())
+        if failure is not None:
+            raise failure
         return reason
+
+
+def hold_at_end(link: LiveLink) -> None:
+    """After a stop: hold where the UAV is (a burst of setpoints, or a hold mission).
+
+    With ``--take-control`` the UAV is then put in its autopilot's hold mode
+    (:meth:`~aheadcover.live.mavlink.commands.TakeControl.release`). Nothing is sent after.
+    """
+    st = link.state
+    if link.streamer is not None:
+        link.streamer.stop()
+    if st.uav_lost or st.uav_xy is None or link.uav_system_id is None:
+        return
+    if link.streamer is not None:
+        link.streamer.final_hold(st.uav_xy, link.uav_system_id)
+    else:
+        assert link.mission is not None
+        sysid = link.uav_system_id
+        err = link.mission.final_hold(st.uav_xy, sysid, lambda: [
+            m for m in link.uav.poll() if int(m.get_srcSystem()) == sysid])
+        if err is not None:
+            link.event(st.t_s, "upload-failed", f"the hold mission failed: {err}")
+    if link.control is not None:
+        link.control.release()
+        link.event(st.t_s, "control", "the UAV was switched to its autopilot's hold mode")
 
 
 def _commanders(link: LiveLink, uav_speed_mps: float
