@@ -103,3 +103,27 @@ def test_simplified_stays_within_tolerance():
 def test_bad_pieces(bad):
     with pytest.raises(RouteError):
         ArcPath.from_lengths_curvatures(*bad)
+
+
+@given(pieces, st.lists(st.floats(-50.0, 2000.0), min_size=0, max_size=40),
+       st.sampled_from([(), (1,), (3, 2)]))
+@settings(max_examples=60, deadline=None)
+def test_fused_frame_is_bit_identical_to_pose(parts, s_list, shape):
+    """ArcPath.frame (the planners' hot path) gives exactly what pose + cos/sin give, on any
+    shape of query, at piece joins, at curvature 0 and beyond both ends."""
+    lengths, curvs = zip(*parts, strict=True)
+    path = ArcPath.from_lengths_curvatures(lengths, curvs, (3.0, -2.0, 0.7))
+    joins = [*path.s0.tolist(), path.total_length]
+    s = np.array((s_list + joins)[: int(np.prod(shape)) or 1] if shape else
+                 (s_list + joins)[0], dtype=float)
+    if shape:
+        s = np.resize(s, shape)
+    p, t, n = path.frame(s)
+    x, y, h = path.pose(s)
+    assert p.shape == t.shape == n.shape == (*np.shape(s), 2)
+    np.testing.assert_array_equal(p, np.stack([x, y], -1))
+    np.testing.assert_array_equal(t, np.stack([np.cos(h), np.sin(h)], -1))
+    np.testing.assert_array_equal(n, np.stack([-np.sin(h), np.cos(h)], -1))
+    big = np.linspace(-10.0, path.total_length + 10.0, 257)
+    pb, _tb, _nb = path.frame(big)
+    np.testing.assert_array_equal(pb, path.position(big))

@@ -29,6 +29,8 @@ FloatArray = NDArray[np.float64]
 
 #: Tolerance on position continuity between consecutive pieces [m].
 JOIN_TOL_M = 1e-6
+#: ``np.sinc``'s stand-in for 0 (its machine epsilon), so that :meth:`ArcPath.frame` matches it.
+_EPS = float(np.finfo(float).eps)
 
 
 def chord_factor(kappa_ds: FloatArray) -> FloatArray:
@@ -173,6 +175,35 @@ class ArcPath:
         i = self.piece_index(s)
         ds = s - self.s0[i]
         return advance(self.x0[i], self.y0[i], self.heading0[i], self.curvature[i], ds)
+
+    def frame(self, s: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Position, unit tangent and unit left normal at ``s`` (each ``(..., 2)``).
+
+        The same arithmetic as :meth:`pose` (:func:`advance`, :func:`chord_factor`) fused into
+        one pass: the planners ask for frames of a few points tens of thousands of times per
+        plan, where numpy's per-call overhead, not the arithmetic, is the cost. The values are
+        bit-identical (``tests/geometry/test_path.py``).
+        """
+        s = np.asarray(s, dtype=float)
+        i = np.searchsorted(self.s0, s, side="right") - 1
+        i = np.minimum(np.maximum(i, 0), self.length.size - 1)
+        ds = s - self.s0[i]
+        h0 = self.heading0[i]
+        a = self.curvature[i] * ds
+        xs = np.pi * (a / (2.0 * np.pi))  # np.sinc(a / 2π), inlined
+        y = np.where(xs, xs, _EPS)
+        chord = ds * (np.sin(y) / y)
+        hm = h0 + 0.5 * a
+        h = h0 + a
+        out = np.empty((3, *s.shape, 2))
+        out[0, ..., 0] = self.x0[i] + chord * np.cos(hm)
+        out[0, ..., 1] = self.y0[i] + chord * np.sin(hm)
+        c, si = np.cos(h), np.sin(h)
+        out[1, ..., 0] = c
+        out[1, ..., 1] = si
+        out[2, ..., 0] = -si
+        out[2, ..., 1] = c
+        return out[0], out[1], out[2]
 
     def position(self, s: ArrayLike) -> FloatArray:
         """``(..., 2)`` positions at arc length ``s`` [m]."""

@@ -223,9 +223,7 @@ class Route:
 
     def frame(self, s: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Position, unit tangent and unit left normal at ``s`` (each ``(..., 2)``)."""
-        x, y, h = self.path.pose(s)
-        c, si = np.cos(h), np.sin(h)
-        return np.stack([x, y], -1), np.stack([c, si], -1), np.stack([-si, c], -1)
+        return self.path.frame(s)
 
     def max_abs_curvature(self) -> float:
         """Largest |curvature| along the route [1/m]."""

@@ -93,6 +93,8 @@ _EDGE_MAX_SAMPLES = 512
 _MAX_STALLED = 8
 #: Margin by which every sampled point must lie inside a swath rectangle, across it [m].
 _GAP_MARGIN_M = 0.05
+#: Shortest piece :meth:`ArcPath.subpath` keeps [m] (a join closer to the end is not inside).
+_PIECE_TOL_M = 1e-12
 
 
 @dataclass(frozen=True)
@@ -205,6 +207,20 @@ class TrimmedPlanner(WindowPlanner):
                            step_m=self.search_step(corridor))
 
 
+def _along(px: FloatArray, py: FloatArray, nx: FloatArray, ny: FloatArray, o: FloatArray,
+           u: FloatArray, lat: FloatArray) -> FloatArray:
+    """``(p + l·n − o)·u`` for normals ``(p, n)`` (shape S) and laterals ``l``: shape ``(*S, m)``.
+
+    ``o`` and ``u`` broadcast against ``p[..., :]`` (a point and a direction, or one per
+    normal).
+    """
+    ux, uy = u[..., 0], u[..., 1]
+    base = (px - o[..., 0]) * ux + (py - o[..., 1]) * uy
+    rate = nx * ux + ny * uy
+    out: FloatArray = base[..., None] + rate[..., None] * lat
+    return out
+
+
 class _BandRules:
     """The coverage rules over the bands of a trimmed plan in progress (module docstring).
 
@@ -219,6 +235,10 @@ class _BandRules:
         self._s_last: float | None = None
         #: frames of committed traversals' normals (:meth:`_frame1`)
         self._frames: dict[float, tuple[FloatArray, FloatArray, FloatArray]] = {}
+        #: :meth:`_sample_laterals` of the current bands
+        self._lat_cache: tuple[tuple[tuple[float, float], ...], FloatArray] | None = None
+        #: curvature jumps of the window's route after a position (:meth:`_knot_samples`)
+        self._knots: dict[tuple[float, float], FloatArray] = {}
 
     @property
     def _hf(self) -> float:
@@ -318,8 +338,10 @@ class _BandRules:
         along the normal ``n``; arrays broadcast.
         """
         rel = q - p
-        across = np.sum(rel * n, axis=-1)
-        out: FloatArray = np.maximum(np.abs(np.sum(rel * t, axis=-1)) - 0.5 * self._f,
+        rx, ry = rel[..., 0], rel[..., 1]
+        across = rx * n[..., 0] + ry * n[..., 1]
+        along = rx * t[..., 0] + ry * t[..., 1]
+        out: FloatArray = np.maximum(np.abs(along) - 0.5 * self._f,
                                      np.maximum(lo_m - across, across - hi_m))
         return out
 
@@ -344,13 +366,18 @@ class _BandRules:
         The outermost are ``2·_GAP_MARGIN_M`` inside the edges: a full traversal's rectangle
         ends exactly at the edge, so a point on it could never be inside by the margin.
         """
+        key = tuple((b.lo_m, b.hi_m) for b in self._bands)
+        if self._lat_cache is not None and self._lat_cache[0] == key:
+            return self._lat_cache[1]
         h = 0.5 * self._w
         near = h - self._w * np.array([0.0, 0.00125, 0.0025, 0.005, 0.0075, 0.0125, 0.01875,
                                        0.025, 0.0375, 0.05, 0.0625, 0.075, 0.1, 0.125])
         bounds = [x for b in self._bands for x in (b.lo_m, b.hi_m)]
         lat = np.concatenate([np.linspace(-h, h, 33), near, -near, bounds])
         inner = h - 2.0 * _GAP_MARGIN_M  # the edge itself is the rectangles' boundary
-        return np.unique(np.clip(lat, -inner, inner))
+        out: FloatArray = np.unique(np.clip(lat, -inner, inner))
+        self._lat_cache = (key, out)
+        return out
 
     def _knot_samples(self, window: RouteWindow, s_a: float, s_b: float) -> FloatArray:
         """Extra normals for :meth:`_gap` close to jumps of curvature in ``(s_a, s_b)`` [m].
@@ -362,15 +389,29 @@ class _BandRules:
         if s_b <= s_a + 1e-9:
             return np.zeros(0)
         s_0 = max(0.0, s_a + float(_KNOT_OFFSETS_M.min()) - 1.0)  # a jump just behind s_a
-        sub = window.subpath(s_0, s_b)
-        if sub.n_pieces < 2:
-            return np.zeros(0)
-        jump = np.abs(np.diff(sub.curvature)) * self._w > _KNOT_JUMP
-        knots = s_0 + sub.s0[1:][jump]
+        knots = self._jumps(window, s_0)
+        # the jumps strictly inside (s_0, s_b), as on the route's part up to s_b
+        knots = knots[knots < s_b - _PIECE_TOL_M]
         if knots.size == 0:
             return np.zeros(0)
         pts = (knots[:, None] + _KNOT_OFFSETS_M[None, :]).ravel()
         return np.unique(pts[(pts > s_a) & (pts <= s_b)])
+
+    def _jumps(self, window: RouteWindow, s_0: float) -> FloatArray:
+        """Positions of the jumps of curvature in ``(s_0, window end)`` [m], once per window."""
+        key = (s_0, window.known_m)
+        out = self._knots.get(key)
+        if out is None:
+            if len(self._knots) > 64:
+                self._knots.clear()
+            out = np.zeros(0)
+            if window.known_m > s_0:
+                sub = window.subpath(s_0, window.known_m)
+                if sub.n_pieces >= 2:
+                    jump = np.abs(np.diff(sub.curvature)) * self._w > _KNOT_JUMP
+                    out = s_0 + sub.s0[1:][jump]
+            self._knots[key] = out
+        return out
 
     def _gap(self, window: RouteWindow, s_a: float, s_b: FloatArray, s_new: FloatArray | None,
              e: _Extent | None, strip_lat: float | None) -> FloatArray:
@@ -398,23 +439,23 @@ class _BandRules:
         if extra.size:
             sig = np.concatenate([sig, np.minimum(extra[None, :], s_b[:, None])], axis=1)
         p, _t, n = window.frame(sig)
-        q = p[:, :, None, :] + lat[None, None, :, None] * n[:, :, None, :]  # (n, k, m, 2)
-        d = np.full(q.shape[:3], np.inf)
+        # a sample is q = p + l·n; its coordinates in a rectangle's frame (origin o, axes u, v)
+        # are (p − o)·u + l·(n·u): per normal, not per sample (the (n, k, m) arrays are cheap)
+        px, py, nx, ny = p[..., 0], p[..., 1], n[..., 0], n[..., 1]
+        d = np.full((*sig.shape, lat.size), np.inf)
         seen: set[float] = set()
         for b in self._bands:
             if b.virtual or b.s_m in seen:
                 continue
             seen.add(b.s_m)
             pj, tj, nj = self._frame1(window, b.s_m)
-            rel = q - pj[0]
-            a = np.abs(rel @ tj[0]) - half_f
-            c = rel @ nj[0]
+            a = np.abs(_along(px, py, nx, ny, pj[0], tj[0], lat)) - half_f
+            c = _along(px, py, nx, ny, pj[0], nj[0], lat)
             d = np.minimum(d, np.maximum(a, np.maximum(b.rect_lo_m - c, c - b.rect_hi_m) + mg))
         if e is not None and s_new is not None:
             pn, tn, nn = window.frame(np.asarray(s_new, dtype=float))
-            rel = q - pn[:, None, None, :]
-            a = np.abs(np.einsum("nkmi,ni->nkm", rel, tn)) - half_f
-            c = np.einsum("nkmi,ni->nkm", rel, nn)
+            a = np.abs(_along(px, py, nx, ny, pn[:, None, :], tn[:, None, :], lat)) - half_f
+            c = _along(px, py, nx, ny, pn[:, None, :], nn[:, None, :], lat)
             d = np.minimum(d, np.maximum(a, np.maximum(e.lo_m - half_f - c, c - e.hi_m - half_f)
                                          + mg))
         if strip_lat is not None:
@@ -501,7 +542,10 @@ class _TrimmedRun(_BandRules):
         self._pos_uav: FloatArray | None = None
         self._done = False
         #: largest regular sample found valid per (extent, s_from, edge lateral), this step
-        self._clear: dict[tuple[_Extent, float, float | None], float] = {}
+        self._clear: dict[tuple[float, float, float, float | None], float] = {}
+        #: :meth:`_max_valid_s` per (lateral range, s_from, s_to, edge lateral), this step
+        self._memo: dict[tuple[float, float, float, float, float | None],
+                         tuple[float | None, bool]] = {}
         self._extents = self._make_extents()
 
     def update(self, window: RouteWindow) -> list[Commitment]:
@@ -531,13 +575,24 @@ class _TrimmedRun(_BandRules):
         Returns ``(None, True)`` when even the first sample beyond ``s_from`` is invalid.
         Validity at a sample does not depend on the window, so samples found valid by an
         earlier call with the same ``(e, s_from, edge_lat)`` are not evaluated again (the
-        planner waits through many window steps for the full traversal's position).
+        planner waits through many window steps for the full traversal's position). The
+        rules read an extent only through its lateral range and ``edge_lat``, so the two
+        directions of one range share their search (memoised until the next commitment).
         """
+        memo_key = (e.lo_m, e.hi_m, s_from, s_to, edge_lat)
+        memo = self._memo.get(memo_key)
+        if memo is None:
+            memo = self._memo[memo_key] = self._search_valid_s(window, e, s_from, s_to, edge_lat)
+        return memo
+
+    def _search_valid_s(self, window: RouteWindow, e: _Extent, s_from: float, s_to: float,
+                        edge_lat: float | None) -> tuple[float | None, bool]:
+        """:meth:`_max_valid_s` without the memo: the sampled search, then Brent's method."""
         step = self.step_m
         regular = np.arange(s_from + step, s_to, step)
         grid = np.append(regular, s_to)
         grid = grid[grid > s_from + 1e-9]
-        key = (e, s_from, edge_lat)
+        key = (e.lo_m, e.hi_m, s_from, edge_lat)
         clear = self._clear.get(key)
         if clear is not None:
             grid = grid[grid >= clear]  # keeps `clear` itself: the valid point before a violation
@@ -618,6 +673,7 @@ class _TrimmedRun(_BandRules):
         self._bands = sorted([*kept, new], key=lambda b: b.lo_m)
         self._s_last = s
         self._clear = {}
+        self._memo = {}
         self._lat_uav = e.end_m
         x, y, _h = trav.end_pose()
         self._pos_uav = np.array([x, y])
