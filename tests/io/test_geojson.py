@@ -33,7 +33,7 @@ from aheadcover.io.geojson import (
     ([[200.0, 47.0], [8.0, 47.0]], r"position 0 has longitude 200, outside \[-180, 180\]"),
     ([[8.54, 47.39]], r"1 position\(s\); at least 2"),
     ([], r"0 position\(s\)"),
-    ([[8.54, "north"], [8.55, 47.4]], r"coordinates\[0\] must hold numbers"),
+    ([[8.54, "north"], [8.55, 47.4]], r"coordinates\[0\] must be numbers"),
     ([[8.54], [8.55, 47.4]], r"coordinates\[0\] must be a \[longitude, latitude\]"),
 ])
 def test_bad_geojson_routes(tmp_path: Path, coords: list, match: str | None,
@@ -169,7 +169,7 @@ def test_any_geojson_document_round_trips(tmp_path: Path, zurich: LocalFrame) ->
      r"feature.geometry.coordinates: position 0 has latitude 147"),
     ({"type": "FeatureCollection", "features": [{"type": "Feature", "geometry": {
         "type": "LineString", "coordinates": [[8.5, 47.3], [8.5, "n"]]}}]},
-     r"features\[0\].geometry.coordinates\[1\] must hold numbers"),
+     r"features\[0\].geometry.coordinates\[1\] must be numbers"),
     ({"type": "Feature", "geometry": {"type": "Circle", "coordinates": [8, 47]}},
      "unknown geometry type 'Circle'"),
     ({"type": "FeatureCollection", "features": [{"type": "Point"}]}, "is not a Feature"),

@@ -36,8 +36,9 @@ PLANNERS = tuple(_PLANNER_NAMES)  # the CLI's choices: aheadcover.plans.registry
 def add_corridor_args(p: argparse.ArgumentParser, uav_speed: bool) -> None:
     """The corridor, camera, planner and output options of the known-route commands."""
     p.add_argument("--route", required=True, metavar="FILE",
-                   help="route file: GeoJSON LineString or CSV with header x_m,y_m (local metres); "
-                        "WGS84 GeoJSON/CSV with --geo; .gpx and .kml are WGS84")
+                   help="route file: GeoJSON LineString (WGS84 lon/lat, RFC 7946, unless "
+                        "marked as local metres as aheadcover writes them), CSV with header "
+                        "lat,lon (WGS84) or x_m,y_m (local metres), .gpx or .kml (WGS84)")
     p.add_argument("--width", type=positive("width"), required=True, metavar="W",
                    help="corridor width w [m]")
     p.add_argument("--footprint", type=positive("footprint"), default=None, metavar="F",
@@ -79,9 +80,10 @@ def add_corridor_args(p: argparse.ArgumentParser, uav_speed: bool) -> None:
                    help="largest distance the UAV may stray from its plan [m]: plan and judge "
                         "with the effective footprint f - D (thesis 6.1.1)")
     p.add_argument("--geo", action="store_true",
-                   help="the route file is in WGS84 (GeoJSON lon/lat, CSV lat,lon; implied for "
-                        ".gpx and .kml); it is planned in a local frame at --origin (default: "
-                        "its first point)")
+                   help="read the route file as WGS84 even if it is marked as local metres "
+                        "(WGS84 files are detected: GeoJSON, CSV lat,lon, .gpx, .kml); a WGS84 "
+                        "route is planned in a local frame at --origin (default: the origin "
+                        "the file records, else its first point); default off")
     _add_geo_args(p, required=False)
     from aheadcover.io.camera import SENSOR_PRESETS
 
@@ -208,12 +210,12 @@ def load_inputs(args: argparse.Namespace) -> KnownRouteInputs:
     """
     from aheadcover.geometry.corridor import Corridor
     from aheadcover.io.camera import resolve_camera, resolve_footprint
-    from aheadcover.io.routes import read_route
+    from aheadcover.io.routes import read_route, route_file_is_wgs84
 
     camera = resolve_camera(args.hfov, args.vfov, args.sensor)
     altitude, footprint = resolve_footprint(camera, args.altitude, args.footprint)
     frame = None
-    if args.geo or Path(args.route).suffix.lower() in (".gpx", ".kml"):
+    if args.geo or route_file_is_wgs84(args.route):
         from aheadcover.io.frame import LocalFrame
         from aheadcover.io.geodetic import read_geo_route
 
@@ -261,11 +263,20 @@ def cmd_route(args: argparse.Namespace) -> int:
         route = g.random_route(args.seed, args.max_curvature, args.length, lead_in_m=args.lead_in)
     else:  # thesis name
         route = g.thesis_route(args.name or "r200", seed=args.seed)
-    write_route(route, args.out)
+    frame = None
+    if args.origin:
+        from aheadcover.io.frame import LocalFrame
+
+        frame = LocalFrame.parse(args.origin)
+    write_route(route, args.out, frame)
     data = {"kind": kind, "out": str(args.out), "length_m": route.length_m,
-            "pieces": route.path.n_pieces, "max_curvature_per_m": route.max_abs_curvature()}
-    emit(args, data, f"wrote {args.out}: {kind} route, {route.length_m:.1f} m, "
-                      f"max curvature {route.max_abs_curvature():.4g} 1/m")
+            "pieces": route.path.n_pieces, "max_curvature_per_m": route.max_abs_curvature(),
+            "crs": "local metres" if frame is None else "WGS84",
+            "origin": None if frame is None else [frame.lat0_deg, frame.lon0_deg, frame.alt0_m]}
+    where = ("in local metres" if frame is None else
+             f"WGS84, origin {frame.lat0_deg:.6f},{frame.lon0_deg:.6f}")
+    emit(args, clean(data), f"wrote {args.out}: {kind} route, {route.length_m:.1f} m, "
+                            f"max curvature {route.max_abs_curvature():.4g} 1/m, {where}")
     return 0
 
 
@@ -494,9 +505,17 @@ def cmd_bounds(args: argparse.Namespace) -> int:
 def _route_parser(sub: Any) -> None:
     r = sub.add_parser("route", help="make a route file (straight, arc, s-curve, spiral, random, "
                                      "thesis)",
-                       description="Write a route as GeoJSON (exact pieces + LineString) or CSV.")
+                       description="Write a route: GeoJSON (a LineString, with the exact "
+                                   "pieces kept for aheadcover), CSV, and with --origin GPX or "
+                                   "KML. With --origin the file is WGS84 (GeoJSON as RFC 7946 "
+                                   "and every map tool expect it, CSV lat,lon); without, local "
+                                   "metres (GeoJSON marked so, CSV x_m,y_m).")
     r.add_argument("kind", choices=("straight", "arc", "s-curve", "spiral", "random", "thesis"))
-    r.add_argument("--out", required=True, metavar="FILE", help="output .geojson or .csv")
+    r.add_argument("--out", required=True, metavar="FILE",
+                   help="output .geojson, .csv, or with --origin .gpx/.kml")
+    r.add_argument("--origin", metavar="LAT,LON[,ALT]", default=None,
+                   help="WGS84 position of the route's local origin [deg, deg, m]: write WGS84 "
+                        "(default: none, local metres)")
     r.add_argument("--length", type=positive("length"), default=2000.0, metavar="M",
                    help="route length [m] (default 2000)")
     r.add_argument("--radius", type=positive("radius"), default=None, metavar="R",

@@ -19,10 +19,17 @@ from numpy.typing import ArrayLike
 from aheadcover.errors import AheadcoverError, FileFormatError
 from aheadcover.geometry.route import Route
 from aheadcover.io.frame import FloatArray, LocalFrame
-from aheadcover.io.geojson import read_geojson_lonlat, read_geojson_origin, write_geojson_route
+from aheadcover.io.geojson import (
+    load_geojson,
+    read_geojson_lonlat,
+    read_geojson_origin,
+    stored_origin,
+    write_geojson_route,
+)
 from aheadcover.io.gpx import read_gpx_lonlat, write_gpx
 from aheadcover.io.kml import read_kml_lonlat, write_kml_linestring
 from aheadcover.io.lonlat_csv import read_csv_lonlat, write_csv_lonlat
+from aheadcover.io.pieces import PIECES_KEY, feature_properties, route_from_pieces
 
 
 def read_lonlat(path: str | Path) -> FloatArray:
@@ -77,13 +84,38 @@ def read_geo_route(path: str | Path, origin: LocalFrame | None = None, **fit: An
     """A WGS84 route file as a local :class:`Route` (fitted) and its frame.
 
     ``fit`` is passed to :meth:`Route.from_polyline` (``method``, ``knot_spacing_m``,
-    ``fillet_radius_m``, …).
+    ``fillet_radius_m``, …). A GeoJSON file aheadcover wrote (exact pieces and their origin)
+    reads back exactly, unless ``origin`` names another frame (then its LineString is fitted).
     """
+    exact = _exact_geojson_route(Path(path), origin)
+    if exact is not None:
+        return exact
     xy, frame = read_geo_points(path, origin)
     try:
         return Route.from_polyline(xy, **fit), frame
     except AheadcoverError as exc:
         raise FileFormatError(f"{path}: {exc}") from None
+
+
+#: Largest distance between a file's recorded origin and ``origin`` taken as the same frame [m].
+SAME_ORIGIN_M = 0.01
+
+
+def _exact_geojson_route(path: Path, origin: LocalFrame | None
+                         ) -> tuple[Route, LocalFrame] | None:
+    """The exact pieces of an aheadcover WGS84 GeoJSON route in its recorded frame, if usable."""
+    if path.suffix.lower() not in (".geojson", ".json"):
+        return None
+    doc = load_geojson(path)
+    pieces = feature_properties(doc).get(PIECES_KEY)
+    stored = stored_origin(doc) or stored_origin(feature_properties(doc))
+    if pieces is None or stored is None:
+        return None
+    if origin is not None:
+        xy = origin.lonlat_to_xy(np.array([[stored.lon0_deg, stored.lat0_deg]]))
+        if float(np.hypot(*xy[0])) > SAME_ORIGIN_M:
+            return None
+    return route_from_pieces(pieces, str(path)), stored
 
 
 def write_geo_route(route: Route | ArrayLike, frame: LocalFrame, path: str | Path,

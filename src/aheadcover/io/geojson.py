@@ -25,6 +25,7 @@ from aheadcover.geometry.route import Route
 from aheadcover.io.atomic import write_text_atomic
 from aheadcover.io.frame import DEG_DECIMALS, FloatArray, LocalFrame, validate_lonlat
 from aheadcover.io.inputs import parse_json, read_input_text
+from aheadcover.io.pieces import LOCAL_CRS, PIECES_KEY, pieces_of
 
 #: Key under which WGS84 GeoJSON exports record their local frame ``[lat, lon, alt]``.
 ORIGIN_KEY = "aheadcover:origin"
@@ -37,6 +38,11 @@ def _load_json(path: Path, what: str) -> Any:
         return parse_json(text, str(path))
     except json.JSONDecodeError as exc:
         raise FileFormatError(f"{path} is not valid JSON: {exc.msg} at line {exc.lineno}") from None
+
+
+def load_geojson(path: str | Path) -> Any:
+    """The parsed JSON of a route file; a one-line :class:`FileFormatError` if it is not JSON."""
+    return _load_json(Path(path), "route")
 
 
 def _positions(coords: Any, where: str, min_points: int) -> FloatArray:
@@ -52,9 +58,10 @@ def _positions(coords: Any, where: str, min_points: int) -> FloatArray:
                 raise TypeError("a boolean is not a coordinate")
             out.append((float(c[0]), float(c[1])))
         except (TypeError, ValueError):
-            raise FileFormatError(f"{where}[{k}] must hold numbers") from None
+            raise FileFormatError(f"{where}[{k}] must be numbers") from None
     if len(out) < min_points:
-        raise FileFormatError(f"{where} has {len(out)} position(s); at least {min_points} needed")
+        raise FileFormatError(f"{where} has {len(out)} position(s); at least {min_points} points "
+                              "needed")
     return validate_lonlat(np.asarray(out, dtype=float), where)
 
 
@@ -91,7 +98,23 @@ def read_geojson_lonlat(path: str | Path) -> FloatArray:
     if not isinstance(geom, dict) or geom.get("type") != "LineString":
         raise FileFormatError(f"{path}: the feature's geometry must be a LineString")
     _reject_crs(obj, path)
-    return _positions(geom.get("coordinates"), f"{path}: {where}", 2)
+    try:
+        return _positions(geom.get("coordinates"), f"{path}: {where}", 2)
+    except FileFormatError as exc:
+        if not _metre_like(geom.get("coordinates")):
+            raise
+        raise FileFormatError(f"{exc}. GeoJSON is WGS84 [longitude, latitude] (RFC 7946); a "
+                              "route in local metres is a CSV x_m,y_m, or a Feature with "
+                              f"properties.crs = {LOCAL_CRS!r}") from None
+
+
+def _metre_like(coords: Any) -> bool:
+    """Whether positions hold a number beyond ±360: no angle, most likely metres."""
+    try:
+        arr = np.asarray([c[:2] for c in coords], dtype=float)
+    except (TypeError, ValueError, IndexError, KeyError):
+        return False
+    return bool(arr.size and np.nanmax(np.abs(arr)) > 360.0)
 
 
 def _reject_crs(obj: dict[str, Any], path: Path) -> None:
@@ -126,13 +149,16 @@ def route_to_wgs84_geojson(route: Route | ArrayLike, frame: LocalFrame,
     """A route (or ``(N, 2)`` local points) as a WGS84 GeoJSON LineString Feature.
 
     A :class:`Route` is sampled every ``spacing_m`` [m] (arcs are curves; a map
-    needs vertices). The origin is kept in ``properties["aheadcover:origin"]``.
+    needs vertices). The origin is kept in ``properties["aheadcover:origin"]``, and a route's
+    exact pieces (local metres at that origin) in ``properties["aheadcover:pieces"]``, so
+    the file reads back exactly (:func:`aheadcover.io.geodetic.read_geo_route`).
     """
     pts = route.sample(spacing_m) if isinstance(route, Route) else \
         np.asarray(route, dtype=float).reshape(-1, 2)
     props: dict[str, Any] = {ORIGIN_KEY: [frame.lat0_deg, frame.lon0_deg, frame.alt0_m]}
-    if isinstance(route, Route):
+    if isinstance(route, Route):  # the exact pieces, in the frame at the origin
         props["length_m"] = route.length_m
+        props[PIECES_KEY] = pieces_of(route)
     props.update(properties or {})
     return lonlat_linestring_feature(frame.xy_to_lonlat(pts), props)
 
@@ -385,7 +411,7 @@ def geojson_to_local(doc: Any, origin: LocalFrame | None = None, source: str = "
         try:
             ll = np.asarray([[float(pos[0]), float(pos[1])]])
         except (TypeError, ValueError):
-            raise FileFormatError(f"{where} must hold numbers") from None
+            raise FileFormatError(f"{where} must be numbers") from None
         validate_lonlat(ll, where)
         xy = frame.lonlat_to_xy(ll)
         frame.check_near(xy, where, ll)
@@ -408,7 +434,7 @@ def geojson_to_wgs84(doc: Any, frame: LocalFrame, source: str = "<geojson>") -> 
         try:
             xy = np.asarray([[float(pos[0]), float(pos[1])]])
         except (TypeError, ValueError):
-            raise FileFormatError(f"{where} must hold numbers") from None
+            raise FileFormatError(f"{where} must be numbers") from None
         if not np.all(np.isfinite(xy)):
             raise FileFormatError(f"{where} is not finite")
         frame.check_near(xy, where)

@@ -20,8 +20,8 @@ from aheadcover.io.atomic import write_text_atomic
 from aheadcover.io.frame import DEG_DECIMALS, FloatArray, validate_lonlat
 from aheadcover.io.inputs import read_input_text
 
-_LAT_NAMES = ("lat", "latitude", "lat_deg", "latitude_deg")
-_LON_NAMES = ("lon", "lng", "long", "longitude", "lon_deg", "longitude_deg")
+LAT_NAMES = ("lat", "latitude", "lat_deg", "latitude_deg")
+LON_NAMES = ("lon", "lng", "long", "longitude", "lon_deg", "longitude_deg")
 
 
 def read_csv_lonlat(path: str | Path) -> FloatArray:
@@ -36,8 +36,8 @@ def read_csv_lonlat(path: str | Path) -> FloatArray:
     if not rows:
         raise FileFormatError(f"{path} is empty")
     header = [h.strip().lower() for h in rows[0]]
-    ilat = [i for i, h in enumerate(header) if h in _LAT_NAMES]
-    ilon = [i for i, h in enumerate(header) if h in _LON_NAMES]
+    ilat = [i for i, h in enumerate(header) if h in LAT_NAMES]
+    ilon = [i for i, h in enumerate(header) if h in LON_NAMES]
     if len(ilat) != 1 or len(ilon) != 1:
         raise FileFormatError(f"{path}: CSV header must name one latitude column (lat) and one "
                               f"longitude column (lon), got {','.join(rows[0])!r}")
