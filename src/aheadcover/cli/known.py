@@ -137,6 +137,10 @@ def _add_mission_args(p: argparse.ArgumentParser, required: bool) -> None:
                                      "(DO_SET_CAM_TRIGG_DIST; P the forward overlap in [0, 0.95]; "
                                      "default 0 when a camera is described by --sensor or "
                                      "--hfov/--vfov, else no triggers)")
+    p.add_argument("--trigger-over", choices=("survey", "sweeps"), default="survey",
+                   help="where the camera triggers: survey = from the first sweep to the last, "
+                        "transits included (two camera items in all; default); sweeps = over "
+                        "the sweeps only (two camera items per sweep)")
     p.add_argument("--max-chord-error", type=positive("max-chord-error"), default=None,
                    metavar="M", help="largest distance of the planned path from the waypoint legs "
                                      "[m] (default 1)")
@@ -195,7 +199,8 @@ def _export(plan: Any, args: argparse.Namespace, path: str, fmt: str | None = No
     if frame is None or altitude is None:
         raise ParameterError("writing a mission needs --altitude and --origin LAT,LON (or a "
                              "WGS84 route, or a plan CSV that records its origin)")
-    opts: dict[str, Any] = {"vehicle": mission_vehicle(args.vehicle), "camera_trigger_m": trigger_m}
+    opts: dict[str, Any] = {"vehicle": mission_vehicle(args.vehicle), "camera_trigger_m": trigger_m,
+                            "camera_span": getattr(args, "trigger_over", "survey")}
     if args.max_chord_error is not None:
         opts["max_chord_error_m"] = args.max_chord_error
     mission = export_mission(plan, frame, path, fmt, altitude_m=altitude,

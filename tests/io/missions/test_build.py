@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from aheadcover.errors import FileFormatError, ParameterError
+from aheadcover.geometry.corridor import Corridor
 from aheadcover.geometry.path import ArcPath
 from aheadcover.io.frame import LocalFrame
 from aheadcover.io.missions import build as B
@@ -88,7 +89,18 @@ def test_waits_speed_and_schedule(zurich: LocalFrame) -> None:
         leg = math.hypot(b.x_m - a.x_m, b.y_m - a.y_m)
         assert b.t_s == pytest.approx(a.t_s + a.hold_s + leg / plan.speed_mps)
     assert wps[-1].t_s + wps[-1].hold_s == pytest.approx(plan.end_time_s)
-    # the camera goes on right after each sweep start (after its hold), off after its end
+    # by default the camera triggers over the survey: on after the first sweep's start (its
+    # hold), off after the last sweep's end, the transits between included
+    cams = [(i, it) for i, it in enumerate(mission.items) if it.command ==
+            B.MAV_CMD_DO_SET_CAM_TRIGG_DIST]
+    assert [it.kind for _, it in cams] == ["camera_on", "camera_off"]
+    on, off = (mission.items[i - 1] for i, _ in cams)
+    assert (on.x_m, on.y_m) == pytest.approx((0.0, 0.0), abs=1e-9)
+    assert cams[0][1].t_s == pytest.approx(on.t_s + on.hold_s)
+    assert (off.x_m, off.y_m) == pytest.approx((300.0, 300.0), abs=1e-9)
+    # with camera_span='sweeps' it goes on right after each sweep start, off after its end
+    mission = B.mission_items(plan, zurich, 40.0, MissionOptions(camera_trigger_m=30.0,
+                                                                 camera_span="sweeps"))
     cams = [(i, it) for i, it in enumerate(mission.items) if it.command ==
             B.MAV_CMD_DO_SET_CAM_TRIGG_DIST]
     assert [it.kind for _, it in cams] == ["camera_on", "camera_off"] * 3
@@ -183,8 +195,10 @@ def test_bad_options_and_rows(zurich: LocalFrame, straight_plan: Plan) -> None:
     ({"loiter_radius_m": math.inf}, "loiter radius must be a finite number >= 0, got inf"),
     ({"acceptance_radius_m": -0.5}, "acceptance radius must be a finite number >= 0"),
     ({"min_wait_s": "soon"}, "min wait must be a number, got 'soon'"),
+    ({"camera_span": "always"}, "'always' is not a valid camera span, must be one of 'survey', "
+                                "'sweeps'"),
 ], ids=["vehicle", "firmware", "wait", "fixed-wing-wait", "chord", "camera", "loiter",
-        "acceptance", "min-wait"])
+        "acceptance", "min-wait", "camera-span"])
 def test_mission_options_reject_a_bad_value_when_made(kwargs: dict, match: str) -> None:
     with pytest.raises(ParameterError, match=match) as err:
         MissionOptions(**kwargs)
@@ -231,3 +245,24 @@ def test_a_route_of_many_short_pieces_gives_few_items_and_honours_the_chord_erro
         counts.append(len(m.items))
     assert counts[1] <= 40 * route.length_m / 1000.0
     assert counts[0] > counts[1] > counts[2]
+
+
+@pytest.mark.parametrize(("name", "per_km"), [
+    ("straight", 40.0), ("r1000", 40.0), ("r800", 40.0), ("r600", 40.0), ("r400", 40.0),
+    ("spiral", 40.0), ("random", 45.0), ("r200", 50.0)])
+def test_survey_missions_stay_within_a_bounded_number_of_items_per_km(
+        zurich: LocalFrame, name: str, per_km: float) -> None:
+    """Issue 22: at most 40 items a km of route (w = 400, f = 100, the default chord error) on
+    the Table 3.2 routes (measured 23.5 straight … 39.5 r400 and spiral), more only where the
+    route sits on ℙ's limit for long: random 44, r200 49 (quarter arcs of radius w/2: the
+    outer-edge transits are arcs of radius w, one chord every √(8·w·e) = 57 m)."""
+    from aheadcover.plans.conformal import ConformalPlanner
+    from aheadcover.routes.generators import thesis_route
+
+    route = thesis_route(name)
+    plan = ConformalPlanner().plan(Corridor(route, 400.0, 5.0, 100.0), 30.0)
+    mission = B.mission_items(plan, zurich, 100.0, MissionOptions(camera_trigger_m=80.0))
+    per = len(mission.items) / (route.length_m / 1000.0)
+    assert per <= per_km, (name, per)
+    cams = [it for it in mission.items if it.command == B.MAV_CMD_DO_SET_CAM_TRIGG_DIST]
+    assert len(cams) == 2

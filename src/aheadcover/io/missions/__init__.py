@@ -8,6 +8,7 @@ CSV. Format facts and their sources: ``docs/missions-format.md``.
 """
 
 from aheadcover.io.missions.build import (
+    CAMERA_SPANS,
     DEFAULT_CAMERA_LABELS,
     DEFAULT_MAX_CHORD_ERROR_M,
     DEFAULT_MIN_WAIT_S,
@@ -34,6 +35,7 @@ from aheadcover.io.missions.formats import (
 )
 
 __all__ = [
+    "CAMERA_SPANS",
     "DEFAULT_CAMERA_LABELS",
     "DEFAULT_MAX_CHORD_ERROR_M",
     "DEFAULT_MIN_WAIT_S",

@@ -90,6 +90,11 @@ POSITION_COMMANDS = (MAV_CMD_NAV_WAYPOINT, MAV_CMD_NAV_LOITER_TIME, MAV_CMD_NAV_
 DEFAULT_MAX_CHORD_ERROR_M = 1.0
 #: Plan pieces flown with the camera triggering.
 DEFAULT_CAMERA_LABELS = ("traversal", "sweep", "route")
+#: Where the camera triggers: ``'survey'`` from the first camera piece to the last, everything
+#: between included (two camera items in all: a lawn-mower's transits run inside the corridor,
+#: and their images cost only storage — on the thesis's r400 the mission shrinks from 68.5 to
+#: 39.5 items a km); ``'sweeps'``: over camera pieces only (two items per sweep).
+CAMERA_SPANS = ("survey", "sweeps")
 #: Shorter gaps between pieces are not written as waits [s].
 DEFAULT_MIN_WAIT_S = 0.05
 #: Rows closer than this are one position when reconstructing waits from CSV rows [m].
@@ -309,13 +314,22 @@ def _douglas_peucker(pts: FloatArray, tol_m: float) -> NDArray[np.intp]:
     return np.flatnonzero(keep)
 
 
+def _camera_pieces(labels: Sequence[str], camera_labels: Sequence[str], span: str) -> list[bool]:
+    """Whether the camera triggers on each plan piece (see :data:`CAMERA_SPANS`)."""
+    cam = [lab in camera_labels for lab in labels]
+    on = [i for i, c in enumerate(cam) if c]
+    if span == "survey" and on:
+        cam = [on[0] <= i <= on[-1] for i in range(len(cam))]
+    return cam
+
+
 def _vertices_from_plan(plan: Plan, max_chord_error_m: float, camera_labels: Sequence[str],
-                        min_wait_s: float) -> list[_Vertex]:
+                        min_wait_s: float, camera_span: str = "survey") -> list[_Vertex]:
     p = plan.path
     v = plan.speed_mps
     n_sub = arc_chord_count(p.curvature, p.length, max_chord_error_m)
     ends = plan.piece_end_time_s()
-    cam = [lab in camera_labels for lab in plan.labels]
+    cam = _camera_pieces(plan.labels, camera_labels, camera_span)
     t0 = float(plan.start_time_s[0])
     first = _Vertex(float(p.x0[0]), float(p.y0[0]), min(0.0, t0), hold_s=max(0.0, t0),
                     camera_after=cam[0], speed_after=v, s=0.0)
@@ -480,6 +494,10 @@ class MissionOptions:
         :meth:`aheadcover.io.camera.Camera.trigger_distance_m`); None: no camera items.
     camera_labels : tuple of str
         Plan piece labels flown with the camera on.
+    camera_span : {'survey', 'sweeps'}
+        ``'survey'`` (default): the camera triggers from the first such piece to the last,
+        the pieces between included; ``'sweeps'``: on those pieces only
+        (:data:`CAMERA_SPANS`).
     vehicle : {'multirotor', 'fixed_wing'}
     firmware : {'generic', 'ardupilot', 'px4'}
         Written as the ``.plan`` ``firmwareType``.
@@ -506,6 +524,7 @@ class MissionOptions:
     home_xy_m: tuple[float, float] | None = None
     camera_trigger_m: float | None = None
     camera_labels: Sequence[str] = DEFAULT_CAMERA_LABELS
+    camera_span: str = "survey"
     vehicle: str = "multirotor"
     firmware: str = "generic"
     wait_command: str | None = None
@@ -517,6 +536,7 @@ class MissionOptions:
 
     def __post_init__(self) -> None:
         check_choice("vehicle", self.vehicle, tuple(VEHICLE_TYPES))
+        check_choice("camera span", self.camera_span, CAMERA_SPANS)
         check_choice("firmware", self.firmware, tuple(FIRMWARE_TYPES))
         check_choice("wait command", self.waits_as, ("hold", "loiter"))
         checked: dict[str, Any] = {
@@ -587,7 +607,8 @@ def _plan_vertices(plan: Plan | FloatArray, opts: MissionOptions
     """The vertices of a plan or of plan rows; also distance, duration, speed and notes."""
     e = opts.max_chord_error_m
     if isinstance(plan, Plan):
-        verts = _vertices_from_plan(plan, e, opts.camera_labels, opts.min_wait_s)
+        verts = _vertices_from_plan(plan, e, opts.camera_labels, opts.min_wait_s,
+                                    opts.camera_span)
         duration = plan.end_time_s - min(0.0, plan.start_time_s[0])
         return verts, plan.distance_m, duration, plan.speed_mps, []
     verts, distance, duration = _vertices_from_rows(plan, e, opts.min_wait_s)
