@@ -184,26 +184,7 @@ class ArcPath:
         plan, where numpy's per-call overhead, not the arithmetic, is the cost. The values are
         bit-identical (``tests/geometry/test_path.py``).
         """
-        s = np.asarray(s, dtype=float)
-        i = np.searchsorted(self.s0, s, side="right") - 1
-        i = np.minimum(np.maximum(i, 0), self.length.size - 1)
-        ds = s - self.s0[i]
-        h0 = self.heading0[i]
-        a = self.curvature[i] * ds
-        xs = np.pi * (a / (2.0 * np.pi))  # np.sinc(a / 2π), inlined
-        y = np.where(xs, xs, _EPS)
-        chord = ds * (np.sin(y) / y)
-        hm = h0 + 0.5 * a
-        h = h0 + a
-        out = np.empty((3, *s.shape, 2))
-        out[0, ..., 0] = self.x0[i] + chord * np.cos(hm)
-        out[0, ..., 1] = self.y0[i] + chord * np.sin(hm)
-        c, si = np.cos(h), np.sin(h)
-        out[1, ..., 0] = c
-        out[1, ..., 1] = si
-        out[2, ..., 0] = -si
-        out[2, ..., 1] = c
-        return out[0], out[1], out[2]
+        return _fused_frame(self, s)
 
     def position(self, s: ArrayLike) -> FloatArray:
         """``(..., 2)`` positions at arc length ``s`` [m]."""
@@ -373,6 +354,30 @@ class ArcPath:
         x, y, h = advance(self.x0[piece], self.y0[piece], self.heading0[piece],
                           self.curvature[piece], ds)
         return ArcPath(x, y, h, self.curvature[piece].copy(), sub_len), piece
+
+
+def _fused_frame(path: ArcPath, s: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """:meth:`ArcPath.frame`: :meth:`ArcPath.pose` and the tangent/normal in one pass."""
+    s = np.asarray(s, dtype=float)
+    i = np.searchsorted(path.s0, s, side="right") - 1
+    i = np.minimum(np.maximum(i, 0), path.length.size - 1)
+    ds = s - path.s0[i]
+    h0 = path.heading0[i]
+    a = path.curvature[i] * ds
+    xs = np.pi * (a / (2.0 * np.pi))  # np.sinc(a / 2π), inlined
+    y = np.where(xs, xs, _EPS)
+    chord = ds * (np.sin(y) / y)
+    hm = h0 + 0.5 * a
+    h = h0 + a
+    out = np.empty((3, *s.shape, 2))
+    out[0, ..., 0] = path.x0[i] + chord * np.cos(hm)
+    out[0, ..., 1] = path.y0[i] + chord * np.sin(hm)
+    c, si = np.cos(h), np.sin(h)
+    out[1, ..., 0] = c
+    out[1, ..., 1] = si
+    out[2, ..., 0] = -si
+    out[2, ..., 1] = c
+    return out[0], out[1], out[2]
 
 
 def simplify_path(path: ArcPath, tol_m: float = 0.002) -> ArcPath:

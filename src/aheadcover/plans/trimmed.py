@@ -221,6 +221,22 @@ def _along(px: FloatArray, py: FloatArray, nx: FloatArray, ny: FloatArray, o: Fl
     return out
 
 
+def _outside_rect(q: FloatArray, p: FloatArray, t: FloatArray, n: FloatArray,
+                  lo_m: float, hi_m: float, half_f: float) -> FloatArray:
+    """How far points ``q`` lie outside a normal's swath rectangle [m] (``<= 0``: inside).
+
+    The rectangle is ``± half_f`` along the tangent ``t`` at ``p`` and ``[lo_m, hi_m]``
+    along the normal ``n``; arrays broadcast.
+    """
+    rel = q - p
+    rx, ry = rel[..., 0], rel[..., 1]
+    across = rx * n[..., 0] + ry * n[..., 1]
+    along = rx * t[..., 0] + ry * t[..., 1]
+    out: FloatArray = np.maximum(np.abs(along) - half_f,
+                                 np.maximum(lo_m - across, across - hi_m))
+    return out
+
+
 class _BandRules:
     """The coverage rules over the bands of a trimmed plan in progress (module docstring).
 
@@ -318,31 +334,16 @@ class _BandRules:
                 new = (q, p[:, None, :], t[:, None, :], n[:, None, :], e.lo_m - 0.5 * f,
                        e.hi_m + 0.5 * f)
                 if band.virtual:
-                    d = self._outside_rect(*new)
+                    d = _outside_rect(*new, 0.5 * f)
                 else:
-                    d = self._outside_rect(q, pj[0], tj[0], nj[0], band.rect_lo_m,
-                                           band.rect_hi_m)
+                    d = _outside_rect(q, pj[0], tj[0], nj[0], band.rect_lo_m, band.rect_hi_m,
+                                      0.5 * f)
                     if inside:
-                        d = np.minimum(d, self._outside_rect(*new))
+                        d = np.minimum(d, _outside_rect(*new, 0.5 * f))
                 g = np.maximum(g, d.max(axis=1))
         s_a = 0.0 if self._s_last is None else self._s_last
         strip = edge_transit_lat if self._s_last is not None else None
         out: FloatArray = np.maximum(g, self._gap(window, s_a, s, s, e, strip))
-        return out
-
-    def _outside_rect(self, q: FloatArray, p: FloatArray, t: FloatArray, n: FloatArray,
-                      lo_m: float, hi_m: float) -> FloatArray:
-        """How far points ``q`` lie outside a normal's swath rectangle [m] (``<= 0``: inside).
-
-        The rectangle is ``± f/2`` along the tangent ``t`` at ``p`` and ``[lo_m, hi_m]``
-        along the normal ``n``; arrays broadcast.
-        """
-        rel = q - p
-        rx, ry = rel[..., 0], rel[..., 1]
-        across = rx * n[..., 0] + ry * n[..., 1]
-        along = rx * t[..., 0] + ry * t[..., 1]
-        out: FloatArray = np.maximum(np.abs(along) - 0.5 * self._f,
-                                     np.maximum(lo_m - across, across - hi_m))
         return out
 
     def _corner_laterals(self, band: _Band, inside: bool,
@@ -530,22 +531,141 @@ class _BandRules:
         return np.inf if c <= -1.0 else float(np.arccos(c) / abs(k))
 
 
-class _TrimmedRun(_BandRules):
-    """One trimmed plan in progress: the greedy choice of the next traversal, and its state."""
+class _Search(_BandRules):
+    """The search for the last valid position of a candidate extent, memoised per step.
 
-    def __init__(self, w: float, f: float, overshoot: float, edge_samples: int, side: float,
-                 trim_step_m: float, step_m: float) -> None:
+    The memos hold until the next commitment (:meth:`_forget`): validity at a position does not
+    depend on the window, only on the bands, which change only when a traversal is committed.
+    """
+
+    def __init__(self, w: float, f: float, overshoot: float, edge_samples: int,
+                 step_m: float) -> None:
         super().__init__(w, f, overshoot, edge_samples)
         self.step_m = step_m
-        self._trim_step_m = trim_step_m
-        self._lat_uav = side * self._hf
-        self._pos_uav: FloatArray | None = None
-        self._done = False
         #: largest regular sample found valid per (extent, s_from, edge lateral), this step
         self._clear: dict[tuple[float, float, float, float | None], float] = {}
         #: :meth:`_max_valid_s` per (lateral range, s_from, s_to, edge lateral), this step
         self._memo: dict[tuple[float, float, float, float, float | None],
                          tuple[float | None, bool]] = {}
+        #: :meth:`_coarse_valid_s`, with the same keys
+        self._coarse: dict[tuple[float, float, float, float, float | None],
+                           tuple[float | None, float | None, bool]] = {}
+
+    def _forget(self) -> None:
+        """Drop the memos (the bands have changed)."""
+        self._clear = {}
+        self._memo = {}
+        self._coarse = {}
+
+    def _max_valid_s(self, window: RouteWindow, e: _Extent, s_from: float, s_to: float,
+                     edge_lat: float | None) -> tuple[float | None, bool]:
+        """Largest ``s`` in ``(s_from, s_to]`` before the first violation; and whether one was found.
+
+        Returns ``(None, True)`` when even the first sample beyond ``s_from`` is invalid.
+        Validity at a sample does not depend on the window, so samples found valid by an
+        earlier call with the same ``(e, s_from, edge_lat)`` are not evaluated again (the
+        planner waits through many window steps for the full traversal's position). The
+        rules read an extent only through its lateral range and ``edge_lat``, so the two
+        directions of one range share their search (memoised until the next commitment).
+        """
+        memo_key = (e.lo_m, e.hi_m, s_from, s_to, edge_lat)
+        memo = self._memo.get(memo_key)
+        if memo is None:
+            lo, hi, found = self._coarse_valid_s(window, e, s_from, s_to, edge_lat)
+            memo = ((lo, found) if hi is None or lo is None
+                    else (self._refine(window, e, lo, hi, edge_lat), True))
+            self._memo[memo_key] = memo
+        return memo
+
+    def _coarse_valid_s(self, window: RouteWindow, e: _Extent, s_from: float, s_to: float,
+                        edge_lat: float | None) -> tuple[float | None, float | None, bool]:
+        """The sampled stage of :meth:`_max_valid_s`, memoised like it.
+
+        ``(s, None, found)`` when the samples settle the answer, else ``(lo, hi, True)``: a
+        bracket of the first violation (``lo`` valid).
+        """
+        memo_key = (e.lo_m, e.hi_m, s_from, s_to, edge_lat)
+        memo = self._coarse.get(memo_key)
+        if memo is None:
+            memo = self._coarse[memo_key] = self._sample_valid_s(window, e, s_from, s_to,
+                                                                  edge_lat)
+        return memo
+
+    def _sample_valid_s(self, window: RouteWindow, e: _Extent, s_from: float, s_to: float,
+                        edge_lat: float | None) -> tuple[float | None, float | None, bool]:
+        """:meth:`_coarse_valid_s` without the memo: the rules on the ``step_m`` grid."""
+        step = self.step_m
+        regular = np.arange(s_from + step, s_to, step)
+        grid = np.append(regular, s_to)
+        grid = grid[grid > s_from + 1e-9]
+        key = (e.lo_m, e.hi_m, s_from, edge_lat)
+        clear = self._clear.get(key)
+        if clear is not None:
+            grid = grid[grid >= clear]  # keeps `clear` itself: the valid point before a violation
+        if grid.size == 0:
+            return None, None, False
+        g = self._excess(window, grid, e, edge_lat)
+        bad = np.flatnonzero(g > 0.0)
+        if bad.size == 0:
+            if regular.size:
+                self._clear[key] = float(regular[-1])
+            return float(grid[-1]), None, False
+        k = int(bad[0])
+        hi = float(grid[k])
+        lo = float(grid[k - 1]) if k > 0 else s_from
+        if k == 0:
+            g_lo = float(self._excess(window, np.array([lo + 1e-9]), e, edge_lat)[0])
+            if g_lo > 0.0:
+                return None, None, True
+            lo = lo + 1e-9
+        return lo, hi, True
+
+    def _refine(self, window: RouteWindow, e: _Extent, lo: float, hi: float,
+                edge_lat: float | None) -> float:
+        """The last valid position in the bracket ``[lo, hi]`` (Brent's method, then a step back)."""
+        def fn(x: float) -> float:
+            return float(self._excess(window, np.array([x]), e, edge_lat)[0])
+
+        try:
+            s_star = brentq(fn, lo, hi, xtol=1e-6, rtol=1e-12)
+        except ValueError:
+            s_star = lo
+        # step back onto the valid side of the root
+        while fn(s_star) > 0.0 and s_star > lo:
+            s_star = max(lo, s_star - 1e-6)
+        return float(s_star)
+
+    def _excess_outside(self, window: RouteWindow, s_end: float) -> float:
+        """Violation of the f/2 rule of every band against the normal at ``s_end`` [m]."""
+        f = self._f
+        h = 0.5 * self._w
+        p, _t, n = window.frame(np.array([s_end]))
+        g = -np.inf
+        k = self.edge_samples
+        for band in self._bands:
+            pj, tj, nj = self._frame1(window, band.s_m)
+            for lat in (band.lo_m, band.hi_m):
+                g = max(g, float(np.linalg.norm(p[0] + lat * n[0] - pj[0] - lat * nj[0])) - f / 2)
+            for edge in (-h, h):
+                if abs(edge - (band.lo_m if edge < 0 else band.hi_m)) > _LAT_TOL * self._w:
+                    continue
+                sig = band.s_m + (np.arange(1, k + 1) / k) * (s_end - band.s_m)
+                pe, _te, ne = window.frame(sig)
+                q = pe + edge * ne
+                g = max(g, float(np.abs((q - pj[0]) @ tj[0]).max()) - f / 2)
+        return g
+
+
+class _TrimmedRun(_Search):
+    """One trimmed plan in progress: the greedy choice of the next traversal, and its state."""
+
+    def __init__(self, w: float, f: float, overshoot: float, edge_samples: int, side: float,
+                 trim_step_m: float, step_m: float) -> None:
+        super().__init__(w, f, overshoot, edge_samples, step_m)
+        self._trim_step_m = trim_step_m
+        self._lat_uav = side * self._hf
+        self._pos_uav: FloatArray | None = None
+        self._done = False
         self._extents = self._make_extents()
 
     def update(self, window: RouteWindow) -> list[Commitment]:
@@ -568,62 +688,16 @@ class _TrimmedRun(_BandRules):
                                   "(a bug: please report the route)")
         return out
 
-    def _max_valid_s(self, window: RouteWindow, e: _Extent, s_from: float, s_to: float,
-                     edge_lat: float | None) -> tuple[float | None, bool]:
-        """Largest ``s`` in ``(s_from, s_to]`` before the first violation; and whether one was found.
-
-        Returns ``(None, True)`` when even the first sample beyond ``s_from`` is invalid.
-        Validity at a sample does not depend on the window, so samples found valid by an
-        earlier call with the same ``(e, s_from, edge_lat)`` are not evaluated again (the
-        planner waits through many window steps for the full traversal's position). The
-        rules read an extent only through its lateral range and ``edge_lat``, so the two
-        directions of one range share their search (memoised until the next commitment).
-        """
-        memo_key = (e.lo_m, e.hi_m, s_from, s_to, edge_lat)
-        memo = self._memo.get(memo_key)
-        if memo is None:
-            memo = self._memo[memo_key] = self._search_valid_s(window, e, s_from, s_to, edge_lat)
-        return memo
-
-    def _search_valid_s(self, window: RouteWindow, e: _Extent, s_from: float, s_to: float,
-                        edge_lat: float | None) -> tuple[float | None, bool]:
-        """:meth:`_max_valid_s` without the memo: the sampled search, then Brent's method."""
-        step = self.step_m
-        regular = np.arange(s_from + step, s_to, step)
-        grid = np.append(regular, s_to)
-        grid = grid[grid > s_from + 1e-9]
-        key = (e.lo_m, e.hi_m, s_from, edge_lat)
-        clear = self._clear.get(key)
-        if clear is not None:
-            grid = grid[grid >= clear]  # keeps `clear` itself: the valid point before a violation
-        if grid.size == 0:
-            return None, False
-        g = self._excess(window, grid, e, edge_lat)
-        bad = np.flatnonzero(g > 0.0)
-        if bad.size == 0:
-            if regular.size:
-                self._clear[key] = float(regular[-1])
-            return float(grid[-1]), False
-        k = int(bad[0])
-        hi = float(grid[k])
-        lo = float(grid[k - 1]) if k > 0 else s_from
-        if k == 0:
-            g_lo = float(self._excess(window, np.array([lo + 1e-9]), e, edge_lat)[0])
-            if g_lo > 0.0:
-                return None, True
-            lo = lo + 1e-9
-
-        def fn(x: float) -> float:
-            return float(self._excess(window, np.array([x]), e, edge_lat)[0])
-
-        try:
-            s_star = brentq(fn, lo, hi, xtol=1e-6, rtol=1e-12)
-        except ValueError:
-            s_star = lo
-        # step back onto the valid side of the root
-        while fn(s_star) > 0.0 and s_star > lo:
-            s_star = max(lo, s_star - 1e-6)
-        return float(s_star), True
+    def _make_extents(self) -> list[_Extent]:
+        hf0 = 0.5 * (self._w - self._f)
+        hf = self._hf
+        step = self._trim_step_m
+        pairs = [(-hf, hf)]
+        if step < self._w:
+            n = int(np.floor(2 * hf0 / step + 1e-9))
+            trims = [-hf0 + k * step for k in range(1, n + 1) if -hf0 + k * step < hf0 - 1e-9]
+            pairs += [(-hf, t) for t in trims] + [(t, hf) for t in trims]
+        return [_Extent(lo, hi, fw) for lo, hi in pairs for fw in (True, False)]
 
     def _at_edge(self, lat: float) -> bool:
         """True if ``lat`` is the lateral of a traversal's edge end (``±_hf``)."""
@@ -672,8 +746,7 @@ class _TrimmedRun(_BandRules):
         new = _Band(c_lo, c_hi, s, rect_lo_m=e.lo_m - half_f, rect_hi_m=e.hi_m + half_f)
         self._bands = sorted([*kept, new], key=lambda b: b.lo_m)
         self._s_last = s
-        self._clear = {}
-        self._memo = {}
+        self._forget()
         self._lat_uav = e.end_m
         x, y, _h = trav.end_pose()
         self._pos_uav = np.array([x, y])
@@ -715,32 +788,18 @@ class _TrimmedRun(_BandRules):
             candidates = full
         else:
             candidates = self._extents
-        s_full = []
         for e in full:
-            s_e, found = self._max_valid_s(window, e, s_from, known, self._edge_lat(e))
+            _s, _hi, found = self._coarse_valid_s(window, e, s_from, known, self._edge_lat(e))
             if not found and not complete:
                 return None
-            s_full.append(s_e)
         strip_now = (self._lat_uav if self._s_last is not None and self._at_edge(self._lat_uav)
                      else None)
         frontier_now = self._frontier(window, self._bands, strip_now)
-        choices: list[_Choice] = []
-        finals: list[tuple[float, float, _Extent]] = []  # (flight, position, extent)
-        for e in candidates:
-            s_e, _found = self._max_valid_s(window, e, s_from, known, self._edge_lat(e))
-            if s_e is None:
-                continue
-            if complete and self._s_last is not None:
-                s_fin = self._final_position(window, e, s_from, s_e, known)
-                if s_fin is not None:
-                    c_fin = self._connection(window, e, s_fin)
-                    finals.append(((0.0 if c_fin is None else c_fin.total_length)
-                                   + (e.hi_m - e.lo_m), s_fin, e))
-                    continue
-            conn = (self._connection(window, e, s_e) if self._s_last is not None else None)
-            cost = (0.0 if conn is None else conn.total_length) + (e.hi_m - e.lo_m)
-            choices.append(_Choice(e, s_e, cost, self._frontier_after(window, e, s_e)
-                                   - frontier_now))
+        if complete and self._s_last is not None:
+            choices, finals = self._evaluate_all(window, candidates, s_from, known, frontier_now)
+        else:
+            choices, finals = self._evaluate_pruned(window, candidates, s_from, known,
+                                                    frontier_now), []
         if finals:  # the plan can end here: with the cheapest final traversal
             _cost, s_fin, e_fin = min(finals, key=lambda x: x[0])
             out = self._commit(window, e_fin, s_fin)
@@ -759,6 +818,102 @@ class _TrimmedRun(_BandRules):
         useful = [c for c in choices if c.advance_m > 1e-9] or choices
         best = min(useful, key=lambda c: (c.cost_m / max(c.advance_m, 1e-12), -c.advance_m))
         return self._commit(window, best.extent, best.s_m)
+
+    def _choice(self, window: RouteWindow, e: _Extent, s_e: float, frontier_now: float
+                ) -> _Choice:
+        """Candidate ``e`` at ``s_e``: its flight (transit + traversal) and its advance."""
+        conn = (self._connection(window, e, s_e) if self._s_last is not None else None)
+        cost = (0.0 if conn is None else conn.total_length) + (e.hi_m - e.lo_m)
+        return _Choice(e, s_e, cost, self._frontier_after(window, e, s_e) - frontier_now)
+
+    def _evaluate_all(self, window: RouteWindow, candidates: list[_Extent], s_from: float,
+                      known: float, frontier_now: float
+                      ) -> tuple[list[_Choice], list[tuple[float, float, _Extent]]]:
+        """Every candidate at its exact position, and those that can end the plan.
+
+        For a complete window: ``(choices, finals)``, a final as ``(flight, position, extent)``.
+        """
+        choices: list[_Choice] = []
+        finals: list[tuple[float, float, _Extent]] = []
+        for e in candidates:
+            s_e, _found = self._max_valid_s(window, e, s_from, known, self._edge_lat(e))
+            if s_e is None:
+                continue
+            s_fin = self._final_position(window, e, s_from, s_e, known)
+            if s_fin is not None:
+                c_fin = self._connection(window, e, s_fin)
+                finals.append(((0.0 if c_fin is None else c_fin.total_length)
+                               + (e.hi_m - e.lo_m), s_fin, e))
+                continue
+            choices.append(self._choice(window, e, s_e, frontier_now))
+        return choices, finals
+
+    def _evaluate_pruned(self, window: RouteWindow, candidates: list[_Extent], s_from: float,
+                         known: float, frontier_now: float) -> list[_Choice]:
+        """The candidates the choice of :meth:`_next` needs, each at its exact position.
+
+        The same choice as with every candidate refined, with fewer refinements: a candidate
+        whose sampled stage leaves a bracket ``[lo, hi]`` gets a lower bound of its score
+        (:meth:`_score_bound`); those are refined best bound first, and once a refined
+        candidate's score is below a bound, that candidate and every later one cannot be
+        chosen and are left out. The list keeps the candidates' order (ties go to the first).
+        """
+        exact: list[tuple[int, _Choice]] = []
+        pending: list[tuple[float, int, _Extent]] = []
+        for i, e in enumerate(candidates):
+            lo, hi, _found = self._coarse_valid_s(window, e, s_from, known, self._edge_lat(e))
+            if lo is None:
+                continue
+            bound = None if hi is None else self._score_bound(window, e, lo, hi, frontier_now)
+            if hi is None:
+                exact.append((i, self._choice(window, e, lo, frontier_now)))
+            elif bound is None:  # no bound: refine it now
+                s_e, _ = self._max_valid_s(window, e, s_from, known, self._edge_lat(e))
+                if s_e is not None:
+                    exact.append((i, self._choice(window, e, s_e, frontier_now)))
+            else:
+                pending.append((bound, i, e))
+        best = min((c.cost_m / max(c.advance_m, 1e-12) for _i, c in exact
+                    if c.advance_m > 1e-9), default=np.inf)
+        for bound, i, e in sorted(pending, key=lambda x: (x[0], x[1])):
+            if bound > best * (1.0 + 1e-9):
+                break  # its score, and every later one's, is above the best refined score
+            s_e, _ = self._max_valid_s(window, e, s_from, known, self._edge_lat(e))
+            if s_e is None:
+                continue
+            c = self._choice(window, e, s_e, frontier_now)
+            exact.append((i, c))
+            if c.advance_m > 1e-9:
+                best = min(best, c.cost_m / max(c.advance_m, 1e-12))
+        return [c for _i, c in sorted(exact, key=lambda x: x[0])]
+
+    def _score_bound(self, window: RouteWindow, e: _Extent, lo: float, hi: float,
+                     frontier_now: float) -> float | None:
+        """A lower bound of ``flight / advance`` of candidate ``e`` anywhere in ``[lo, hi]``.
+
+        ``inf`` when its advance cannot exceed 1e-9 there (not a useful choice); None when the
+        curvature changes inside the bracket (no bound is taken). With the curvature ``κ``
+        constant, the start of ``e`` moves at ``|1 − κ·l| <= 1 + |κ|·|l|`` per metre, so the
+        transit (at least its chord from the UAV) is at least the chord at ``lo`` less that
+        times ``hi − lo``; and the predicted frontier of :meth:`_frontier_after` is a minimum of
+        terms constant or ``s + const`` in ``s``, so the advance is at most that at ``hi``.
+        """
+        sub = window.subpath(lo, hi)
+        k = float(sub.curvature[0])
+        if np.any(sub.curvature != k) or float(window.curvature(np.array([hi]))[0]) != k:
+            return None
+        trav = e.hi_m - e.lo_m
+        if self._s_last is None or self._pos_uav is None:
+            cost_lb = trav
+        else:
+            p, _t, n = window.frame(np.array([lo]))
+            chord = float(np.hypot(*(p[0] + e.start_m * n[0] - self._pos_uav)))
+            rate = 1.0 + abs(k) * abs(e.start_m)
+            cost_lb = max(0.0, chord - rate * (hi - lo)) + trav
+        adv_ub = self._frontier_after(window, e, hi) - frontier_now
+        if adv_ub <= 1e-9:
+            return np.inf
+        return cost_lb / adv_ub
 
     def _final_position(self, window: RouteWindow, e: _Extent, s_from: float, s_max: float,
                         end_m: float) -> float | None:
@@ -784,34 +939,3 @@ class _TrimmedRun(_BandRules):
         if reach(lo) <= 0.0:
             return lo
         return min(s_max, float(brentq(reach, lo, s_max, xtol=1e-10)) + 1e-9)
-
-    def _make_extents(self) -> list[_Extent]:
-        hf0 = 0.5 * (self._w - self._f)
-        hf = self._hf
-        step = self._trim_step_m
-        pairs = [(-hf, hf)]
-        if step < self._w:
-            n = int(np.floor(2 * hf0 / step + 1e-9))
-            trims = [-hf0 + k * step for k in range(1, n + 1) if -hf0 + k * step < hf0 - 1e-9]
-            pairs += [(-hf, t) for t in trims] + [(t, hf) for t in trims]
-        return [_Extent(lo, hi, fw) for lo, hi in pairs for fw in (True, False)]
-
-    def _excess_outside(self, window: RouteWindow, s_end: float) -> float:
-        """Violation of the f/2 rule of every band against the normal at ``s_end`` [m]."""
-        f = self._f
-        h = 0.5 * self._w
-        p, _t, n = window.frame(np.array([s_end]))
-        g = -np.inf
-        k = self.edge_samples
-        for band in self._bands:
-            pj, tj, nj = self._frame1(window, band.s_m)
-            for lat in (band.lo_m, band.hi_m):
-                g = max(g, float(np.linalg.norm(p[0] + lat * n[0] - pj[0] - lat * nj[0])) - f / 2)
-            for edge in (-h, h):
-                if abs(edge - (band.lo_m if edge < 0 else band.hi_m)) > _LAT_TOL * self._w:
-                    continue
-                sig = band.s_m + (np.arange(1, k + 1) / k) * (s_end - band.s_m)
-                pe, _te, ne = window.frame(sig)
-                q = pe + edge * ne
-                g = max(g, float(np.abs((q - pj[0]) @ tj[0]).max()) - f / 2)
-        return g
