@@ -236,3 +236,21 @@ def test_a_planner_that_cannot_advance_says_so(monkeypatch):
     c = Corridor(Route.straight(600.0), W, V, F)
     with pytest.raises(SolverError, match="no progress at route position"):
         TrimmedPlanner().plan(c, 30.0)
+
+
+@pytest.mark.parametrize("seed", [2, 5, 13])
+def test_leaving_out_candidates_by_their_score_bound_changes_no_plan(monkeypatch, seed):
+    """The planner refines only candidates whose score bound could beat the best refined one
+    (issue 21): the plan must be the one of refining every candidate, on random routes in ℙ
+    (and on a spiral, where the curvature changes inside many brackets)."""
+    import aheadcover.plans.trimmed as T
+
+    route = small_random_route(seed, length_m=500.0) if seed != 13 else spiral(200.0, 1000.0, 600.0)
+    c = Corridor(route, W, V, F)
+    fast = TrimmedPlanner().plan(c, 30.0)
+    monkeypatch.setattr(T, "_PRUNE", False)
+    full = TrimmedPlanner().plan(c, 30.0)
+    assert fast.labels == full.labels
+    np.testing.assert_array_equal(fast.path.length, full.path.length)
+    np.testing.assert_array_equal(fast.path.x0, full.path.x0)
+    np.testing.assert_array_equal(fast.start_time_s, full.start_time_s)

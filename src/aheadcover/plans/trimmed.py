@@ -93,6 +93,9 @@ _EDGE_MAX_SAMPLES = 512
 _MAX_STALLED = 8
 #: Margin by which every sampled point must lie inside a swath rectangle, across it [m].
 _GAP_MARGIN_M = 0.05
+#: Leave out candidates whose score bound shows they cannot be chosen (False: refine every
+#: candidate; the same plans, slower — ``tests/plans/test_trimmed.py`` compares the two).
+_PRUNE = True
 #: Shortest piece :meth:`ArcPath.subpath` keeps [m] (a join closer to the end is not inside).
 _PIECE_TOL_M = 1e-12
 
@@ -864,7 +867,8 @@ class _TrimmedRun(_Search):
             lo, hi, _found = self._coarse_valid_s(window, e, s_from, known, self._edge_lat(e))
             if lo is None:
                 continue
-            bound = None if hi is None else self._score_bound(window, e, lo, hi, frontier_now)
+            bound = (None if hi is None or not _PRUNE
+                     else self._score_bound(window, e, lo, hi, frontier_now))
             if hi is None:
                 exact.append((i, self._choice(window, e, lo, frontier_now)))
             elif bound is None:  # no bound: refine it now
