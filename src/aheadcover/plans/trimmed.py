@@ -62,6 +62,7 @@ from __future__ import annotations
 import itertools
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -93,6 +94,10 @@ _EDGE_MAX_SAMPLES = 512
 _MAX_STALLED = 8
 #: Margin by which every sampled point must lie inside a swath rectangle, across it [m].
 _GAP_MARGIN_M = 0.05
+#: Most entries of the edge-point cache (one step needs a few hundred).
+_EDGE_CACHE = 2048
+#: Positions in the first part of a sampled search (then twice as many per part).
+_FIRST_PART = 8
 #: Leave out candidates whose score bound shows they cannot be chosen (False: refine every
 #: candidate; the same plans, slower — ``tests/plans/test_trimmed.py`` compares the two).
 _PRUNE = True
@@ -240,11 +245,12 @@ def _outside_rect(q: FloatArray, p: FloatArray, t: FloatArray, n: FloatArray,
     return out
 
 
-class _BandRules:
-    """The coverage rules over the bands of a trimmed plan in progress (module docstring).
+class _Samples:
+    """The state of a trimmed plan in progress and the sample points its rules read.
 
-    The state the rules read — the bands, the last traversal, the frames of committed
-    normals — belongs to one plan: :class:`_TrimmedRun` extends this class with the search.
+    The bands, the last traversal and the frames of committed normals belong to one plan; the
+    samples (edge points, coverage-test normals, curvature jumps) are cached until the bands
+    change (:meth:`_Search._forget`), since every candidate of a step asks for the same ones.
     """
 
     def __init__(self, w: float, f: float, overshoot: float, edge_samples: int) -> None:
@@ -258,6 +264,9 @@ class _BandRules:
         self._lat_cache: tuple[tuple[tuple[float, float], ...], FloatArray] | None = None
         #: curvature jumps of the window's route after a position (:meth:`_knot_samples`)
         self._knots: dict[tuple[float, float], FloatArray] = {}
+        #: :meth:`_edge_points` and :meth:`_gap_samples` of the current bands
+        self._edge_cache: dict[tuple[Any, ...], tuple[FloatArray, FloatArray | None]] = {}
+        self._gap_cache: dict[tuple[Any, ...], tuple[FloatArray, ...]] = {}
 
     @property
     def _hf(self) -> float:
@@ -277,92 +286,27 @@ class _BandRules:
             self._frames[s_m] = out
         return out
 
-    def _coverage(self, e: _Extent) -> tuple[float, float]:
-        """Lateral interval spanned by the swath of a traversal of extent ``e`` [m]."""
-        h = 0.5 * self._w
-        return max(-h, e.lo_m - 0.5 * self._f), min(h, e.hi_m + 0.5 * self._f)
+    def _edge_points(self, window: RouteWindow, band: _Band, edge: float, s: FloatArray,
+                     kk: int) -> tuple[FloatArray, FloatArray | None]:
+        """Edge points from the band's normal to each ``s``, and their excess over its rectangle.
 
-    def _split(self, c_lo: float, c_hi: float) -> list[tuple[_Band, bool]]:
-        """Bands cut at ``c_lo``/``c_hi``, each flagged inside ``[c_lo, c_hi]`` or not."""
-        tol = _LAT_TOL * self._w
-        out: list[tuple[_Band, bool]] = []
-        for b in self._bands:
-            cuts = sorted({b.lo_m, b.hi_m, *(x for x in (c_lo, c_hi) if b.lo_m + tol < x
-                                            < b.hi_m - tol)})
-            for lo, hi in itertools.pairwise(cuts):
-                mid = 0.5 * (lo + hi)
-                out.append((_Band(lo, hi, b.s_m, b.virtual, b.rect_lo_m, b.rect_hi_m),
-                            c_lo - tol <= mid <= c_hi + tol))
-        return out
-
-    def _excess(self, window: RouteWindow, s: FloatArray, e: _Extent,
-                edge_transit_lat: float | None) -> FloatArray:
-        """Largest violation of the band rules for a traversal of extent ``e`` at each ``s`` [m].
-
-        ``<= 0`` means valid. ``edge_transit_lat`` is the lateral of an edge-following
-        transit flown on the way (its side's edge needs no gap test).
+        The excess is None for a virtual band. Cached until the bands change.
         """
-        f = self._f
-        h = 0.5 * self._w
-        c_lo, c_hi = self._coverage(e)
-        p, t, n = window.frame(s)
-        g = np.full(s.shape, -np.inf)
-        k = self.edge_samples
-        for band, inside in self._split(c_lo, c_hi):
-            if band.virtual and not inside:
-                return np.full(s.shape, np.inf)
-            limit = f if inside and not band.virtual else 0.5 * f
-            pj, tj, nj = self._frame1(window, band.s_m)
-            for lat in self._corner_laterals(band, inside, edge_transit_lat):
-                a = pj[0] + lat * nj[0]
-                b = p + lat * n
-                g = np.maximum(g, np.linalg.norm(b - a, axis=-1) - limit)
-            for edge in (-h, h):
-                if abs(edge - (band.lo_m if edge < 0 else band.hi_m)) > _LAT_TOL * self._w:
-                    continue  # band does not touch this edge
-                if (inside and edge_transit_lat is not None
-                        and np.sign(edge_transit_lat) == np.sign(edge)):
-                    continue  # the transit runs along this edge
-                # at least one edge point per _EDGE_SPACING_M of route: the uncovered stretch
-                # an inner-edge bulge leaves can be only a few metres long
-                span = float(np.max(s)) - band.s_m
-                kk = int(min(_EDGE_MAX_SAMPLES, max(k, np.ceil(span / _EDGE_SPACING_M))))
-                frac = (np.arange(1, kk) / kk)[None, :]
-                sig = band.s_m + frac * (s[:, None] - band.s_m)
-                pe, _te, ne = window.frame(sig)
-                q = pe + edge * ne
-                # violation of each edge point against the old swath rectangle: along it
-                # (f/2) and across it (its lateral range: an inner edge bulges past the
-                # chord of the two swath ends when the spacing there is wide)
-                new = (q, p[:, None, :], t[:, None, :], n[:, None, :], e.lo_m - 0.5 * f,
-                       e.hi_m + 0.5 * f)
-                if band.virtual:
-                    d = _outside_rect(*new, 0.5 * f)
-                else:
-                    d = _outside_rect(q, pj[0], tj[0], nj[0], band.rect_lo_m, band.rect_hi_m,
-                                      0.5 * f)
-                    if inside:
-                        d = np.minimum(d, _outside_rect(*new, 0.5 * f))
-                g = np.maximum(g, d.max(axis=1))
-        s_a = 0.0 if self._s_last is None else self._s_last
-        strip = edge_transit_lat if self._s_last is not None else None
-        out: FloatArray = np.maximum(g, self._gap(window, s_a, s, s, e, strip))
-        return out
-
-    def _corner_laterals(self, band: _Band, inside: bool,
-                         edge_transit_lat: float | None) -> tuple[float, ...]:
-        """Laterals at which the corner rule compares the band's two normals.
-
-        Normally the band's two ends. When the candidate is reached by an edge-following
-        transit from the traversal that last spanned this band, the transit's strip
-        (laterals within ``f/2`` of it) covers the band's edge part between the two normals,
-        so the rule is applied at the strip's inner boundary instead (and not at all if the
-        strip covers the whole band).
-        """
-        if (not inside or edge_transit_lat is None or self._s_last is None or band.virtual
-                or band.s_m < self._s_last - 1e-9):
-            return (band.lo_m, band.hi_m)
-        return self._strip_laterals(band, edge_transit_lat)
+        key = (band.s_m, band.rect_lo_m, band.rect_hi_m, band.virtual, edge, kk, s.tobytes())
+        hit = self._edge_cache.get(key)
+        if hit is None:
+            if len(self._edge_cache) > _EDGE_CACHE:
+                self._edge_cache.clear()
+            frac = (np.arange(1, kk) / kk)[None, :]
+            pe, _te, ne = window.frame(band.s_m + frac * (s[:, None] - band.s_m))
+            q = pe + edge * ne
+            d_old = None
+            if not band.virtual:
+                pj, tj, nj = self._frame1(window, band.s_m)
+                d_old = _outside_rect(q, pj[0], tj[0], nj[0], band.rect_lo_m, band.rect_hi_m,
+                                      0.5 * self._f)
+            hit = self._edge_cache[key] = (q, d_old)
+        return hit
 
     def _sample_laterals(self) -> FloatArray:
         """Laterals of the sampled coverage test: every ``w/32``, dense near both edges [m].
@@ -417,8 +361,140 @@ class _BandRules:
             self._knots[key] = out
         return out
 
+    def _gap_samples(self, window: RouteWindow, s_a: float, s_b: FloatArray, s_max: float | None,
+                     lat: FloatArray) -> tuple[FloatArray, ...]:
+        """The sample normals of :meth:`_gap` and the samples' excess over the committed swaths.
+
+        ``px, py, nx, ny`` have shape ``(n, k)``, the excess ``(n, k, m)`` (read only: shared).
+        Cached until the bands change: every candidate of a step asks for the same ones.
+        """
+        key = (s_a, s_b.tobytes(), s_max, lat.tobytes())
+        hit = self._gap_cache.get(key)
+        if hit is not None:
+            return hit
+        if len(self._gap_cache) > _EDGE_CACHE:
+            self._gap_cache.clear()
+        half_f = 0.5 * self._f
+        frac = np.arange(1, _GAP_SAMPLES + 1) / _GAP_SAMPLES
+        sig = s_a + frac[None, :] * (s_b[:, None] - s_a)           # (n, k)
+        extra = self._knot_samples(window, s_a, float(s_b.max()) if s_max is None else s_max)
+        if extra.size:
+            sig = np.concatenate([sig, np.minimum(extra[None, :], s_b[:, None])], axis=1)
+        p, _t, n = window.frame(sig)
+        # a sample is q = p + l·n; its coordinates in a rectangle's frame (origin o, axes u, v)
+        # are (p − o)·u + l·(n·u): per normal, not per sample (the (n, k, m) arrays are cheap)
+        px, py, nx, ny = p[..., 0], p[..., 1], n[..., 0], n[..., 1]
+        d = np.full((*sig.shape, lat.size), np.inf)
+        seen: set[float] = set()
+        for b in self._bands:
+            if b.virtual or b.s_m in seen:
+                continue
+            seen.add(b.s_m)
+            pj, tj, nj = self._frame1(window, b.s_m)
+            a = np.abs(_along(px, py, nx, ny, pj[0], tj[0], lat)) - half_f
+            c = _along(px, py, nx, ny, pj[0], nj[0], lat)
+            d = np.minimum(d, np.maximum(a, np.maximum(b.rect_lo_m - c, c - b.rect_hi_m)
+                                         + _GAP_MARGIN_M))
+        d.setflags(write=False)
+        out = self._gap_cache[key] = (px, py, nx, ny, d)
+        return out
+
+
+class _BandRules(_Samples):
+    """The coverage rules over the bands of a trimmed plan in progress (module docstring).
+
+    The state the rules read — the bands, the last traversal, the frames of committed
+    normals — belongs to one plan: :class:`_TrimmedRun` extends this class with the search.
+    """
+
+    def _coverage(self, e: _Extent) -> tuple[float, float]:
+        """Lateral interval spanned by the swath of a traversal of extent ``e`` [m]."""
+        h = 0.5 * self._w
+        return max(-h, e.lo_m - 0.5 * self._f), min(h, e.hi_m + 0.5 * self._f)
+
+    def _split(self, c_lo: float, c_hi: float) -> list[tuple[_Band, bool]]:
+        """Bands cut at ``c_lo``/``c_hi``, each flagged inside ``[c_lo, c_hi]`` or not."""
+        tol = _LAT_TOL * self._w
+        out: list[tuple[_Band, bool]] = []
+        for b in self._bands:
+            cuts = sorted({b.lo_m, b.hi_m, *(x for x in (c_lo, c_hi) if b.lo_m + tol < x
+                                            < b.hi_m - tol)})
+            for lo, hi in itertools.pairwise(cuts):
+                mid = 0.5 * (lo + hi)
+                out.append((_Band(lo, hi, b.s_m, b.virtual, b.rect_lo_m, b.rect_hi_m),
+                            c_lo - tol <= mid <= c_hi + tol))
+        return out
+
+    def _excess(self, window: RouteWindow, s: FloatArray, e: _Extent,
+                edge_transit_lat: float | None, s_max: float | None = None) -> FloatArray:
+        """Largest violation of the band rules for a traversal of extent ``e`` at each ``s`` [m].
+
+        ``<= 0`` means valid. ``edge_transit_lat`` is the lateral of an edge-following
+        transit flown on the way (its side's edge needs no gap test). The density of the edge
+        and knot samples follows the largest position, ``s_max`` (default ``max(s)``): a grid
+        evaluated in parts with the whole grid's ``s_max`` gets the values of one call.
+        """
+        f = self._f
+        h = 0.5 * self._w
+        c_lo, c_hi = self._coverage(e)
+        p, t, n = window.frame(s)
+        g = np.full(s.shape, -np.inf)
+        k = self.edge_samples
+        for band, inside in self._split(c_lo, c_hi):
+            if band.virtual and not inside:
+                return np.full(s.shape, np.inf)
+            limit = f if inside and not band.virtual else 0.5 * f
+            pj, _tj, nj = self._frame1(window, band.s_m)
+            for lat in self._corner_laterals(band, inside, edge_transit_lat):
+                a = pj[0] + lat * nj[0]
+                b = p + lat * n
+                g = np.maximum(g, np.linalg.norm(b - a, axis=-1) - limit)
+            for edge in (-h, h):
+                if abs(edge - (band.lo_m if edge < 0 else band.hi_m)) > _LAT_TOL * self._w:
+                    continue  # band does not touch this edge
+                if (inside and edge_transit_lat is not None
+                        and np.sign(edge_transit_lat) == np.sign(edge)):
+                    continue  # the transit runs along this edge
+                # at least one edge point per _EDGE_SPACING_M of route: the uncovered stretch
+                # an inner-edge bulge leaves can be only a few metres long
+                span = (float(np.max(s)) if s_max is None else s_max) - band.s_m
+                kk = int(min(_EDGE_MAX_SAMPLES, max(k, np.ceil(span / _EDGE_SPACING_M))))
+                # violation of each edge point against the old swath rectangle: along it
+                # (f/2) and across it (its lateral range: an inner edge bulges past the
+                # chord of the two swath ends when the spacing there is wide); the points
+                # and the old rectangle's part are the same for every candidate of a step
+                q, d_old = self._edge_points(window, band, edge, s, kk)
+                if d_old is not None and not inside:
+                    g = np.maximum(g, d_old.max(axis=1))
+                    continue
+                d = _outside_rect(q, p[:, None, :], t[:, None, :], n[:, None, :],
+                                  e.lo_m - 0.5 * f, e.hi_m + 0.5 * f, 0.5 * f)
+                if d_old is not None:
+                    d = np.minimum(d_old, d)
+                g = np.maximum(g, d.max(axis=1))
+        s_a = 0.0 if self._s_last is None else self._s_last
+        strip = edge_transit_lat if self._s_last is not None else None
+        out: FloatArray = np.maximum(g, self._gap(window, s_a, s, s, e, strip, s_max))
+        return out
+
+    def _corner_laterals(self, band: _Band, inside: bool,
+                         edge_transit_lat: float | None) -> tuple[float, ...]:
+        """Laterals at which the corner rule compares the band's two normals.
+
+        Normally the band's two ends. When the candidate is reached by an edge-following
+        transit from the traversal that last spanned this band, the transit's strip
+        (laterals within ``f/2`` of it) covers the band's edge part between the two normals,
+        so the rule is applied at the strip's inner boundary instead (and not at all if the
+        strip covers the whole band).
+        """
+        if (not inside or edge_transit_lat is None or self._s_last is None or band.virtual
+                or band.s_m < self._s_last - 1e-9):
+            return (band.lo_m, band.hi_m)
+        return self._strip_laterals(band, edge_transit_lat)
+
     def _gap(self, window: RouteWindow, s_a: float, s_b: FloatArray, s_new: FloatArray | None,
-             e: _Extent | None, strip_lat: float | None) -> FloatArray:
+             e: _Extent | None, strip_lat: float | None, s_max: float | None = None
+             ) -> FloatArray:
         """Largest uncovered distance of sampled corridor points between two normals [m].
 
         The points are the corridor between the normals at ``s_a`` and ``s_b`` (one region per
@@ -437,25 +513,7 @@ class _BandRules:
         half_f = 0.5 * self._f
         mg = _GAP_MARGIN_M
         lat = self._sample_laterals()
-        frac = np.arange(1, _GAP_SAMPLES + 1) / _GAP_SAMPLES
-        sig = s_a + frac[None, :] * (s_b[:, None] - s_a)           # (n, k)
-        extra = self._knot_samples(window, s_a, float(s_b.max()))
-        if extra.size:
-            sig = np.concatenate([sig, np.minimum(extra[None, :], s_b[:, None])], axis=1)
-        p, _t, n = window.frame(sig)
-        # a sample is q = p + l·n; its coordinates in a rectangle's frame (origin o, axes u, v)
-        # are (p − o)·u + l·(n·u): per normal, not per sample (the (n, k, m) arrays are cheap)
-        px, py, nx, ny = p[..., 0], p[..., 1], n[..., 0], n[..., 1]
-        d = np.full((*sig.shape, lat.size), np.inf)
-        seen: set[float] = set()
-        for b in self._bands:
-            if b.virtual or b.s_m in seen:
-                continue
-            seen.add(b.s_m)
-            pj, tj, nj = self._frame1(window, b.s_m)
-            a = np.abs(_along(px, py, nx, ny, pj[0], tj[0], lat)) - half_f
-            c = _along(px, py, nx, ny, pj[0], nj[0], lat)
-            d = np.minimum(d, np.maximum(a, np.maximum(b.rect_lo_m - c, c - b.rect_hi_m) + mg))
+        px, py, nx, ny, d = self._gap_samples(window, s_a, s_b, s_max, lat)
         if e is not None and s_new is not None:
             pn, tn, nn = window.frame(np.asarray(s_new, dtype=float))
             a = np.abs(_along(px, py, nx, ny, pn[:, None, :], tn[:, None, :], lat)) - half_f
@@ -463,7 +521,7 @@ class _BandRules:
             d = np.minimum(d, np.maximum(a, np.maximum(e.lo_m - half_f - c, c - e.hi_m - half_f)
                                          + mg))
         if strip_lat is not None:
-            d[:, :, np.abs(lat - strip_lat) <= half_f] = -np.inf
+            d = np.where((np.abs(lat - strip_lat) <= half_f)[None, None, :], -np.inf, d)
         out: FloatArray = d.reshape(s_b.size, -1).max(axis=1)
         return out
 
@@ -556,6 +614,8 @@ class _Search(_BandRules):
 
     def _forget(self) -> None:
         """Drop the memos (the bands have changed)."""
+        self._edge_cache.clear()
+        self._gap_cache.clear()
         self._clear = {}
         self._memo = {}
         self._coarse = {}
@@ -607,7 +667,7 @@ class _Search(_BandRules):
             grid = grid[grid >= clear]  # keeps `clear` itself: the valid point before a violation
         if grid.size == 0:
             return None, None, False
-        g = self._excess(window, grid, e, edge_lat)
+        g = self._first_violation(window, grid, e, edge_lat)
         bad = np.flatnonzero(g > 0.0)
         if bad.size == 0:
             if regular.size:
@@ -622,6 +682,24 @@ class _Search(_BandRules):
                 return None, None, True
             lo = lo + 1e-9
         return lo, hi, True
+
+    def _first_violation(self, window: RouteWindow, grid: FloatArray, e: _Extent,
+                         edge_lat: float | None) -> FloatArray:
+        """:meth:`_excess` on ``grid``, in parts of growing size up to the first violation.
+
+        The values are those of one call on the whole grid (its largest position sets the
+        sample density); after a part with a violation the rest is ``+inf`` (not evaluated).
+        """
+        out = np.full(grid.shape, np.inf)
+        s_max = float(grid[-1])
+        a, size = 0, _FIRST_PART
+        while a < grid.size:
+            b = min(grid.size, a + size)
+            out[a:b] = self._excess(window, grid[a:b], e, edge_lat, s_max)
+            if np.any(out[a:b] > 0.0):
+                break
+            a, size = b, 2 * size
+        return out
 
     def _refine(self, window: RouteWindow, e: _Extent, lo: float, hi: float,
                 edge_lat: float | None) -> float:
