@@ -126,8 +126,23 @@ def test_the_replay_command_runs_the_arc_policy_when_the_route_is_unknown(tmp_pa
     assert d["planner"] == "arc-policy" and d["coverage_fraction"] == 1.0
     assert d["gap_free_speed_mps"] == pytest.approx(_gap_free(c), rel=1e-9)
     assert d["gap_free_speed_mps"] < 194.0 and d["cells_premapped"] > 0
-    assert main([*argv[:-1], "--vehicle", "multirotor"]) == 2
-    assert "--route-known none" in capsys.readouterr().err
+    assert "commanded_coverage_fraction" not in d
+    # a UAV model flies the commands; figures and the log (issue 19's last options)
+    png, gif, log = tmp_path / "u.png", tmp_path / "u.gif", tmp_path / "u.jsonl"
+    assert main([*argv, "--vehicle", "multirotor", "--max-accel", "60", "--plot", str(png),
+                 "--animate", str(gif), "--frames", "5", "--log", str(log)]) == 0
+    flown = json.loads(capsys.readouterr().out)
+    assert flown["vehicle"] == "multirotor" and flown["commanded_coverage_fraction"] == 1.0
+    # what the model flew is scored: it lags the commands, never beyond the commanded score
+    assert 0.5 < flown["coverage_fraction"] <= 1.0
+    assert flown["uav_distance_m"] != pytest.approx(d["uav_distance_m"], rel=1e-6)
+    assert png.stat().st_size > 10_000 and gif.read_bytes()[:3] == b"GIF"
+    assert flown["plot"] == str(png) and flown["frames"] == 5
+    recs = [json.loads(x) for x in log.read_text().splitlines()]
+    kinds = [r["kind"] for r in recs]
+    assert kinds[0] == "replay" and kinds[-1] == "summary" and "fix" in kinds and "uav" in kinds
+    assert recs[-1]["coverage_fraction"] == flown["coverage_fraction"]
+    assert kinds.count("fix") > 100 and kinds.count("uav") > 100
 
 
 def test_a_gv_over_its_bound_is_reported_and_one_at_it_is_not():

@@ -155,9 +155,6 @@ def _replay_unknown(args: argparse.Namespace, inputs: Any) -> int:
     from aheadcover.plans.predictive import ArcPolicyPlanner
     from aheadcover.theory.predictive import gap_free_arc_policy_speed, r_upper
 
-    if args.vehicle != "none" or args.plot or args.animate or args.log:
-        raise ParameterError("--route-known none takes no --vehicle, --plot, --animate or --log "
-                             "yet (issue 19)")
     c = inputs.corridor
     v_max = args.gv_max_speed or c.gv_speed_mps
     noise = args.gps_noise
@@ -170,18 +167,24 @@ def _replay_unknown(args: argparse.Namespace, inputs: Any) -> int:
                                  args.seed)
         dropped, label = [], f"GV {args.gv_profile}"
     prog = Progress("replaying", not args.quiet)
+    log = _LogWriter(args.log, {"kind": "replay", "route_known": "none", "planner": "arc-policy",
+                                "uav_speed_mps": args.uav_speed, "vehicle": args.vehicle,
+                                "gv_max_speed_mps": v_max, "source": str(label)})
     res = replay_unknown(c, ArcPolicyPlanner(), args.uav_speed, fixes, gv_max_speed_mps=v_max,
                          truth=truth, cell_m=args.cell, rejected=dropped,
-                         options=UnknownOptions(gps_noise_m=max(noise or 0.0, 0.5)))
+                         options=UnknownOptions(gps_noise_m=max(noise or 0.0, 0.5)),
+                         uav=_uav_model(args), log=log)
     prog.done()
     k = float(np.max(np.abs(c.route.path.curvature)))
     rho = 1.0 / k if k > 0 else float("inf")
     gap_free = gap_free_arc_policy_speed(r_upper(c.d_map_m, c.width_m), c.footprint_m, rho,
                                          v_max)
     data = {"planner": "arc-policy", "route_known": "none", "uav_speed_mps": args.uav_speed,
-            "gv_max_speed_mps": v_max, "route_min_radius_m": rho,
-            "gap_free_speed_mps": gap_free, **res.summary(),
-            "event_log": [e.as_dict() for e in res.events]}
+            "vehicle": args.vehicle, "gv_max_speed_mps": v_max, "route_min_radius_m": rho,
+            "gap_free_speed_mps": gap_free, **res.summary()}
+    log.close(clean(data))
+    _write_unknown_figures(args, res, data)
+    data["event_log"] = [e.as_dict() for e in res.events]
     text = (f"live arc policy at {args.uav_speed:g} m/s (route unknown), {label}: "
             f"{100 * data['coverage_fraction']:.3f} % of {data['cells_total']:,} cells in time "
             f"({data['cells_premapped']:,} premapped), UAV at most "
@@ -189,6 +192,34 @@ def _replay_unknown(args: argparse.Namespace, inputs: Any) -> int:
             f"for this route's tightest turn ({rho:.0f} m) is {gap_free:.1f} m/s")
     emit(args, clean(data), text)
     return 0
+
+
+def _write_unknown_figures(args: argparse.Namespace, res: Any, data: dict[str, Any]) -> None:
+    """``--plot`` and ``--animate`` of ``--route-known none``.
+
+    The animation's deadline is ``d_map`` ahead of the GV's actual progress along its route.
+    """
+    if args.plot:
+        from aheadcover.plotting.live import plot_unknown_replay
+
+        plot_unknown_replay(res, path=args.plot)
+        data["plot"] = str(args.plot)
+    if args.animate:
+        import numpy as np
+
+        from aheadcover.plotting.animation import animate_coverage
+
+        motion, route = res.motion, res.gv_route
+        d = res.live.raster.corridor.d_map_m
+
+        def gv_xy(t: float) -> tuple[float, float]:
+            x, y = route.position(float(np.clip(motion.progress_m(t), 0.0, route.length_m)))
+            return float(x), float(y)
+
+        data["frames"] = animate_coverage(
+            res.live, args.animate, frames=args.frames,
+            deadline_m=lambda t: float(motion.progress_m(t)) + d, gv_xy=gv_xy)
+        data["animate"] = str(args.animate)
 
 
 def _write_figures(args: argparse.Namespace, res: Any, corridor: Any, data: dict[str, Any]) -> None:

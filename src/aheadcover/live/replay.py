@@ -478,6 +478,11 @@ class UnknownReplayResult:
     n_premapped: int
     max_uav_gv_distance_m: float
     replan_ms: FloatArray
+    #: the deadline's actual motion (the GV's progress along ``gv_route``, the corridor's route)
+    motion: GVMotion | None = None
+    gv_route: Route | None = None
+    #: with a UAV model: the commanded plan's score (``live`` is then what the UAV flew)
+    commanded: CoverageResult | None = None
 
     def summary(self) -> dict[str, Any]:
         """The figures of ``replay --route-known none --json``."""
@@ -486,21 +491,24 @@ class UnknownReplayResult:
         kinds: dict[str, int] = {}
         for e in self.events:
             kinds[e.kind] = kinds.get(e.kind, 0) + 1
-        return {"coverage_fraction": s["coverage_fraction"], "cells_total": s["cells_total"],
-                "cells_expired": s["cells_expired"], "cells_unseen": s["cells_unseen"],
-                "cells_premapped": self.n_premapped, "uav_distance_m": self.live.plan.distance_m,
-                "max_uav_gv_distance_m": self.max_uav_gv_distance_m,
-                "replan_ms_median": float(np.median(ms)) if ms.size else None,
-                "replan_ms_p99": float(np.percentile(ms, 99)) if ms.size else None,
-                "events": kinds}
+        out = {"coverage_fraction": s["coverage_fraction"], "cells_total": s["cells_total"],
+               "cells_expired": s["cells_expired"], "cells_unseen": s["cells_unseen"],
+               "cells_premapped": self.n_premapped, "uav_distance_m": self.live.plan.distance_m,
+               "max_uav_gv_distance_m": self.max_uav_gv_distance_m,
+               "replan_ms_median": float(np.median(ms)) if ms.size else None,
+               "replan_ms_p99": float(np.percentile(ms, 99)) if ms.size else None,
+               "events": kinds}
+        if self.commanded is not None:
+            out["commanded_coverage_fraction"] = self.commanded.summary()["coverage_fraction"]
+        return out
 
 
 def replay_unknown(corridor: Corridor, planner: PastStatePlanner, uav_speed_mps: float,
                    fixes: Fixes, *, gv_max_speed_mps: float | None = None,
                    truth: GVMotion | None = None, cell_m: float = 5.0,
                    raster: CorridorRaster | None = None, options: UnknownOptions | None = None,
-                   step_s: float = DEFAULT_STEP_S, rejected: Sequence[str] = ()
-                   ) -> UnknownReplayResult:
+                   step_s: float = DEFAULT_STEP_S, rejected: Sequence[str] = (),
+                   uav: UAVLimits | None = None, log: Log | None = None) -> UnknownReplayResult:
     """Run the arc policy (or another past-only planner) live on GV fixes; score it.
 
     The GV drives ``corridor.route`` from its start at the first fix (time 0); the planner gets
@@ -509,6 +517,12 @@ def replay_unknown(corridor: Corridor, planner: PastStatePlanner, uav_speed_mps:
     the GV reaches ``s* − d_map`` by ``truth`` (its progress along the route; default the fixes'
     running maximum projection, :func:`track_motion`). Cells within the premapped disc around
     the route's start (radius ``R + f/2``, ch. 4) and beyond the last deadline are not scored.
+
+    With a UAV model ``uav`` (:mod:`aheadcover.live.uav`) the UAV flies the commands and what
+    it flew is scored (``live``; the commands' own score is ``commanded``): the arc policy plans
+    from the GV's past alone, so the flight does not feed back into the commands. ``log`` is
+    called with one record per fix fed (``kind: fix``), per event (``event``) and, with a UAV
+    model, per flown sample (``uav``, every second), in order.
     """
     if not isinstance(fixes, Fixes):
         raise ParameterError("fixes must be a Fixes")
@@ -519,12 +533,27 @@ def replay_unknown(corridor: Corridor, planner: PastStatePlanner, uav_speed_mps:
     for why in rejected:
         session.add_event(LiveEvent(float(fixes.t_s[0]), "fix-rejected", why))
     ms: list[float] = []
+    n_events = len(session.events)
     for t, x, y in zip(fixes.t_s.tolist(), fixes.x_m.tolist(), fixes.y_m.tolist(), strict=True):
         t0 = time.perf_counter()
         session.feed_fix(t, x, y)
         ms.append(1e3 * (time.perf_counter() - t0))
+        if log is not None:
+            log({"kind": "fix", "t_s": t, "x_m": x, "y_m": y})
+            for e in session.events[n_events:]:
+                log({"kind": "event", "t_s": e.t_s, "event": e.kind, "message": e.message})
+            n_events = len(session.events)
     motion = truth if truth is not None else track_motion(corridor.route, fixes)
-    plan = session.plan()
+    commanded = plan = session.plan()
+    if uav is not None:
+        t0_s, t1_s = float(plan.start_time_s[0]), float(plan.end_time_s)
+        traj = fly(uav, plan, t0_s, t1_s, UAV_STEP_S)
+        plan = trajectory_plan(traj)
+        if log is not None:
+            every = max(1, round(1.0 / UAV_STEP_S))
+            for k in range(0, len(traj), every):
+                log({"kind": "uav", "t_s": float(traj.t_s[k]), "x_m": float(traj.x_m[k]),
+                     "y_m": float(traj.y_m[k]), "speed_mps": float(traj.speed_mps[k])})
     ras = raster if raster is not None else rasterize(corridor, cell_m)
     radius = _premap_radius(planner, session)
     p0 = corridor.route.position(0.0)
@@ -538,7 +567,8 @@ def replay_unknown(corridor: Corridor, planner: PastStatePlanner, uav_speed_mps:
         motion.time_at_m(np.maximum(sub.s_m - d, 0.0)), dtype=float))
     return UnknownReplayResult(simulate(plan, sub), session.events, int((~keep).sum()),
                                max_uav_gv_distance(plan, corridor.route, motion),
-                               np.asarray(ms))
+                               np.asarray(ms), motion, corridor.route,
+                               None if uav is None else simulate(commanded, sub))
 
 
 def _premap_radius(planner: PastStatePlanner, session: UnknownRouteSession) -> float:

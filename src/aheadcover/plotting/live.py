@@ -3,6 +3,8 @@
 Drawing only: :func:`plot_replay` takes a :class:`~aheadcover.live.replay.ReplayResult` and
 draws the two coverage maps (both scored against the *actual* deadline) and, when the replay
 took the session's risk, the margin and the cells at risk over time.
+:func:`plot_unknown_replay` draws a replay with the route unknown (the arc policy): what the UAV
+flew, beside what it was commanded when a UAV model flew it.
 """
 
 from __future__ import annotations
@@ -13,10 +15,10 @@ from typing import Any
 import matplotlib.pyplot as plt
 import numpy as np
 
-from aheadcover.live.replay import ReplayResult
+from aheadcover.live.replay import ReplayResult, UnknownReplayResult
 from aheadcover.plotting.coverage import plot_coverage, save_figure
 
-__all__ = ["plot_replay"]
+__all__ = ["plot_replay", "plot_unknown_replay"]
 
 
 def plot_replay(result: ReplayResult, path: str | Path | None = None) -> Any:
@@ -54,6 +56,30 @@ def plot_replay(result: ReplayResult, path: str | Path | None = None) -> Any:
                 ax.axvline(e.t_s, color="#e7298a", lw=0.6, ls=":")
         ax.set_title("the session's margin over time (dotted: GV off route, jumps, over its "
                      "bound, gaps, range holds)", fontsize=9)
+    if path is not None:
+        save_figure(fig, path, dpi=120)
+    return fig
+
+
+def plot_unknown_replay(result: UnknownReplayResult, path: str | Path | None = None) -> Any:
+    """Draw an unknown-route replay; write it to ``path`` if given. The Figure.
+
+    The coverage map of what the UAV flew, and beside it the commanded plan's when a UAV model
+    flew the commands (both against the actual deadline; the planner never saw the route).
+    """
+    panels = [(result.live, "flown" if result.commanded is not None else "live")]
+    if result.commanded is not None:
+        panels.append((result.commanded, "commanded"))
+    fig, axes = plt.subplots(1, len(panels), figsize=(6.5 * len(panels), 6.3),
+                             constrained_layout=True, squeeze=False)
+    for k, (ax, (res, name)) in enumerate(zip(axes[0], panels, strict=True)):
+        s = res.summary()
+        far = (f", UAV at most {result.max_uav_gv_distance_m:.0f} m from the GV" if k == 0
+               else "")
+        plot_coverage(res, ax=ax, title=f"{name}: {100 * s['coverage_fraction']:.2f} % in "
+                                         f"time{far}")
+    fig.suptitle("arc policy, route unknown (ch. 4), scored against the actual deadline",
+                 fontsize=10)
     if path is not None:
         save_figure(fig, path, dpi=120)
     return fig
