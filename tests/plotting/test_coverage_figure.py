@@ -55,3 +55,32 @@ def test_uav_colours_cycle_and_differ_from_the_unseen_colour():
     assert uav_colour(0, 1) == PLAN
     assert uav_colour(len(UAV_COLOURS), 9) == UAV_COLOURS[0]
     assert UNSEEN not in UAV_COLOURS and len(set(UAV_COLOURS)) == len(UAV_COLOURS)
+
+
+@pytest.mark.parametrize("origin", [(48.1635, 11.5644), (-33.86, 151.21), (64.1, -21.9)])
+def test_a_wgs84_run_gets_longitude_and_latitude_axes(origin, tmp_path):
+    """Issue 22, item 9: figures of a run with a WGS84 frame read in lon/lat too; the secondary
+    axes' values are the frame's own projection of the points they label."""
+    from aheadcover.io.frame import LocalFrame
+
+    frame = LocalFrame(*origin)
+    route = Route.from_primitives([("straight", 800.0), ("arc", 400.0, np.pi / 2), ("straight", 600.0)])
+    corridor = Corridor(route, 200.0, 2.0, 50.0)
+    result = simulate(ConformalPlanner().plan(corridor, 30.0), rasterize(corridor, 10.0))
+    fig = plot_coverage(result, path=tmp_path / "geo.png", frame=frame)
+    main_ax = fig.axes[0]
+    secondary = list(main_ax.child_axes)
+    labels = {a.get_xlabel() or a.get_ylabel() for a in secondary}
+    assert labels == {"longitude [°]", "latitude [°]"}
+    top = next(a for a in secondary if a.get_xlabel())
+    right = next(a for a in secondary if a.get_ylabel())
+    x0, x1 = main_ax.get_xlim()
+    y0, y1 = main_ax.get_ylim()
+    lon_lim, lat_lim = top.get_xlim(), right.get_ylim()
+    ll = frame.xy_to_lonlat(np.array([[x0, 0.5 * (y0 + y1)], [x1, 0.5 * (y0 + y1)]]))
+    np.testing.assert_allclose(lon_lim, ll[:, 0], atol=1e-9)
+    ll = frame.xy_to_lonlat(np.array([[0.5 * (x0 + x1), y0], [0.5 * (x0 + x1), y1]]))
+    np.testing.assert_allclose(lat_lim, ll[:, 1], atol=1e-9)
+    # without a frame: metres only
+    plain = plot_coverage(result)
+    assert not plain.axes[0].child_axes

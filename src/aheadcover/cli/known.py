@@ -315,7 +315,7 @@ def cmd_cover(args: argparse.Namespace) -> int:
     if args.plot:
         from aheadcover.plotting.coverage import plot_coverage
 
-        plot_coverage(result, path=args.plot)
+        plot_coverage(result, path=args.plot, frame=inputs.frame)
         data["plot"] = str(args.plot)
     if args.mission_out:
         outs = _per_uav(args.mission_out, len(plans))

@@ -20,6 +20,7 @@ from matplotlib.patches import Patch
 
 from aheadcover.errors import ParameterError
 from aheadcover.io.atomic import write_bytes_atomic
+from aheadcover.io.frame import LocalFrame
 from aheadcover.plans.plan import Plan, TeamPlan
 from aheadcover.plotting.style import MAX_IMAGE_SIDE, block_max
 from aheadcover.simulation.simulate import CoverageResult
@@ -93,10 +94,13 @@ def coverage_image(result: CoverageResult, max_side: int = MAX_IMAGE_SIDE
 
 
 def plot_coverage(result: CoverageResult, ax: Any = None, path: str | Path | None = None,
-                  show_plan: bool = True, title: str | None = None) -> Any:
+                  show_plan: bool = True, title: str | None = None,
+                  frame: LocalFrame | None = None) -> Any:
     """Draw corridor cells (dark covered, light expired, orange unseen), route and plan.
 
-    Returns the matplotlib Figure; writes it to ``path`` (PNG/SVG by extension) if given.
+    Returns the matplotlib Figure; writes it to ``path`` (PNG/SVG by extension) if given. With
+    the run's WGS84 ``frame`` the top and right axes give longitude and latitude
+    (:func:`add_lonlat_axes`).
     """
     ras = result.raster
     g = ras.grid
@@ -132,9 +136,52 @@ def plot_coverage(result: CoverageResult, ax: Any = None, path: str | Path | Non
     ax.set_aspect("equal")
     ax.set_title(title or (f"{s['planner']} at {s['uav_speed_mps']:.3g} m/s: "
                            f"{100 * s['coverage_fraction']:.2f} % covered in time"), fontsize=10)
+    if frame is not None:
+        add_lonlat_axes(ax, frame)
     if path is not None:
         save_figure(fig, path, dpi=150)
     return fig
+
+
+def add_lonlat_axes(ax: Any, frame: LocalFrame) -> None:
+    """Longitude on the top axis and latitude on the right one, from the local frame ``frame``.
+
+    The local frame is the tangent plane at the origin, so over a few tens of kilometres a
+    meridian is a vertical line to within the line width: the top axis reads the longitude
+    along the plot's middle row, the right one the latitude along its middle column.
+    """
+    x0, x1 = ax.get_xlim()
+    y0, y1 = ax.get_ylim()
+    ym, xm = 0.5 * (y0 + y1), 0.5 * (x0 + x1)
+
+    def lon(x: Any) -> Any:
+        x = np.asarray(x, dtype=float)
+        return frame.xy_to_lonlat(np.stack([x.ravel(), np.full(x.size, ym)], -1))[:, 0].reshape(
+            x.shape)
+
+    def x_of(lo: Any) -> Any:
+        lo = np.asarray(lo, dtype=float)
+        la = frame.xy_to_lonlat(np.array([[xm, ym]]))[0, 1]
+        return frame.lonlat_to_xy(np.stack([lo.ravel(), np.full(lo.size, la)], -1))[:, 0].reshape(
+            lo.shape)
+
+    def lat(y: Any) -> Any:
+        y = np.asarray(y, dtype=float)
+        return frame.xy_to_lonlat(np.stack([np.full(y.size, xm), y.ravel()], -1))[:, 1].reshape(
+            y.shape)
+
+    def y_of(la: Any) -> Any:
+        la = np.asarray(la, dtype=float)
+        lo = frame.xy_to_lonlat(np.array([[xm, ym]]))[0, 0]
+        return frame.lonlat_to_xy(np.stack([np.full(la.size, lo), la.ravel()], -1))[:, 1].reshape(
+            la.shape)
+
+    top = ax.secondary_xaxis("top", functions=(lon, x_of))
+    top.set_xlabel("longitude [°]", fontsize=8)
+    right = ax.secondary_yaxis("right", functions=(lat, y_of))
+    right.set_ylabel("latitude [°]", fontsize=8)
+    for sec in (top, right):
+        sec.tick_params(labelsize=7)
 
 
 def plot_speed_curve(evaluations: list[tuple[float, float]], lower_mps: float, upper_mps: float,
