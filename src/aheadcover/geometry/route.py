@@ -2,12 +2,15 @@
 
 A :class:`Route` is a continuous, tangent-continuous :class:`ArcPath`: straight
 lines and circular arcs. Routes made by the generators are exact; routes read
-from polylines are fitted (:meth:`Route.from_polyline`) — never differenced — so
-that the curvature of a densely sampled smooth curve is recovered to within a
-few per cent, and sparse waypoint lists get circular fillets at their corners.
+from polylines are fitted (:meth:`Route.from_polyline`) — never differenced: a dense
+polyline becomes the lines, arcs and clothoids it shows
+(:func:`aheadcover.geometry.fit.fit_segments`; exact pieces come back to about 1e-6,
+a GPS track is smoothed by its own noise level), and sparse waypoint lists get
+circular fillets at their corners.
 
 The curvature class of the thesis (ch. 3.2) is ℙ = {c(s) <= 2/w}. A route outside
-ℙ is accepted with a :class:`RouteCurvatureWarning` that names where and by how much.
+ℙ — by more than :data:`CURVATURE_TOLERANCE` — is accepted with a
+:class:`RouteCurvatureWarning` that names where and by how much.
 """
 
 from __future__ import annotations
@@ -19,7 +22,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from aheadcover.errors import ParameterError, RouteError, check_positive
+from aheadcover.errors import ParameterError, RouteError, check_nonnegative, check_positive
+from aheadcover.geometry.fit import fit_segments
 from aheadcover.geometry.path import ArcPath, FloatArray
 
 #: Largest heading jump between consecutive pieces of a route [rad].
@@ -31,6 +35,14 @@ MAX_COORDINATE_M = 1e7
 MAX_ROUTE_LENGTH_M = 1e7
 #: Most knots of a spline fit (a guard against a long polyline with a tiny knot spacing).
 MAX_SPLINE_KNOTS = 20_000
+#: Relative tolerance of the curvature class ℙ: a route is outside it where |c| > (1 + tol)·2/w.
+#: A fitted route recovers the radius of an exact arc to about 1e-6 from a 0.5 m polyline
+#: with micrometre coordinates, and to about 1e-4 from coordinates rounded to the centimetre;
+#: 0.1 % keeps both inside, while any real excess (a 199 m radius at w = 400 m is 0.5 % over)
+#: is still reported. docs/planners.md, "Route fitting (issue 21 item 4)".
+CURVATURE_TOLERANCE = 1e-3
+#: Polyline fitting methods of :meth:`Route.from_polyline`.
+POLYLINE_METHODS = ("auto", "segments", "spline", "fillet")
 
 
 class RouteCurvatureWarning(UserWarning):
@@ -152,6 +164,7 @@ class Route:
         knot_spacing_m: float | None = None,
         fillet_radius_m: float = 50.0,
         piece_length_m: float | None = None,
+        noise_m: float | None = None,
     ) -> Route:
         """Fit a smooth route to an ``(N, 2)`` polyline.
 
@@ -159,15 +172,17 @@ class Route:
         ----------
         points : (N, 2) array_like
             Polyline vertices [m], N >= 2.
-        method : {'auto', 'spline', 'fillet'}
-            ``'spline'``: least-squares cubic B-spline with knots every
-            ``knot_spacing_m`` along the polyline (for densely sampled curves, e.g.
-            a track logged every 0.5 m; recovers curvature without differencing
-            noise). ``'fillet'``: keep the straight legs and replace every corner by
-            a circular arc of ``fillet_radius_m`` (shrunk where legs are too short;
-            for sparse waypoint lists). ``'auto'`` picks ``'spline'`` when the
-            median vertex spacing is below a quarter of the knot spacing, else
-            ``'fillet'``.
+        method : {'auto', 'segments', 'spline', 'fillet'}
+            ``'segments'``: the lines, arcs and clothoids the points show, fitted by
+            least squares to their positions with a model chosen by the noise level
+            (:func:`aheadcover.geometry.fit.fit_segments`; for dense polylines and GPS
+            tracks). ``'spline'``: least-squares cubic B-spline with knots every
+            ``knot_spacing_m`` along the polyline, converted to short arcs (it
+            overshoots curvature where a line meets an arc). ``'fillet'``: keep the
+            straight legs and replace every corner by a circular arc of
+            ``fillet_radius_m`` (shrunk where legs are too short; for sparse waypoint
+            lists). ``'auto'`` picks ``'segments'`` for at least 8 points whose median
+            spacing is below a quarter of the knot spacing, else ``'fillet'``.
         knot_spacing_m : float, optional
             Spline knot spacing [m]; default ``max(10, 8 × median spacing, length / 20000)``
             (at most :data:`MAX_SPLINE_KNOTS` knots).
@@ -176,6 +191,9 @@ class Route:
         piece_length_m : float, optional
             Length of the constant-curvature pieces the spline is converted to [m];
             default ``knot_spacing_m / 10``.
+        noise_m : float, optional
+            Position noise per axis of the points for ``'segments'`` [m]; default:
+            estimated from the points.
         """
         pts = _clean_polyline(points)
         seg = np.hypot(*np.diff(pts, axis=0).T)
@@ -185,13 +203,21 @@ class Route:
             max(10.0, 8.0 * median, total / MAX_SPLINE_KNOTS)
         knots = check_positive("knot spacing", knots)
         if method == "auto":
-            method = "spline" if (median < knots / 4 and pts.shape[0] >= 8) else "fillet"
+            method = "segments" if (median < knots / 4 and pts.shape[0] >= 8) else "fillet"
+        if method == "segments":
+            noise = None if noise_m is None else check_nonnegative("noise", noise_m)
+            try:
+                return cls(fit_segments(pts, noise_m=noise).path)
+            except RouteError:
+                raise
+            except (ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
+                raise RouteError(f"could not fit a smooth route to the points: {exc}") from None
         if method == "spline":
             return cls(_spline_path(pts, knots, piece_length_m or knots / 10.0))
         if method == "fillet":
             return cls(_fillet_path(pts, check_positive("fillet radius", fillet_radius_m)))
         raise ParameterError(f"{method!r} is not a valid polyline method, must be one of "
-                             "'auto', 'spline', 'fillet'")
+                             + ", ".join(repr(m) for m in POLYLINE_METHODS))
 
     # ---------------------------------------------------------------- queries
     @property
@@ -239,9 +265,12 @@ class Route:
 
     # ---------------------------------------------------------------- curvature class ℙ
     def curvature_violations(self, width_m: float) -> list[CurvatureViolation]:
-        """Stretches where |curvature| > 2/w (thesis ch. 3.2, class ℙ)."""
+        """Stretches where |curvature| > 2/w (thesis ch. 3.2, class ℙ).
+
+        Within the relative :data:`CURVATURE_TOLERANCE` of the limit is inside ℙ.
+        """
         limit = 2.0 / check_positive("width", width_m)
-        bad = np.abs(self.path.curvature) > limit * (1 + 1e-9)
+        bad = np.abs(self.path.curvature) > limit * (1 + CURVATURE_TOLERANCE)
         out: list[CurvatureViolation] = []
         if not bad.any():
             return out
