@@ -1216,17 +1216,25 @@ def _replacement(kind: int, knots: FloatArray, length: float, name: str, b: floa
 
 
 # ---------------------------------------------------------------------- the fit
-def _prepare(points: ArrayLike) -> FloatArray:
+def clean_points(points: ArrayLike, max_coordinate_m: float = np.inf) -> FloatArray:
+    """``(N, 2)`` polyline vertices as floats, repeated points dropped; one-line errors.
+
+    Raises :class:`RouteError` for non-numbers, another shape, fewer than 2 points, NaN or
+    infinite values, coordinates beyond ``±max_coordinate_m``, or fewer than 2 distinct points.
+    """
     try:
         pts = np.asarray(points, dtype=float)
     except (TypeError, ValueError):
         raise RouteError("route points must be numbers") from None
     if pts.ndim != 2 or pts.shape[1] != 2:
         raise RouteError(f"route points must have shape (N, 2), got {pts.shape}")
+    if pts.shape[0] < 2:
+        raise RouteError(f"a route needs at least 2 points, got {pts.shape[0]}")
     if not np.all(np.isfinite(pts)):
         raise RouteError("route points contain NaN or infinite values")
-    if pts.shape[0] < 2:
-        raise RouteError("a route needs at least 2 distinct points")
+    if np.any(np.abs(pts) > max_coordinate_m):
+        raise RouteError(f"route points must lie within {max_coordinate_m:g} m of the origin "
+                         "(local metres, x east and y north of an origin)")
     keep = np.concatenate([[True], np.hypot(*np.diff(pts, axis=0).T) > 1e-9])
     out: FloatArray = pts[keep]
     if out.shape[0] < 2:
@@ -1257,7 +1265,7 @@ def fit_segments(points: ArrayLike, *, noise_m: float | None = None) -> SegmentF
     RouteError
         For unusable points (too few, not finite) or points that double back on themselves.
     """
-    pts = _prepare(points)
+    pts = clean_points(points)
     origin = pts[0].copy()
     p = pts - origin
     u = _chord_length(p)

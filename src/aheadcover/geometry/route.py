@@ -23,7 +23,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from aheadcover.errors import ParameterError, RouteError, check_nonnegative, check_positive
-from aheadcover.geometry.fit import fit_segments
+from aheadcover.geometry.fit import clean_points, fit_segments
 from aheadcover.geometry.path import ArcPath, FloatArray
 
 #: Largest heading jump between consecutive pieces of a route [rad].
@@ -94,7 +94,7 @@ class Route:
         xy = np.concatenate([np.stack([path.x0, path.y0], axis=1), ends[:, :2]])
         if not np.all(np.isfinite(xy)) or np.any(np.abs(xy) > MAX_COORDINATE_M):
             raise RouteError(f"route pieces must lie within {MAX_COORDINATE_M:g} m of the origin "
-                             "(local metres; a WGS84 file needs --geo)")
+                             "(local metres, x east and y north of an origin)")
         if not path.total_length <= MAX_ROUTE_LENGTH_M:
             raise RouteError(f"a route may be at most {MAX_ROUTE_LENGTH_M:g} m long, got "
                              f"{path.total_length:.3g} m")
@@ -305,25 +305,7 @@ class Route:
 
 # ---------------------------------------------------------------------- polyline fitting
 def _clean_polyline(points: ArrayLike) -> NDArray[np.float64]:
-    try:
-        pts = np.asarray(points, dtype=float)
-    except (TypeError, ValueError):
-        raise RouteError("route points must be numbers") from None
-    if pts.ndim != 2 or pts.shape[1] != 2:
-        raise RouteError(f"route points must have shape (N, 2), got {pts.shape}")
-    if pts.shape[0] < 2:
-        raise RouteError(f"a route needs at least 2 points, got {pts.shape[0]}")
-    if not np.all(np.isfinite(pts)):
-        raise RouteError("route points contain NaN or infinite values")
-    if np.any(np.abs(pts) > MAX_COORDINATE_M):
-        raise RouteError(f"route points must lie within {MAX_COORDINATE_M:g} m of the origin "
-                         "(local metres; a WGS84 file needs --geo)")
-    # drop repeated points
-    keep = np.concatenate([[True], np.hypot(*np.diff(pts, axis=0).T) > 1e-9])
-    out: NDArray[np.float64] = pts[keep]
-    if out.shape[0] < 2:
-        raise RouteError("a route needs at least 2 distinct points")
-    return out
+    return clean_points(points, MAX_COORDINATE_M)
 
 
 def _spline_path(pts: NDArray[np.float64], knot_spacing: float, piece_len: float) -> ArcPath:
