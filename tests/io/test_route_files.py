@@ -169,3 +169,13 @@ def test_gpx_and_kml_need_an_origin_to_be_written(tmp_path):
     for suffix in (".gpx", ".kml"):
         with pytest.raises(FileFormatError, match="--origin"):
             write_route(spiral(), tmp_path / f"r{suffix}")
+
+
+def test_a_local_metre_file_read_as_wgs84_says_it_is_marked_local(tmp_path):
+    from aheadcover.io.geodetic import read_geo_route
+
+    p = tmp_path / "m.geojson"
+    write_route(random_route(4), p)
+    with pytest.raises(FileFormatError, match=r"marked as local metres.*without --geo") as err:
+        read_geo_route(p)
+    assert "\n" not in str(err.value)

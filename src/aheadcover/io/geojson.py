@@ -25,7 +25,7 @@ from aheadcover.geometry.route import Route
 from aheadcover.io.atomic import write_text_atomic
 from aheadcover.io.frame import DEG_DECIMALS, FloatArray, LocalFrame, validate_lonlat
 from aheadcover.io.inputs import parse_json, read_input_text
-from aheadcover.io.pieces import LOCAL_CRS, PIECES_KEY, pieces_of
+from aheadcover.io.pieces import LOCAL_CRS, PIECES_KEY, geojson_is_local, pieces_of
 
 #: Key under which WGS84 GeoJSON exports record their local frame ``[lat, lon, alt]``.
 ORIGIN_KEY = "aheadcover:origin"
@@ -101,6 +101,10 @@ def read_geojson_lonlat(path: str | Path) -> FloatArray:
     try:
         return _positions(geom.get("coordinates"), f"{path}: {where}", 2)
     except FileFormatError as exc:
+        if geojson_is_local(obj):
+            raise FileFormatError(f"{exc}: the file is marked as local metres "
+                                  f"(properties.crs = {LOCAL_CRS!r}); read it without --geo"
+                                  ) from None
         if not _metre_like(geom.get("coordinates")):
             raise
         raise FileFormatError(f"{exc}. GeoJSON is WGS84 [longitude, latitude] (RFC 7946); a "
