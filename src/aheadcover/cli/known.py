@@ -19,6 +19,7 @@ from aheadcover.cli.common import (
     nonneg,
     positive,
 )
+from aheadcover.cli.view import add_view_args, check_view_args, write_views, wrote_text
 from aheadcover.errors import ParameterError
 from aheadcover.limits import MAX_FRAMES, MAX_SEED, MAX_TOLERANCE_MPS, MAX_UAVS, MIN_TOLERANCE_MPS
 from aheadcover.plans.registry import PLANNERS as _PLANNER_NAMES
@@ -289,6 +290,7 @@ def cmd_cover(args: argparse.Namespace) -> int:
     from aheadcover.coverage import cover
     from aheadcover.plans.plan import TeamPlan
 
+    check_view_args(args)
     inputs = load_inputs(args)
     corridor = inputs.corridor
     prog = Progress("simulating", not args.quiet)
@@ -326,13 +328,29 @@ def cmd_cover(args: argparse.Namespace) -> int:
         for m in missions:
             m["start"] = _start_timing(inputs.corridor, plans[0])
         data["mission"] = missions[0] if len(missions) == 1 else missions
+    _write_known_views(args, inputs, result, data)
     text = (f"{data['planner']} at {data['uav_speed_mps']:g} m/s: "
             f"{100 * data['coverage_fraction']:.3f} % of {data['cells_total']:,} cells seen in time "
             f"({data['cells_expired']:,} expired, {data['cells_unseen']:,} never seen); "
             f"UAV flew {data['uav_distance_m']:.0f} m (waited {data['uav_wait_s']:.1f} s), "
             f"vehicle {data['gv_distance_m']:.0f} m")
-    emit(args, clean(data), text + _cover_context(args, inputs, data))
+    emit(args, clean(data), text + _cover_context(args, inputs, data) + wrote_text(data))
     return 0
+
+
+def _write_known_views(args: argparse.Namespace, inputs: KnownRouteInputs, result: Any,
+                       data: dict[str, Any], what: str = "cover") -> None:
+    """``--run-out`` / ``--view-out`` of a known-route run."""
+    if not (args.run_out or args.view_out):
+        return
+    from aheadcover.viewer.scene import known_scene
+
+    c = inputs.corridor
+    notes = [f"route {Path(args.route).name}, {c.length_m:.0f} m", f"width {c.width_m:g} m",
+             f"footprint {c.footprint_m:g} m", f"vehicle {c.gv_speed_mps:g} m/s",
+             f"d_map {c.d_map_m:g} m", f"cells {args.cell:g} m"]
+    title = f"{what}: {result.plan.planner} at {result.plan.speed_mps:.2f} m/s"
+    write_views(args, known_scene(result, frame=inputs.frame, title=title, notes=notes), data)
 
 
 def _start_timing(corridor: Any, plan: Any) -> dict[str, float]:
@@ -433,7 +451,9 @@ def cmd_min_speed(args: argparse.Namespace) -> int:
     from aheadcover.coverage import min_uav_speed
     from aheadcover.simulation.raster import rasterize
 
-    corridor = load_inputs(args).corridor
+    check_view_args(args)
+    inputs = load_inputs(args)
+    corridor = inputs.corridor
     planner = make_planner_of(args)
     raster = rasterize(corridor, args.cell)
     prog = Progress("searching", not args.quiet)
@@ -449,6 +469,14 @@ def cmd_min_speed(args: argparse.Namespace) -> int:
                          path=args.plot, label=f"{planner.name}: speeds tried by the search",
                          connect=False)
         data["plot"] = str(args.plot)
+    if res.min_uav_speed_mps is not None and (args.run_out or args.view_out):
+        from aheadcover.coverage import cover
+
+        best = cover(corridor, planner, res.min_uav_speed_mps, raster=raster,
+                     orientation=args.orientation)
+        _write_known_views(args, inputs, best, data, "min-speed")
+    elif args.run_out or args.view_out:
+        data["view_skipped"] = "no speed was enough: there is no run to view"
     if res.min_uav_speed_mps is None:
         text = _no_speed_text(planner, corridor, raster, res, args, data)
     else:
@@ -456,7 +484,7 @@ def cmd_min_speed(args: argparse.Namespace) -> int:
                 f"(covers {100 * res.coverage_fraction:.3f} %, required "
                 f"{100 * args.required_coverage:g} %); bounds for 100 %: necessary w/f·v_gv = "
                 f"{res.lower_bound_mps:.2f} m/s, sufficient 2w/f·v_gv = {res.upper_bound_mps:.2f} m/s")
-    emit(args, clean(data), text)
+    emit(args, clean(data), text + wrote_text(data))
     return 0
 
 
@@ -553,6 +581,7 @@ def _cover_parser(sub: Any) -> None:
     add_corridor_args(c, uav_speed=True)
     c.add_argument("--plot", metavar="PNG", help="write a coverage figure (PNG or SVG)")
     c.add_argument("--plan-out", metavar="CSV", help="write the flown plan: t_s,x_m,y_m,heading_rad")
+    add_view_args(c)
     _add_mission_args(c, required=False)
     c.set_defaults(func=cmd_cover)
 
@@ -605,6 +634,7 @@ def _min_speed_parser(sub: Any) -> None:
     m.add_argument("--max-speed", type=positive("max-speed"), default=None,
                    help="give up above this speed [m/s] (default 4·2w/f·v_gv)")
     m.add_argument("--plot", metavar="PNG", help="write coverage against speed")
+    add_view_args(m)
     m.set_defaults(func=cmd_min_speed)
 
 

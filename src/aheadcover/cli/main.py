@@ -15,7 +15,7 @@ from collections.abc import Sequence
 from typing import Any
 
 from aheadcover import __version__
-from aheadcover.cli import experiments, known, link, live, selective
+from aheadcover.cli import experiments, known, link, live, selective, view
 from aheadcover.cli.common import Parser, command_started, finish_options, one_line
 from aheadcover.errors import AheadcoverError
 from aheadcover.resources import memory_limit
@@ -45,6 +45,7 @@ def build_parser() -> argparse.ArgumentParser:
     live.add_parsers(sub)
     link.add_parsers(sub)
     selective.add_parsers(sub)
+    view.add_parsers(sub)
     experiments.add_parsers(sub, cmd_run)
     finish_options(p)
     return p
