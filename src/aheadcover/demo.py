@@ -34,6 +34,8 @@ def run_demo(out: Path, cell_m: float = 2.0,
              progress: Callable[[float], None] | None = None) -> dict[str, Any]:
     """Run the demo and write its files to ``out``; return the summary."""
     from aheadcover.plotting.coverage import plot_coverage, plot_speed_curve
+    from aheadcover.viewer.html import write_html
+    from aheadcover.viewer.scene import known_scene
 
     out.mkdir(parents=True, exist_ok=True)
     route = thesis_route(ROUTE, width_m=WIDTH_M)
@@ -54,6 +56,9 @@ def run_demo(out: Path, cell_m: float = 2.0,
             if planner.name == "conformal" and v == SPEEDS_MPS[-1]:
                 write_plan_csv(plan, out / "plan_conformal.csv")
                 files.append("plan_conformal.csv")
+                write_html(known_scene(res, title=f"demo: Conformal at {v:g} m/s on {ROUTE}"),
+                           out / "view_conformal.html")
+                files.append("view_conformal.html")
             runs.append(res.summary())
             done += 1
             if progress:

@@ -2,7 +2,8 @@
 
 The page embeds plotly.js (from the ``plotly`` package: axes, zoom, pan, hover, legend) and the
 run's arrays as base64 binary (no JSON object per cell), plus a small hand-written script
-(``viewer.js``: the time slider, the play button, the cell layer and the panel). It opens from
+(``viewer.js``: the time slider, the play button, axes and map tiles; ``view_<kind>.js``: what
+each kind of run shows). It opens from
 disk with no server and no network. A map background is fetched from a tile server only when
 the run is in WGS84, a tile URL is given and the browser is online.
 
@@ -46,6 +47,14 @@ def _plotly_js() -> str:
 
 def _asset(name: str) -> str:
     return resources.files("aheadcover.viewer").joinpath(name).read_text(encoding="utf-8")
+
+
+def _viewer_js() -> str:
+    """The shared glue (``viewer.js``), every kind of view (``view_*.js``) and the start call."""
+    kinds = sorted(f.name for f in resources.files("aheadcover.viewer").iterdir()
+                   if f.name.startswith("view_") and f.name.endswith(".js"))
+    return "\n".join([_asset("viewer.js"), *(_asset(k) for k in kinds),
+                      "window.aheadcoverViewer.start();\n"])
 
 
 def _b64(a: np.ndarray, dtype: str) -> dict[str, Any]:
@@ -152,7 +161,7 @@ def render_html(scene: Scene, tiles: str | None = None) -> str:
     safe_title = title.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
     parts = {"TITLE": safe_title, "CSS": _asset("viewer.css"),
              "PLOTLY": _plotly_js().replace("</script", "<\\/script"), "DATA": data,
-             "VIEWER": _asset("viewer.js")}
+             "VIEWER": _viewer_js()}
     # one pass over the template only: inserted text is never searched for placeholders
     return re.sub(r"\{\{(TITLE|CSS|PLOTLY|DATA|VIEWER)\}\}", lambda m: parts[m.group(1)],
                   _asset("page.html"))

@@ -22,7 +22,7 @@ import numpy as np
 from aheadcover.errors import FileFormatError, InputError
 from aheadcover.io.atomic import write_bytes_atomic
 from aheadcover.io.frame import LocalFrame
-from aheadcover.viewer.scene import KINDS, Scene
+from aheadcover.viewer.scene import KINDS, Scene, need_array
 
 FORMAT = "aheadcover-run"
 #: Version of the run-file layout this release writes and reads.
@@ -97,28 +97,25 @@ def _scene_from(header: Any, arrays: dict[str, np.ndarray], name: str) -> Scene:
     return scene
 
 
-def _need(scene: Scene, name: str, key: str, cols: int | None, rows_min: int = 1) -> np.ndarray:
-    a = scene.arrays.get(key)
-    if a is None:
-        raise FileFormatError(f"{name}: the run has no {key!r}")
-    if (cols is None and a.ndim != 1) or (cols is not None and (a.ndim != 2
-                                                                or a.shape[1] != cols)):
-        raise FileFormatError(f"{name}: {key!r} has shape {a.shape}")
-    if a.shape[0] < rows_min:
-        raise FileFormatError(f"{name} holds an empty run ({key!r} has no rows): nothing to view")
-    return a
-
-
 def validate(scene: Scene, name: str = "the run") -> None:
-    """Check that a scene has every array its kind needs, with consistent shapes."""
+    """Check that a scene has every array its kind needs, with consistent shapes.
+
+    Known-route and mission scenes are checked here; every other kind by the ``validate``
+    function of its own module, ``aheadcover.viewer.<kind>``.
+    """
     if scene.kind == "mission":
-        xy = _need(scene, name, "item_xy", 2)
+        xy = need_array(scene, name, "item_xy", 2)
         if len(scene.meta.get("items", [])) != xy.shape[0]:
             raise FileFormatError(f"{name}: the mission's items and positions differ in number")
         return
-    flat = _need(scene, name, "cell_flat", None)
+    if scene.kind != "known":
+        import importlib
+
+        importlib.import_module(f"aheadcover.viewer.{scene.kind}").validate(scene, name)
+        return
+    flat = need_array(scene, name, "cell_flat", None)
     for key in ("cell_seen_s", "cell_expiry_s"):
-        if _need(scene, name, key, None).shape != flat.shape:
+        if need_array(scene, name, key, None).shape != flat.shape:
             raise FileFormatError(f"{name}: {key!r} and 'cell_flat' differ in length")
     g = scene.meta.get("grid")
     if not isinstance(g, dict) or not {"x0", "y0", "cell_m", "nx", "ny"} <= set(g):
@@ -129,6 +126,6 @@ def validate(scene: Scene, name: str = "the run") -> None:
     if n_uav < 1:
         raise FileFormatError(f"{name} holds an empty run (no UAV): nothing to view")
     for k in range(n_uav):
-        _need(scene, name, f"uav{k}_rows", 4)
-    _need(scene, name, "gv_track", 3)
-    _need(scene, name, "deadline_track", 5)
+        need_array(scene, name, f"uav{k}_rows", 4)
+    need_array(scene, name, "gv_track", 3)
+    need_array(scene, name, "deadline_track", 5)

@@ -22,8 +22,10 @@ from aheadcover.io.frame import LocalFrame
 
 FloatArray = NDArray[np.float64]
 
-#: The kinds of scene a view can show.
-KINDS = ("known", "mission")
+#: The kinds of scene a view can show. ``known`` and ``mission`` are built here; every other
+#: kind ``k`` has its own module ``aheadcover.viewer.k`` (its scene builder and ``validate``)
+#: and its page script ``view_k.js``.
+KINDS = ("known", "mission", "selective", "unknown")
 
 #: Trajectory rows per UAV at most (the page interpolates between them).
 MAX_TRAJECTORY_ROWS = 20_000
@@ -58,6 +60,26 @@ class Scene:
         for name, a in self.arrays.items():
             if not isinstance(a, np.ndarray) or a.dtype.kind not in "biuf":
                 raise ParameterError(f"scene array {name!r} must be a numeric numpy array")
+
+
+def need_array(scene: Scene, name: str, key: str, cols: int | None, rows_min: int = 1
+               ) -> np.ndarray:
+    """The array ``key`` of ``scene``: 1-D (``cols`` None) or ``(n, cols)``, ``n >= rows_min``.
+
+    Anything else is a one-line :class:`~aheadcover.errors.FileFormatError` naming ``name``
+    (the run file), "an empty run" when it has too few rows.
+    """
+    from aheadcover.errors import FileFormatError
+
+    a = scene.arrays.get(key)
+    if a is None:
+        raise FileFormatError(f"{name}: the run has no {key!r}")
+    if (cols is None and a.ndim != 1) or (cols is not None and (a.ndim != 2
+                                                                or a.shape[1] != cols)):
+        raise FileFormatError(f"{name}: {key!r} has shape {a.shape}")
+    if a.shape[0] < rows_min:
+        raise FileFormatError(f"{name} holds an empty run ({key!r} has no rows): nothing to view")
+    return a
 
 
 def _polyline(path: Any, n_max: int = 4000) -> FloatArray:
