@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import base64
 import json
 import zipfile
 
@@ -180,9 +179,11 @@ def test_page_is_self_contained_and_carries_binary_arrays(result) -> None:
     assert "src=" not in page and "<link" not in page
     assert "a &lt;/script&gt; title &amp; more" in text
     data = _page_data(text)
-    t = data["arrays"]["layer_t"]
-    got = np.frombuffer(base64.b64decode(t["b64"]), dtype=t["dtype"])
-    np.testing.assert_array_equal(got, vhtml.cell_layer(scene)["order_t"])
+    layer = vhtml.cell_layer(scene)
+    np.testing.assert_array_equal(vhtml.decode_array(data["arrays"]["layer_t"]), layer["order_t"])
+    np.testing.assert_array_equal(vhtml.decode_array(data["arrays"]["layer_pixel"]),
+                                  layer["pixel"])
+    assert data["arrays"]["layer_pixel"]["delta"] and data["arrays"]["layer_t"]["shuffle"]
     assert data["tiles"] is None and data["lonlat"] is False
     assert "cell_seen_s" not in data["arrays"]  # the sorted layer replaces the raw cells
 
@@ -191,8 +192,7 @@ def test_wgs84_pages_are_in_lon_lat(result) -> None:
     frame = LocalFrame(48.137, 11.575, 520.0)
     data = vhtml.page_data(known_scene(result, frame=frame), tiles=vhtml.OSM_TILES)
     assert data["lonlat"] and data["tiles"] == vhtml.OSM_TILES
-    r = data["arrays"]["route_xy"]
-    ll = np.frombuffer(base64.b64decode(r["b64"]), dtype=r["dtype"]).reshape(r["shape"])
+    ll = vhtml.decode_array(data["arrays"]["route_xy"])
     back = frame.lonlat_to_xy(ll)
     np.testing.assert_allclose(back, known_scene(result).arrays["route_xy"], atol=1e-4)
     kx, ky = data["scale"]
@@ -260,9 +260,29 @@ def test_teams_have_one_trajectory_per_uav() -> None:
 
 
 def test_page_size_per_cell(result) -> None:
-    """The page carries 8 (time) + 4 (pixel) + 4 (margin) + 1 (state) bytes a cell, in base64."""
+    """Per cell the page carries a time, a pixel, a margin and a state, deflated: ≤ 12 bytes."""
     scene = known_scene(result)
     n = scene.arrays["cell_flat"].size
     size = len(vhtml.render_html(scene).encode())
-    fixed = len(vhtml._plotly_js()) + 1_500_000  # plotly.js; trajectories, tracks, glue
-    assert size <= fixed + 17 * 4 / 3 * n + 64
+    fixed = len(vhtml._plotly_js()) + 1_000_000  # plotly.js; trajectories, tracks, glue
+    assert size <= fixed + 12 * n
+
+
+@pytest.mark.parametrize(("dtype", "delta"), [("float64", False), ("float32", False),
+                                              ("int32", False), ("int32", True),
+                                              ("uint8", False), ("uint8", True)])
+def test_encoded_arrays_decode_exactly(dtype, delta) -> None:
+    rng = np.random.default_rng(7)
+    if dtype.startswith("float"):
+        cases = [np.sort(rng.uniform(0, 500, 3000)), rng.normal(size=(500, 4)), np.zeros(0),
+                 np.array([np.inf, -np.inf, np.nan, 1e30, -0.0])]
+    else:
+        info = np.iinfo(dtype)
+        cases = [np.sort(rng.integers(0, info.max, 3000)), rng.integers(0, 200, (500, 4)),
+                 np.zeros(0, dtype=int), np.arange(100_000) // 7 % (info.max + 1),
+                 np.array([info.max, info.min, 0, info.max])]
+    for a in cases:
+        a = np.asarray(a).astype(dtype)
+        back = vhtml.decode_array(vhtml.encode_array(a, dtype, delta=delta))
+        assert back.dtype == np.dtype(dtype) and back.shape == a.shape
+        np.testing.assert_array_equal(back, a)

@@ -20,6 +20,7 @@ import base64
 import json
 import os
 import re
+import zlib
 from functools import cache
 from importlib import resources
 from typing import Any
@@ -57,10 +58,42 @@ def _viewer_js() -> str:
                       "window.aheadcoverViewer.start();\n"])
 
 
-def _b64(a: np.ndarray, dtype: str) -> dict[str, Any]:
+def encode_array(a: np.ndarray, dtype: str, *, delta: bool = False) -> dict[str, Any]:
+    """An array for the page: its bytes, deflated when that saves a tenth, in base64.
+
+    Floats are byte-shuffled before deflating (the bytes of equal significance together: the
+    high bytes of times and coordinates repeat); ``delta`` sends the differences of an integer
+    array (sorted or spatially coherent indices shrink to almost nothing). The page undoes
+    each step exactly (``viewer.js``, ``decode``); :func:`decode_array` is the same in Python.
+    """
     arr = np.ascontiguousarray(a, dtype=dtype)
-    return {"dtype": dtype, "shape": list(arr.shape),
-            "b64": base64.b64encode(arr.tobytes()).decode("ascii")}
+    if delta:
+        if arr.dtype.kind not in "iu":
+            raise ValueError("delta encoding is for integer arrays")
+        arr = np.diff(arr.ravel(), prepend=arr.dtype.type(0)).astype(dtype)
+    raw = arr.tobytes()
+    size = arr.dtype.itemsize
+    shuffle = arr.dtype.kind == "f" and size > 1
+    body = np.frombuffer(raw, np.uint8).reshape(-1, size).T.tobytes() if shuffle else raw
+    packed = zlib.compress(body, 6)
+    codec = "deflate" if len(packed) < 0.9 * len(raw) else "raw"
+    return {"dtype": dtype, "shape": list(np.shape(a)), "codec": codec,
+            "shuffle": shuffle and codec == "deflate", "delta": delta,
+            "b64": base64.b64encode(packed if codec == "deflate" else raw).decode("ascii")}
+
+
+def decode_array(d: dict[str, Any]) -> np.ndarray:
+    """The inverse of :func:`encode_array` (what the page computes)."""
+    data = base64.b64decode(d["b64"])
+    if d["codec"] == "deflate":
+        data = zlib.decompress(data)
+    dt = np.dtype(d["dtype"])
+    if d["shuffle"]:
+        data = np.frombuffer(data, np.uint8).reshape(dt.itemsize, -1).T.tobytes()
+    arr = np.frombuffer(data, dtype=dt)
+    if d["delta"]:
+        arr = np.cumsum(arr, dtype=dt)
+    return arr.reshape(d["shape"])
 
 
 def _lonlat(scene: Scene, xy: np.ndarray) -> np.ndarray:
@@ -123,14 +156,15 @@ def page_data(scene: Scene, tiles: str | None = None) -> dict[str, Any]:
                 a[:, c:c + 2] = _lonlat(scene, a[:, c:c + 2])
         if name.startswith("cell_"):
             continue
-        arrays[name] = _b64(a, "float64" if a.dtype.kind == "f" else "int32")
+        arrays[name] = encode_array(a, "float64" if a.dtype.kind == "f" else "int32")
     meta = dict(scene.meta)
     if scene.kind == "known":
         layer = cell_layer(scene)
-        arrays.update({"layer_t": _b64(layer["order_t"], "float64"),
-                       "layer_final": _b64(layer["final"], "uint8"),
-                       "layer_pixel": _b64(layer["pixel"], "int32"),
-                       "layer_slack": _b64(np.minimum(layer["slack"], 1e30), "float32")})
+        min_slack = np.minimum(np.minimum.accumulate(layer["slack"]), 1e30)
+        arrays.update({"layer_t": encode_array(layer["order_t"], "float64"),
+                       "layer_final": encode_array(layer["final"], "uint8"),
+                       "layer_pixel": encode_array(layer["pixel"], "int32", delta=True),
+                       "layer_min_slack": encode_array(min_slack, "float32")})
         g = meta["grid"]
         x1 = g["x0"] + g["nx"] * g["cell_m"]
         y1 = g["y0"] + g["ny"] * g["cell_m"]

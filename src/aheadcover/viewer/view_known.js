@@ -8,15 +8,15 @@
   function knownView() {
     const L = M.layer;
     const order = arr('layer_t'), final = arr('layer_final'), pixel = arr('layer_pixel');
-    const slack = arr('layer_slack');
+    const minSlackPrefix = arr('layer_min_slack');  // smallest margin of the first i+1 cells
     const n = order.length;
     const seenPrefix = new Int32Array(n + 1), latePrefix = new Int32Array(n + 1);
     const minSlack = new Float64Array(n + 1);
     minSlack[0] = Infinity;
+    for (let i = 0; i < n; i++) minSlack[i + 1] = minSlackPrefix[i] >= 1e30 ? Infinity : minSlackPrefix[i];
     for (let i = 0; i < n; i++) {
       seenPrefix[i + 1] = seenPrefix[i] + (final[i] === 0 ? 1 : 0);
       latePrefix[i + 1] = latePrefix[i] + (final[i] === 1 ? 1 : 0);
-      minSlack[i + 1] = Math.min(minSlack[i], final[i] === 0 ? slack[i] : Infinity);
     }
     const canvas = document.createElement('canvas');
     canvas.width = L.nx; canvas.height = L.ny;

@@ -22,17 +22,33 @@
   const view = { ready: false, kind: D.kind, lonlat: D.lonlat, errors: [], frames: 0 };
   window.aheadcoverView = view;
 
-  function arr(name) {
-    const a = D.arrays[name];
-    if (!a) return null;
+  // The arrays, decoded once before any view starts (AC.start): base64, then inflated
+  // (DecompressionStream), un-shuffled and summed as html.py's encode_array says.
+  const decoded = {};
+  async function decode(a) {
     const bin = atob(a.b64);
-    const bytes = new Uint8Array(bin.length);
+    let bytes = new Uint8Array(bin.length);
     for (let i = 0; i < bin.length; i++) bytes[i] = bin.charCodeAt(i);
-    const out = new TYPES[a.dtype](bytes.buffer);
+    if (a.codec === 'deflate') {
+      const stream = new Blob([bytes]).stream().pipeThrough(new DecompressionStream('deflate'));
+      bytes = new Uint8Array(await new Response(stream).arrayBuffer());
+    }
+    const T = TYPES[a.dtype];
+    if (a.shuffle) {
+      const size = T.BYTES_PER_ELEMENT, n = bytes.length / size, out = new Uint8Array(bytes.length);
+      for (let b = 0; b < size; b++) for (let i = 0; i < n; i++) out[i * size + b] = bytes[b * n + i];
+      bytes = out;
+    }
+    const out = new T(bytes.buffer, bytes.byteOffset, bytes.length / T.BYTES_PER_ELEMENT);
+    if (a.delta) for (let i = 1; i < out.length; i++) out[i] += out[i - 1];
     out.cols = a.shape.length > 1 ? a.shape[1] : 1;
     out.rows = a.shape[0];
     return out;
   }
+  async function decodeAll() {
+    for (const name of Object.keys(D.arrays)) decoded[name] = await decode(D.arrays[name]);
+  }
+  function arr(name) { return decoded[name] || null; }
   function column(a, j) {
     const out = new Array(a.rows);
     for (let i = 0; i < a.rows; i++) out[i] = a[i * a.cols + j];
@@ -200,14 +216,15 @@
   // Each view kind (view_*.js) adds AC.kinds[kind]; the page's last line calls AC.start().
   AC.start = function () {
     document.getElementById('notes').textContent = (M.notes || []).join(' · ');
-    try {
-      if (!AC.kinds[D.kind]) throw new Error('unknown view kind ' + D.kind);
-      AC.kinds[D.kind]();
-    } catch (e) {
+    const fail = (e) => {
       view.errors.push(String(e));
       panel.textContent = 'cannot show this run: ' + e;
       throw e;
-    }
+    };
+    decodeAll().then(() => {
+      if (!AC.kinds[D.kind]) throw new Error('unknown view kind ' + D.kind);
+      AC.kinds[D.kind]();
+    }).catch(fail);
   };
   window.aheadcoverViewer = AC;
 })();
