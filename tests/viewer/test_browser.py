@@ -231,6 +231,10 @@ def test_mission_view_steps_through_the_items(browser, tmp_path) -> None:
         last = page.slide("end")
         assert last["item"] == len(mission.items) - 1
         assert last["command"] == mission.items[-1].command
+        speeds = [i for i, it in enumerate(mission.items) if it.kind == "speed"]
+        assert speeds, "a mission sets its speed"
+        row = page.page.locator(f"#item-{speeds[0]}").inner_text()
+        assert f"speed {mission.items[speeds[0]].params[1]:g} m/s" in row
         mid = page.slide("middle")
         assert 0 < mid["item"] < last["item"]
         it = mission.items[mid["item"]]

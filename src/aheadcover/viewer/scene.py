@@ -188,12 +188,39 @@ def mission_scene(mission: Any, *, title: str = "") -> Scene:
     times = np.array([it.t_s for it in items], dtype=float)
     rows = [{"kind": it.kind, "command": int(it.command), "name": command_name(it.command),
              "params": [None if not np.isfinite(v) else float(v) for v in it.params],
-             "hold_s": float(it.hold_s), "alt_m": float(it.alt_m)} for it in items]
+             "hold_s": float(it.hold_s), "alt_m": float(it.alt_m),
+             "text": describe_item(int(it.command), it.params, float(it.alt_m),
+                                   float(it.hold_s), float(it.t_s))} for it in items]
     meta = {"title": title or f"mission: {len(items)} items", "notes": [],
             "items": rows, "home_xy_m": [float(v) for v in mission.home_xy_m],
             "altitude_m": float(mission.altitude_m), "speed_mps": float(mission.speed_mps),
             "vehicle": str(mission.vehicle)}
     return Scene("mission", meta, {"item_xy": xy, "item_t_s": times}, frame)
+
+
+def describe_item(command: int, params: Sequence[float], alt_m: float, hold_s: float,
+                  t_s: float) -> str:
+    """What a mission item does, in words (``speed 24 m/s``, ``camera every 28 m``, …)."""
+    p = [float(v) for v in params]
+    ok = [np.isfinite(v) for v in p]
+    when = f" at t = {t_s:.1f} s" if np.isfinite(t_s) else ""
+    if command == 22:
+        text = f"take off to {alt_m:g} m"
+    elif command == 16:
+        text = f"fly to, {alt_m:g} m" + (f", hold {hold_s:.1f} s" if hold_s > 0 else "")
+    elif command == 19:
+        text = f"hold {hold_s:.1f} s, {alt_m:g} m"
+    elif command == 178:
+        text = f"speed {p[1]:g} m/s" if ok[1] else "speed change"
+    elif command == 206:
+        text = f"camera every {p[0]:g} m" if ok[0] and p[0] > 0 else "camera off"
+    elif command == 20:
+        text = "return to launch"
+    elif command == 21:
+        text = "land"
+    else:
+        text = command_name(command)
+    return text + when
 
 
 def command_name(command: int) -> str:
@@ -283,10 +310,12 @@ def mission_file_scene(path: str | Any) -> Scene:
             and (lat, lon) != (0.0, 0.0)
         if has_pos:
             xy[i] = frame.lonlat_to_xy([[lon, lat]])[0]
+        hold = float(params[0]) if cmd in (16, 19) and np.isfinite(params[0]) else 0.0
+        height = float(alt) if np.isfinite(alt) else 0.0
         items.append({"kind": kind, "command": cmd, "name": command_name(cmd),
                       "params": [float(v) if np.isfinite(v) else None for v in params],
-                      "hold_s": float(params[0]) if cmd == 19 and np.isfinite(params[0]) else 0.0,
-                      "alt_m": float(alt) if np.isfinite(alt) else 0.0})
+                      "hold_s": hold, "alt_m": height,
+                      "text": describe_item(cmd, params, height, hold, float("nan"))})
     meta = {"title": f"{p.name}: {len(items)} mission items", "notes": [], "items": items,
             "home_xy_m": [0.0, 0.0]}
     return Scene("mission", meta, {"item_xy": xy, "item_t_s": np.full(len(rows), np.nan)}, frame)
