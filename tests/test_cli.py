@@ -252,7 +252,8 @@ def test_scenario_run_reproduces_the_flag_run_bit_for_bit(tmp_path, capsys, monk
                            "400", "--footprint", "100", "--gv-speed", "5", "--d-map", "500",
                            "--uav-speed", "32", "--planner", "conformal", "--orientation",
                            "heading", "--cell", "2", "--plot", "out/coverage.png",
-                           "--plan-out", "out/plan.csv", "--json")
+                           "--plan-out", "out/plan.csv", "--view-out", "out/run.html",
+                           "--json")
     assert code == 0, err
     assert out_a == out_b
     assert (tmp_path / "out" / "plan.csv").read_bytes() == plan_a

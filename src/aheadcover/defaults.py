@@ -15,6 +15,11 @@ needs one, so that a default is written once. Values with their sources:
 from __future__ import annotations
 
 # ---------------------------------------------------------------- chapter 3: known route
+#: Where the demo and ``aheadcover init`` put their routes on Earth (lat, lon [deg], alt [m]):
+#: PX4 SITL's default home, so a demo mission opens in QGroundControl next to a simulated UAV.
+#: Only for outputs a map tool reads (WGS84 GeoJSON, the view); nothing is planned differently.
+DEMO_ORIGIN = (47.397742, 8.545594, 488.0)
+
 #: Corridor width of Tables 3.1/3.2 [m].
 KNOWN_WIDTH_M = 400.0
 #: Camera footprint of Tables 3.1/3.2 [m].

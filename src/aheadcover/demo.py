@@ -14,9 +14,10 @@ from pathlib import Path
 from typing import Any
 
 from aheadcover.coverage import cover, min_uav_speed
-from aheadcover.defaults import KNOWN_FOOTPRINT_M, KNOWN_GV_SPEED_MPS, KNOWN_WIDTH_M
+from aheadcover.defaults import DEMO_ORIGIN, KNOWN_FOOTPRINT_M, KNOWN_GV_SPEED_MPS, KNOWN_WIDTH_M
 from aheadcover.geometry.corridor import Corridor
 from aheadcover.io.atomic import write_text_atomic
+from aheadcover.io.frame import LocalFrame
 from aheadcover.io.plans import write_plan_csv
 from aheadcover.io.routes import write_route
 from aheadcover.plans.conformal import ConformalPlanner
@@ -38,11 +39,12 @@ def run_demo(out: Path, cell_m: float = 2.0,
     from aheadcover.viewer.scene import known_scene
 
     out.mkdir(parents=True, exist_ok=True)
+    frame = LocalFrame(*DEMO_ORIGIN)  # outputs in WGS84, for map tools and the view
     route = thesis_route(ROUTE, width_m=WIDTH_M)
     corridor = Corridor(route, WIDTH_M, GV_SPEED_MPS, FOOTPRINT_M)
     raster = rasterize(corridor, cell_m)
     files = ["route.geojson"]
-    write_route(route, out / "route.geojson")
+    write_route(route, out / "route.geojson", frame=frame)
     runs = []
     steps = 2 * len(SPEEDS_MPS) + 1
     done = 0
@@ -51,12 +53,13 @@ def run_demo(out: Path, cell_m: float = 2.0,
             plan = planner.plan(corridor, v)
             res = simulate(plan, raster)
             name = f"coverage_{planner.name}_{v:g}mps.png"
-            plot_coverage(res, path=out / name)
+            plot_coverage(res, path=out / name, frame=frame)
             files.append(name)
             if planner.name == "conformal" and v == SPEEDS_MPS[-1]:
-                write_plan_csv(plan, out / "plan_conformal.csv")
+                write_plan_csv(plan, out / "plan_conformal.csv", frame=frame)
                 files.append("plan_conformal.csv")
-                write_html(known_scene(res, title=f"demo: Conformal at {v:g} m/s on {ROUTE}"),
+                write_html(known_scene(res, frame=frame,
+                                       title=f"demo: Conformal at {v:g} m/s on {ROUTE}"),
                            out / "view_conformal.html")
                 files.append("view_conformal.html")
             runs.append(res.summary())
@@ -73,7 +76,7 @@ def run_demo(out: Path, cell_m: float = 2.0,
     files.append("speed_curve_conformal.png")
     if progress:
         progress(1.0)
-    summary = {"route": ROUTE, "width_m": WIDTH_M, "footprint_m": FOOTPRINT_M,
+    summary = {"route": ROUTE, "origin": list(DEMO_ORIGIN), "width_m": WIDTH_M, "footprint_m": FOOTPRINT_M,
                "gv_speed_mps": GV_SPEED_MPS, "cell_m": cell_m, "runs": runs,
                "min_speed": ms.summary(), "files": [*files, "summary.json"]}
     write_text_atomic(out / "summary.json", json.dumps(summary, indent=2))

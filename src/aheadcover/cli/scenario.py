@@ -32,7 +32,7 @@ EXAMPLE = '''\
 command = "cover"            # one of: cover, min-speed, animate, route, bounds, reproduce, …
 
 # the ground vehicle and its corridor (thesis ch. 3.5: w = 400 m, f = 100 m, v_gv = 5 m/s)
-route = "route.geojson"      # GeoJSON LineString or CSV x_m,y_m in local metres
+route = "route.geojson"      # GeoJSON (WGS84 lon/lat), GPX, KML, CSV lat,lon or x_m,y_m
 width = 400.0                # corridor width w [m]
 footprint = 100.0            # UAV footprint side f [m]
 gv_speed = 5.0               # ground-vehicle speed [m/s]
@@ -40,7 +40,7 @@ d_map = 500.0                # vehicle-to-deadline distance [m]
 
 # the UAV and its planner
 uav_speed = 32.0             # [m/s]
-planner = "conformal"        # conformal | lawnmower
+planner = "conformal"        # conformal | trimmed | refined | lawnmower
 # lookahead = 200.0          # route known beyond the deadline [m] (default 2·footprint)
 orientation = "heading"      # footprint turns with the UAV (heading) or stays north-up (north)
 
@@ -48,6 +48,7 @@ orientation = "heading"      # footprint turns with the UAV (heading) or stays n
 cell = 2.0                   # cell size [m]
 plot = "out/coverage.png"
 plan_out = "out/plan.csv"
+view_out = "out/run.html"    # the run as one HTML page: open it in a browser
 json = true
 '''
 
@@ -117,6 +118,8 @@ def _value(path: Path, key: str, value: Any, act: argparse.Action) -> str:
 
 def write_example(out: str | Path, force: bool = False) -> list[str]:
     """Write an example scenario (and the route it uses) to ``out``; return the files."""
+    from aheadcover.defaults import DEMO_ORIGIN
+    from aheadcover.io.frame import LocalFrame
     from aheadcover.io.routes import write_route
     from aheadcover.routes.generators import thesis_route
 
@@ -125,6 +128,6 @@ def write_example(out: str | Path, force: bool = False) -> list[str]:
     for p in (out, route):
         if p.exists() and not force:
             raise ParameterError(f"{p} exists; use --force to overwrite")
-    write_route(thesis_route("r400"), route)
+    write_route(thesis_route("r400"), route, frame=LocalFrame(*DEMO_ORIGIN))  # RFC 7946
     write_text_atomic(out, EXAMPLE.format(name=out.name))
     return [str(out), str(route)]
