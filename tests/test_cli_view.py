@@ -131,3 +131,22 @@ def test_a_mission_file_that_is_not_one(tmp_path, capsys) -> None:
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and name in err
     assert not (tmp_path / "v.html").exists()
+
+
+def test_a_run_with_nothing_to_show_is_a_warning_not_a_failure(tmp_path, capsys) -> None:
+    """``--view-out`` of a run that has nothing to show keeps the command's result."""
+    import argparse
+
+    from aheadcover.cli.view import write_views
+    from aheadcover.viewer.scene import Scene
+
+    empty = Scene("known", {"grid": {"x0": 0, "y0": 0, "cell_m": 1, "nx": 1, "ny": 1},
+                            "uavs": 1}, {"cell_flat": np.zeros(0, dtype=np.int32)})
+    args = argparse.Namespace(view_out=str(tmp_path / "v.html"), run_out=str(tmp_path / "r.npz"),
+                              tiles="none")
+    data: dict = {}
+    write_views(args, empty, data)
+    err = capsys.readouterr().err
+    assert err.startswith("aheadcover: warning: no view or run file written") and \
+        err.count("\n") == 1
+    assert "empty run" in data["view_skipped"] and list(tmp_path.iterdir()) == []

@@ -11,12 +11,15 @@ from typing import TYPE_CHECKING, Any
 from aheadcover import defaults as D
 from aheadcover.cli.common import Progress, add_output_options, clean, emit, int_range, positive
 from aheadcover.cli.common import deadline as command_deadline
+from aheadcover.cli.view import add_view_args, check_view_args, write_views, wrote_text
 from aheadcover.errors import ParameterError
 from aheadcover.limits import MAX_FRAMES, MAX_OBSTACLES, MAX_SEED, MAX_WORKERS
 
 if TYPE_CHECKING:
+    from aheadcover.io.frame import LocalFrame
     from aheadcover.routes.rrtstar import RRTStarOptions
-    from aheadcover.selective.pipeline import SelectiveParams
+    from aheadcover.selective.pipeline import SelectiveParams, SelectiveResult
+    from aheadcover.selective.plan import SelectivePlanResult
 
 __all__ = ["OPTW_BACKENDS", "OPTW_FORMATS", "add_parsers", "graph_command", "plan_command",
            "selective_params", "world_command"]
@@ -83,7 +86,9 @@ def plan_command(world: str | Path, params: SelectiveParams | None = None, *,
                  seed: int = 0, plot: str | Path | None = None, animate: str | Path | None = None,
                  frames: int = 60, plan_out: str | Path | None = None,
                  progress: Callable[[str], None] | None = None,
-                 deadline: float | None = None) -> dict[str, Any]:
+                 deadline: float | None = None,
+                 on_plan: Callable[[SelectiveResult, SelectivePlanResult], None] | None = None
+                 ) -> dict[str, Any]:
     """``selective plan``: the selective graph of the world solved, flown and simulated.
 
     The pipeline on the world with ``params`` — or, with ``graph``, that
@@ -92,6 +97,8 @@ def plan_command(world: str | Path, params: SelectiveParams | None = None, *,
     (:func:`~aheadcover.selective.plan.plan_selective`); optionally the figure, the GIF and
     the plan CSV. ``deadline`` (a :func:`time.monotonic` time) ends the whole command: the
     solver gets ``time_limit_s`` or what building the graph leaves, whichever is less.
+    ``on_plan``, if given, is called with the pipeline's and the plan's results (the
+    ``--view-out`` / ``--run-out`` of the command).
     """
     from dataclasses import replace
 
@@ -144,6 +151,8 @@ def plan_command(world: str | Path, params: SelectiveParams | None = None, *,
     summary["plan_out"] = None if plan_out is None else str(plan_out)
     summary["plot"] = None if plot is None else str(plot)
     summary["animate"] = None if animate is None else str(animate)
+    if on_plan is not None:
+        on_plan(res, out)
     return summary
 
 
@@ -160,7 +169,16 @@ def selective_params(args: argparse.Namespace) -> SelectiveParams:
                            rrt=RRTStarOptions(seed=args.seed))
 
 
+def _check_selective_view_args(args: argparse.Namespace) -> None:
+    """Refuse bad view options, and view options on ``world`` / ``graph``, before any work."""
+    check_view_args(args)
+    if args.which != "plan" and (args.view_out or args.run_out or args.tiles != "none"):
+        raise ParameterError(f"--view-out, --run-out and --tiles are options of selective plan, "
+                             f"not of selective {args.which}")
+
+
 def cmd_selective(args: argparse.Namespace) -> int:
+    _check_selective_view_args(args)
     if args.which == "world":
         data = world_command(args.obstacles, args.seed, args.out, plan=not args.no_route)
         text = (f"wrote {args.out}: {data['obstacles']} obstacles, start–finish "
@@ -170,10 +188,11 @@ def cmd_selective(args: argparse.Namespace) -> int:
         if args.world is None:
             raise ParameterError(f"selective {args.which} needs --world FILE")
         tmp_world: str | None = None
+        frame: LocalFrame | None = None
         try:
             if args.geo:
-                tmp_world = _local_world_from_geo(args)
-            return _selective_on_world(args, tmp_world or args.world)
+                tmp_world, frame = _local_world_from_geo(args)
+            return _selective_on_world(args, tmp_world or args.world, frame)
         finally:
             if tmp_world is not None:
                 Path(tmp_world).unlink(missing_ok=True)
@@ -181,8 +200,8 @@ def cmd_selective(args: argparse.Namespace) -> int:
     return 0
 
 
-def _local_world_from_geo(args: argparse.Namespace) -> str:
-    """Project a WGS84 world to local metres in a temporary file; returns its path."""
+def _local_world_from_geo(args: argparse.Namespace) -> tuple[str, LocalFrame]:
+    """Project a WGS84 world to local metres in a temporary file; returns it and the frame."""
     import json as _json
     import tempfile
 
@@ -196,26 +215,35 @@ def _local_world_from_geo(args: argparse.Namespace) -> str:
     except ValueError as exc:
         raise FileFormatError(f"{args.world}: not readable GeoJSON ({exc})") from None
     origin = LocalFrame.parse(args.origin) if args.origin else None
-    local, _ = geojson_to_local(doc, origin, source=str(args.world))
+    local, frame = geojson_to_local(doc, origin, source=str(args.world))
     tmp = tempfile.NamedTemporaryFile("w", suffix=".geojson", delete=False)
     with tmp:
         _json.dump(local, tmp)
-    return tmp.name
+    return tmp.name, frame
 
 
-def _selective_on_world(args: argparse.Namespace, world: str) -> int:
-    """``selective graph`` / ``selective plan`` on a world file in local metres."""
+def _selective_on_world(args: argparse.Namespace, world: str,
+                        frame: LocalFrame | None = None) -> int:
+    """``selective graph`` / ``selective plan`` on a world file in local metres.
+
+    ``frame``: the WGS84 origin of a ``--geo`` world (the page is then drawn in lon/lat).
+    """
     prog = Progress("building graph" if args.which == "graph" else "planning", not args.quiet,
                     budget_s=args.time_limit if args.which == "plan" else None)
     params = selective_params(args)
     if args.which == "plan":
+        got: list[tuple[SelectiveResult, SelectivePlanResult]] = []
         data = plan_command(world, params, graph=args.graph, method=args.method,
                             backend=args.backend, time_limit_s=args.time_limit,
                             deadline=command_deadline(args.time_limit),
                             turn_radius_m=args.turn_radius, seed=args.seed, plot=args.plot,
                             animate=args.animate, frames=args.frames, plan_out=args.plan_out,
-                            progress=prog.stage)
+                            progress=prog.stage,
+                            on_plan=(lambda res, out: got.append((res, out)))
+                            if args.view_out or args.run_out else None)
         prog.done()
+        if got:
+            _write_selective_views(args, *got[0], frame, data)
         var = data.get("max_subgraph_variables")
         text = (f"{data['method']} ({data['status']}): reward {data['reward']:.0f}; "
                 f"simulated {data['simulated_covered']:,} of {data['hidden_cells']:,} hidden "
@@ -223,7 +251,8 @@ def _selective_on_world(args: argparse.Namespace, world: str) -> int:
                 f"{data.get('subgraphs') or 1} subgraph(s), max subgraph variables "
                 f"{var if var is not None else 'n/a'}; solve {data['solve_time_s']:.1f} s"
                 + (f"; LATE by up to {data['lateness_s']:.2f} s at vertices "
-                   f"{data['late_vertices']}" if data["lateness_s"] > 1e-6 else ""))
+                   f"{data['late_vertices']}" if data["lateness_s"] > 1e-6 else "")
+                + wrote_text(data))
         emit(args, clean(data), text)
         return 0
     data = graph_command(world, params, args.out, plot=args.plot, progress=prog.stage)
@@ -234,6 +263,23 @@ def _selective_on_world(args: argparse.Namespace, world: str) -> int:
             + (f"; wrote {args.out}" if args.out else ""))
     emit(args, clean(data), text)
     return 0
+
+
+def _write_selective_views(args: argparse.Namespace, res: SelectiveResult,
+                           out: SelectivePlanResult, frame: LocalFrame | None,
+                           data: dict[str, Any]) -> None:
+    """``--run-out`` / ``--view-out`` of a selective plan."""
+    from aheadcover.viewer.selective import selective_scene
+
+    p = res.params
+    notes = [f"world {Path(args.world).name}, {res.env.n_obstacles} obstacles",
+             f"width {p.width_m:g} m", f"d {p.d_m:g} m", f"footprint {p.footprint_m:g} m",
+             f"vehicle {p.gv_speed_mps:g} m/s", f"UAV {p.uav_speed_mps:g} m/s",
+             f"cells {p.cell_m:g} m", f"{res.graph.travel_model} travel",
+             f"turns {out.turn_radius_m:g} m"]
+    title = (f"selective plan: {out.method} ({out.status}), reward {out.reward:.0f}, "
+             f"{out.simulated_covered} of {out.hidden_cells} hidden cells covered in time")
+    write_views(args, selective_scene(res, out, frame=frame, title=title, notes=notes), data)
 
 
 def cmd_optw(args: argparse.Namespace) -> int:
@@ -332,9 +378,11 @@ def _selective_parser(sub: Any) -> None:
     sl.add_argument("--plan-out", metavar="CSV",
                     help="plan: write the flown plan: t_s,x_m,y_m,heading_rad")
     sl.add_argument("--geo", action="store_true",
-                    help="graph: the world file is WGS84 GeoJSON (lon, lat); projected to a local "
-                         "frame at --origin (default: the file's recorded origin or first point)")
+                    help="graph, plan: the world file is WGS84 GeoJSON (lon, lat); projected to "
+                         "a local frame at --origin (default: the file's recorded origin or first "
+                         "point); plan: the view is then drawn in lon/lat")
     sl.add_argument("--origin", metavar="LAT,LON", help="local origin for --geo")
+    add_view_args(sl)
     add_output_options(sl)
     sl.set_defaults(func=cmd_selective)
 

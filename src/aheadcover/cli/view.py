@@ -55,7 +55,25 @@ def check_view_args(args: argparse.Namespace) -> None:
 
 
 def write_views(args: argparse.Namespace, scene: Any, data: dict[str, Any]) -> None:
-    """Write ``--run-out`` and ``--view-out`` of ``scene``; record the paths in ``data``."""
+    """Write ``--run-out`` and ``--view-out`` of ``scene``; record the paths in ``data``.
+
+    A run with nothing to show (say, a selective world without hidden cells) writes neither:
+    the command's result still stands, so this is a warning (and ``view_skipped``), not an
+    error after all the work.
+    """
+    if not (getattr(args, "run_out", None) or getattr(args, "view_out", None)):
+        return
+    import sys
+
+    from aheadcover.errors import FileFormatError
+    from aheadcover.viewer.runfile import validate
+
+    try:
+        validate(scene, "the run")
+    except FileFormatError as exc:
+        data["view_skipped"] = str(exc)
+        sys.stderr.write(f"aheadcover: warning: no view or run file written: {exc}\n")
+        return
     if getattr(args, "run_out", None):
         from aheadcover.viewer.runfile import save_run
 
