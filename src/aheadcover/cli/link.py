@@ -10,6 +10,7 @@ from typing import Any
 
 from aheadcover.cli.common import clean, int_range, positive
 from aheadcover.cli.known import add_corridor_args, load_inputs, make_planner_of
+from aheadcover.cli.view import add_view_args, check_view_args, write_views, wrote_text
 from aheadcover.errors import ParameterError
 
 __all__ = ["add_parsers", "cmd_live"]
@@ -126,6 +127,11 @@ def cmd_live(args: argparse.Namespace) -> int:
     from aheadcover.live.mavlink.runner import EXIT_CODES, LinkOptions, LiveLink
     from aheadcover.live.mavlink.tlog import Tlog
 
+    check_view_args(args)
+    if args.route is None and (args.view_out or args.run_out):
+        raise ParameterError("--view-out and --run-out need --route: with the route unknown "
+                             "there is no corridor to score (replay --route-known none views "
+                             "such a run against the route driven)")
     if not args.gv.startswith("replay:"):
         check_connection(args.gv, "--gv")
     check_connection(args.uav, "--uav")
@@ -155,14 +161,39 @@ def cmd_live(args: argparse.Namespace) -> int:
                 x.close()
     if not args.json_lines and not args.quiet:
         sys.stderr.write("\n")
-    summary = clean({**link.status(), "kind": "summary", "reason": reason})
+    views: dict[str, Any] = {}
+    if raster is not None:
+        _write_live_views(args, link, frame, raster, reason, views)
+    summary = clean({**link.status(), "kind": "summary", "reason": reason, **views})
     if args.json_lines or args.json:
         print(json.dumps(summary))
     else:
         print(f"live run ended: {reason} (GV {link.state.gv_state}, UAV {link.state.uav_state}, "
               f"{len(link.session.flown)} segments given, {link.setpoints_sent} setpoints, "
-              f"{link.uploads} mission uploads)")
+              f"{link.uploads} mission uploads)" + wrote_text(views))
     return EXIT_CODES[reason]
+
+
+def _write_live_views(args: argparse.Namespace, link: Any, frame: Any, raster: Any, reason: str,
+                      data: dict[str, Any]) -> None:
+    """``--view-out`` / ``--run-out``: the commands given, scored against the observed deadline."""
+    if not (args.view_out or args.run_out):
+        return
+    from aheadcover.viewer.replay import session_scene
+
+    c = raster.corridor
+    notes = [f"route {args.route}", f"width {c.width_m:g} m", f"footprint {c.footprint_m:g} m",
+             f"GV from {args.gv}", f"run ended: {reason}",
+             "the UAV's commands scored against the deadline the GV's positions gave"]
+    try:
+        scene = session_scene(link.session, raster, frame=frame, notes=notes,
+                              title=f"live: {link.session.planner.name} at "
+                                    f"{link.session.uav_speed_mps:g} m/s")
+    except ParameterError as exc:
+        data["view_skipped"] = str(exc)
+        sys.stderr.write(f"aheadcover: warning: no view or run file written: {exc}\n")
+        return
+    write_views(args, scene, data)
 
 
 def add_parsers(sub: Any) -> None:
@@ -240,4 +271,5 @@ def add_parsers(sub: Any) -> None:
                      help="largest distance of a fix from the route on it [m] (default 25)")
     r.add_argument("--json-lines", action="store_true",
                    help="status and events as JSON lines on stdout")
+    add_view_args(r)
     r.set_defaults(func=cmd_live)

@@ -10,6 +10,7 @@ from typing import Any
 
 from aheadcover.cli.common import Progress, clean, emit, int_range, nonneg, positive
 from aheadcover.cli.known import add_corridor_args, load_inputs, make_planner_of
+from aheadcover.cli.view import add_view_args, check_view_args, write_views, wrote_text
 from aheadcover.errors import ParameterError
 from aheadcover.limits import MAX_SEED
 
@@ -38,6 +39,7 @@ def _check_outputs(args: argparse.Namespace) -> None:
         from aheadcover.plotting.animation import animation_suffix
 
         animation_suffix(args.animate)
+    check_view_args(args)
 
 
 def _uav_model(args: argparse.Namespace) -> Any:
@@ -139,8 +141,9 @@ def cmd_replay(args: argparse.Namespace) -> int:
     data |= res.summary()
     log.close(clean(data))
     _write_figures(args, res, corridor, data)
+    _write_replay_views(args, inputs, res, label, data)
     emit(args, clean({**data, "event_log": [e.as_dict() for e in res.events]}),
-         _text(data, label, res))
+         _text(data, label, res) + wrote_text(data))
     return 0
 
 
@@ -184,13 +187,14 @@ def _replay_unknown(args: argparse.Namespace, inputs: Any) -> int:
             "gap_free_speed_mps": gap_free, **res.summary()}
     log.close(clean(data))
     _write_unknown_figures(args, res, data)
+    _write_unknown_views(args, inputs, res, label, v_max, data)
     data["event_log"] = [e.as_dict() for e in res.events]
     text = (f"live arc policy at {args.uav_speed:g} m/s (route unknown), {label}: "
             f"{100 * data['coverage_fraction']:.3f} % of {data['cells_total']:,} cells in time "
             f"({data['cells_premapped']:,} premapped), UAV at most "
             f"{data['max_uav_gv_distance_m']:.0f} m from the GV; the gap-free arc-policy speed "
             f"for this route's tightest turn ({rho:.0f} m) is {gap_free:.1f} m/s")
-    emit(args, clean(data), text)
+    emit(args, clean(data), text + wrote_text(data))
     return 0
 
 
@@ -220,6 +224,40 @@ def _write_unknown_figures(args: argparse.Namespace, res: Any, data: dict[str, A
             res.live, args.animate, frames=args.frames,
             deadline_m=lambda t: float(motion.progress_m(t)) + d, gv_xy=gv_xy)
         data["animate"] = str(args.animate)
+
+
+def _write_replay_views(args: argparse.Namespace, inputs: Any, res: Any, label: str,
+                        data: dict[str, Any]) -> None:
+    """``--run-out`` / ``--view-out`` of a known-route replay."""
+    if not (args.run_out or args.view_out):
+        return
+    c = res.live.raster.corridor
+    notes = [f"route {Path(args.route).name}, {c.length_m:.0f} m", f"width {c.width_m:g} m",
+             f"footprint {c.footprint_m:g} m", f"vehicle planned at {c.gv_speed_mps:g} m/s, "
+             f"actually {label}", f"d_map {c.d_map_m:g} m", f"cells {args.cell:g} m",
+             "scored against the actual deadline; the fixed schedule: "
+             f"{100 * data['fixed_schedule_coverage_fraction']:.2f} % in time"]
+    title = f"replay: {res.live.plan.planner} at {args.uav_speed:g} m/s, {label}"
+    from aheadcover.viewer.replay import replay_scene
+
+    write_views(args, replay_scene(res, frame=inputs.frame, title=title, notes=notes), data)
+
+
+def _write_unknown_views(args: argparse.Namespace, inputs: Any, res: Any, label: str,
+                         v_max: float, data: dict[str, Any]) -> None:
+    """``--run-out`` / ``--view-out`` of ``--route-known none``."""
+    if not (args.run_out or args.view_out):
+        return
+    from aheadcover.viewer.unknown import unknown_scene
+
+    c = res.live.raster.corridor
+    notes = [f"route {Path(args.route).name}, {c.length_m:.0f} m (never seen by the planner)",
+             f"width {c.width_m:g} m", f"footprint {c.footprint_m:g} m", f"d_map {c.d_map_m:g} m",
+             f"{label}, speed bound {v_max:g} m/s", f"cells {args.cell:g} m",
+             "scored against the actual deadline"]
+    title = f"replay, route unknown: arc policy at {args.uav_speed:g} m/s, {label}"
+    write_views(args, unknown_scene(res, frame=inputs.frame, title=title, notes=notes,
+                                    gv_max_speed_mps=v_max), data)
 
 
 def _write_figures(args: argparse.Namespace, res: Any, corridor: Any, data: dict[str, Any]) -> None:
@@ -331,6 +369,7 @@ def _replay_parser(sub: Any) -> None:
                      help="frames of --animate (default 80)")
     out.add_argument("--log", metavar="JSONL", help="write every fix, command, event and risk "
                                                     "report as JSON lines (replayable: --track)")
+    add_view_args(r)
     r.set_defaults(func=cmd_replay)
 
 

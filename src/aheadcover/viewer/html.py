@@ -158,7 +158,7 @@ def page_data(scene: Scene, tiles: str | None = None) -> dict[str, Any]:
             continue
         arrays[name] = encode_array(a, "float64" if a.dtype.kind == "f" else "int32")
     meta = dict(scene.meta)
-    if scene.kind == "known":
+    if "cell_flat" in scene.arrays:  # any kind with cells: the page's sorted layer of them
         layer = cell_layer(scene)
         min_slack = np.minimum(np.minimum.accumulate(layer["slack"]), 1e30)
         arrays.update({"layer_t": encode_array(layer["order_t"], "float64"),

@@ -22,7 +22,7 @@ import numpy as np
 from aheadcover.errors import FileFormatError, InputError
 from aheadcover.io.atomic import write_bytes_atomic
 from aheadcover.io.frame import LocalFrame
-from aheadcover.viewer.scene import KINDS, Scene, need_array
+from aheadcover.viewer.scene import KINDS, Scene, need_array, validate_cells
 
 FORMAT = "aheadcover-run"
 #: Version of the run-file layout this release writes and reads.
@@ -113,15 +113,7 @@ def validate(scene: Scene, name: str = "the run") -> None:
 
         importlib.import_module(f"aheadcover.viewer.{scene.kind}").validate(scene, name)
         return
-    flat = need_array(scene, name, "cell_flat", None)
-    for key in ("cell_seen_s", "cell_expiry_s"):
-        if need_array(scene, name, key, None).shape != flat.shape:
-            raise FileFormatError(f"{name}: {key!r} and 'cell_flat' differ in length")
-    g = scene.meta.get("grid")
-    if not isinstance(g, dict) or not {"x0", "y0", "cell_m", "nx", "ny"} <= set(g):
-        raise FileFormatError(f"{name}: the run has no cell grid")
-    if flat.min() < 0 or flat.max() >= int(g["nx"]) * int(g["ny"]):
-        raise FileFormatError(f"{name}: cell indices outside the grid")
+    validate_cells(scene, name)
     n_uav = int(scene.meta.get("uavs", 0))
     if n_uav < 1:
         raise FileFormatError(f"{name} holds an empty run (no UAV): nothing to view")

@@ -82,13 +82,33 @@ def need_array(scene: Scene, name: str, key: str, cols: int | None, rows_min: in
     return a
 
 
-def _polyline(path: Any, n_max: int = 4000) -> FloatArray:
+def validate_cells(scene: Scene, name: str) -> int:
+    """Check the cells of a scene (``cell_flat``, ``cell_seen_s``, ``cell_expiry_s``, the grid).
+
+    Returns the number of cells; anything inconsistent is a one-line
+    :class:`~aheadcover.errors.FileFormatError`, no cells "an empty run".
+    """
+    from aheadcover.errors import FileFormatError
+
+    flat = need_array(scene, name, "cell_flat", None)
+    for key in ("cell_seen_s", "cell_expiry_s"):
+        if need_array(scene, name, key, None).shape != flat.shape:
+            raise FileFormatError(f"{name}: {key!r} and 'cell_flat' differ in length")
+    g = scene.meta.get("grid")
+    if not isinstance(g, dict) or not {"x0", "y0", "cell_m", "nx", "ny"} <= set(g):
+        raise FileFormatError(f"{name}: the run has no cell grid")
+    if flat.min() < 0 or flat.max() >= int(g["nx"]) * int(g["ny"]):
+        raise FileFormatError(f"{name}: cell indices outside the grid")
+    return int(flat.size)
+
+
+def polyline(path: Any, n_max: int = 4000) -> FloatArray:
     """``(n, 2)`` points along an :class:`~aheadcover.geometry.path.ArcPath`."""
     spacing = max(0.25, float(path.total_length) / n_max)
     return np.asarray(path.position(path.sample(spacing)), dtype=float).reshape(-1, 2)
 
 
-def _trajectory(plan: Any) -> FloatArray:
+def trajectory_rows(plan: Any) -> FloatArray:
     """``(n, 4)`` rows ``t, x, y, heading`` of a plan, at most :data:`MAX_TRAJECTORY_ROWS`."""
     spacing = max(0.5, float(plan.distance_m) / (MAX_TRAJECTORY_ROWS - 2 * plan.path.n_pieces - 2))
     rows = np.asarray(plan.sample(spacing), dtype=float)
@@ -98,7 +118,7 @@ def _trajectory(plan: Any) -> FloatArray:
     return rows
 
 
-def _corridor_edges(corridor: Any) -> FloatArray:
+def corridor_edges(corridor: Any) -> FloatArray:
     """Left edge, a NaN row, right edge: the corridor's outline as one polyline."""
     route = corridor.route
     s = np.linspace(0.0, corridor.length_m, int(min(4000, max(2, corridor.length_m / 0.5))))
@@ -110,7 +130,7 @@ def _corridor_edges(corridor: Any) -> FloatArray:
 
 def known_scene(result: Any, *, frame: LocalFrame | None = None, title: str = "",
                 gv_track: FloatArray | None = None, deadline_track: FloatArray | None = None,
-                notes: Sequence[str] = ()) -> Scene:
+                notes: Sequence[str] = (), t_end_s: float | None = None) -> Scene:
     """The scene of a known-route run: corridor, route, cells, plan(s), vehicle and deadline.
 
     Parameters
@@ -127,13 +147,16 @@ def known_scene(result: Any, *, frame: LocalFrame | None = None, title: str = ""
         default the schedule.
     notes : sequence of str
         Lines shown under the title (what the run assumed).
+    t_end_s : float, optional
+        End of the time slider [s]; default the later of the deadline's and the plan's ends.
     """
     from aheadcover.plans.plan import TeamPlan
 
     ras = result.raster
     corridor = ras.corridor
     plans = result.plan.plans if isinstance(result.plan, TeamPlan) else (result.plan,)
-    t_end = float(max(corridor.end_time_s, max(p.end_time_s for p in plans)))
+    t_end = float(max(corridor.end_time_s, max(p.end_time_s for p in plans))
+                  if t_end_s is None else t_end_s)
     times = np.linspace(0.0, t_end, TIME_SAMPLES)
     if gv_track is None:
         s_gv = np.asarray(corridor.gv_s(times), dtype=float)
@@ -145,8 +168,8 @@ def known_scene(result: Any, *, frame: LocalFrame | None = None, title: str = ""
         h = 0.5 * corridor.width_m
         deadline_track = np.column_stack([times, p + h * n, p - h * n])
     arrays: dict[str, np.ndarray] = {
-        "route_xy": _polyline(corridor.route.path),
-        "corridor_xy": _corridor_edges(corridor),
+        "route_xy": polyline(corridor.route.path),
+        "corridor_xy": corridor_edges(corridor),
         "cell_flat": ras.flat.astype(np.int32),
         "cell_seen_s": np.asarray(result.cover_time_s, dtype=float),
         "cell_expiry_s": np.asarray(ras.expiry_s, dtype=float),
@@ -154,7 +177,7 @@ def known_scene(result: Any, *, frame: LocalFrame | None = None, title: str = ""
         "deadline_track": np.asarray(deadline_track, dtype=float),
     }
     for k, p in enumerate(plans):
-        arrays[f"uav{k}_rows"] = _trajectory(p)
+        arrays[f"uav{k}_rows"] = trajectory_rows(p)
     g = ras.grid
     summary = result.summary()
     meta = {

@@ -37,9 +37,9 @@ from aheadcover.io.jsonvalues import json_safe
 from aheadcover.viewer.scene import (
     TIME_SAMPLES,
     Scene,
-    _corridor_edges,
-    _trajectory,
+    corridor_edges,
     need_array,
+    trajectory_rows,
 )
 
 __all__ = ["CELL_COVERED", "CELL_MISSED", "CELL_OPEN", "LINE_DONE", "LINE_MISSED",
@@ -177,11 +177,11 @@ def selective_scene(result: Any, plan: Any, *, frame: LocalFrame | None = None,
     arrays: dict[str, np.ndarray] = {
         "obstacles_xy": _outlines(env.obstacle_arrays()),
         "route_xy": np.asarray(route.sample(max(0.5, route.length_m / 4000)), dtype=float),
-        "corridor_xy": _corridor_edges(hidden.raster.corridor),
+        "corridor_xy": corridor_edges(hidden.raster.corridor),
         "ends_xy": np.array([env.start_m, env.finish_m], dtype=float),
         **_boxes(result), **_sweep_arrays(graph, flight), **_tour_arrays(graph, flight),
         **_cell_arrays(result, plan),
-        "uav0_rows": _trajectory(plan.plan),
+        "uav0_rows": trajectory_rows(plan.plan),
         **_vehicle_tracks(route, hidden.gv_speed_mps, hidden.d_m, hidden.width_m, t_end),
     }
     g = hidden.raster.grid

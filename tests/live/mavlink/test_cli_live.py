@@ -173,6 +173,7 @@ class _UAV:
 
 @dataclass
 class DryRun:
+    dir: Path
     code: int
     wall_s: float
     t_unix: tuple[float, float]
@@ -191,7 +192,8 @@ def dry_run(tmp_path_factory) -> DryRun:
     argv = ["live", "--route", str(_route(d)), "--origin", ORIGIN, "--gv",
             f"replay:{_track(d)}", "--uav", f"udpin:127.0.0.1:{port}", *CORRIDOR,
             "--clock-rate", "20", "--setpoint-rate", "20", "--tlog", str(d / "run.tlog"),
-            "--json-lines", "--max-duration", "60"]
+            "--json-lines", "--max-duration", "60", "--view-out", str(d / "live.html"),
+            "--run-out", str(d / "live.npz")]
     try:
         t0, u0 = time.monotonic(), time.time()
         with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
@@ -201,7 +203,7 @@ def dry_run(tmp_path_factory) -> DryRun:
         setpoints = uav.vehicle.setpoints
     finally:
         uav.close()
-    return DryRun(code, wall, (u0, u1), out.getvalue(), err.getvalue(), setpoints,
+    return DryRun(d, code, wall, (u0, u1), out.getvalue(), err.getvalue(), setpoints,
                   d / "run.tlog")
 
 
@@ -284,3 +286,29 @@ def test_the_tlog_reads_back_with_our_setpoints_and_the_uavs_positions(dry_run, 
     assert u0 - 1e-3 <= min(stamps) and max(stamps) <= u1 + 1e-3
     # in order, up to the threads' interleaving (see test_tlog's race test)
     assert all(b >= a - 0.01 for a, b in itertools.pairwise(stamps))
+
+
+def test_the_dry_run_writes_its_view_with_the_vehicle_where_it_drove(dry_run):
+    """``--view-out``/``--run-out`` of a live run: the commands scored against the deadline the
+    GV's positions gave; the vehicle where the replayed track put it (5 m/s along x)."""
+    from aheadcover.viewer.runfile import load_run
+    from aheadcover.viewer.scene import cell_states
+
+    last = _lines(dry_run)[-1]
+    assert last["view_out"].endswith("live.html") and last["run_out"].endswith("live.npz")
+    assert (dry_run.dir / "live.html").stat().st_size == last["view_bytes"]
+    scene = load_run(dry_run.dir / "live.npz")
+    assert scene.kind == "known" and scene.frame is not None
+    gv = scene.arrays["gv_track"]
+    assert np.all(np.isfinite(gv[:, 1:]))
+    # the track's GV drives x at 5 m/s, d_map = 500 m behind the deadline: it ends 500 m short
+    # of the route's end, where the deadline reaches it; between fixes the progress is linear
+    x, t = gv[:, 1], gv[:, 0]
+    end = ROUTE_END - 500.0
+    assert np.all(np.diff(x) >= -1e-9) and np.all(np.abs(gv[:, 2]) < 1e-6)
+    assert x[-1] == pytest.approx(end, abs=1e-6) and x[0] <= 10.0
+    driving = (x > x[0] + 1.0) & (x < end - 1.0)
+    slope = np.polyfit(t[driving], x[driving], 1)[0]
+    assert slope == pytest.approx(5.0, rel=0.05)
+    end = cell_states(scene, float(scene.meta["t_end_s"]))
+    assert np.count_nonzero(end == 2) == 0  # by the end every cell is due
