@@ -107,6 +107,17 @@ class Page:
         self.page.wait_for_timeout(50)
         return dict(self.page.evaluate("window.aheadcoverView.state"))
 
+    def slide_checking_cells(self, where: str, scene) -> dict:
+        """:meth:`slide`, then check the page's cell counts and its layer image's pixels against
+        the library's states of ``scene``'s cells at the page's time; the page's state."""
+        st = self.slide(where)
+        want = tuple(int(v) for v in np.bincount(cell_states(scene, float(st["t"])), minlength=3))
+        assert (st["seen"], st["expired"], st["pending"]) == want, (where, st["t"])
+        assert st["late"] + st["never"] == st["expired"]
+        layer = self.page.evaluate("window.aheadcoverView.layerCounts()")
+        assert (layer["seen"], layer["late"] + layer["never"], layer["pending"]) == want
+        return st
+
     def to_pixel(self, x: float, y: float) -> tuple[int, int]:
         px, py = self.page.evaluate(f"window.aheadcoverView.toPixel({float(x)!r}, {float(y)!r})")
         return round(px), round(py)
@@ -158,12 +169,9 @@ def test_known_view_matches_the_simulation(browser, tmp_path, case) -> None:
     try:
         times = []
         for where in ("start", "middle", "end"):
-            st = page.slide(where)
+            st = page.slide_checking_cells(where, scene)
             t = float(st["t"])
             times.append(t)
-            want = np.bincount(cell_states(scene, t), minlength=3)
-            assert (st["seen"], st["expired"], st["pending"]) == tuple(int(v) for v in want)
-            assert st["late"] + st["never"] == st["expired"]
             for u, p in enumerate(plans):
                 x, y, _ = p.pose_at(t)
                 got = np.array([st["uav"][u]["x"], st["uav"][u]["y"]])
@@ -176,9 +184,6 @@ def test_known_view_matches_the_simulation(browser, tmp_path, case) -> None:
             else:
                 g = geo(corridor.route.position(s_gv))[0]
                 assert np.hypot(st["gv"]["x"] - g[0], st["gv"]["y"] - g[1]) < 1.0 * metre
-            layer = page.page.evaluate("window.aheadcoverView.layerCounts()")
-            assert (layer["seen"], layer["late"] + layer["never"], layer["pending"]) == \
-                tuple(int(v) for v in want)
             img = page.shot()
             for u in range(uavs):
                 px, py = page.to_pixel(st["uav"][u]["x"], st["uav"][u]["y"])

@@ -35,7 +35,6 @@ from aheadcover.viewer.html import write_html
 from aheadcover.viewer.replay import replay_scene as known_replay_scene
 from aheadcover.viewer.replay import replay_tracks
 from aheadcover.viewer.runfile import load_run, save_run
-from aheadcover.viewer.scene import cell_states
 from aheadcover.viewer.unknown import deadline_set_boundary, unknown_scene
 
 #: A known-route corridor (an L of 500 m and 350 m, the corner filleted by the reader).
@@ -161,11 +160,9 @@ def test_the_replay_page_shows_the_vehicle_and_deadline_where_they_were(browser,
     try:
         times = []
         for where in ("start", "middle", "end"):
-            st = page.slide(where)
+            st = page.slide_checking_cells(where, scene)
             t = float(st["t"])
             times.append(t)
-            want = np.bincount(cell_states(scene, t), minlength=3)
-            assert (st["seen"], st["expired"], st["pending"]) == tuple(int(v) for v in want)
             g, d = replay_tracks(res, np.array([t]))
             if np.isnan(g[0, 1]):
                 assert st["gv"] is None
@@ -309,7 +306,7 @@ def test_the_unknown_page_follows_the_run(browser, tmp_path, unknown, frame) -> 
     try:
         times = []
         for where in ("start", "middle", "end"):
-            st = page.slide(where)
+            st = page.slide_checking_cells(where, scene)
             t = float(st["t"])
             times.append(t)
             x, y, _ = res.live.plan.pose_at(t)
@@ -324,8 +321,6 @@ def test_the_unknown_page_follows_the_run(browser, tmp_path, unknown, frame) -> 
             assert st["distance_m"] == pytest.approx(
                 math.hypot(float(x) - c.route.position(s)[0], float(y) - c.route.position(s)[1]),
                 abs=1.0)
-            want = np.bincount(cell_states(scene, t), minlength=3)
-            assert (st["seen"], st["expired"], st["pending"]) == tuple(int(v) for v in want)
             img = page.shot()
             px, py = page.to_pixel(st["uav"]["x"], st["uav"]["y"])
             assert tb._near(img, px, py, UAV, r=6), f"no UAV marker at {where}"

@@ -6,32 +6,7 @@
           redrawTraces, addTiles, setupControls, setTime } = AC;
   // ------------------------------------------------------------------ known-route runs
   function knownView() {
-    const L = M.layer;
-    const order = arr('layer_t'), final = arr('layer_final'), pixel = arr('layer_pixel');
-    const minSlackPrefix = arr('layer_min_slack');  // smallest margin of the first i+1 cells
-    const n = order.length;
-    const seenPrefix = new Int32Array(n + 1), latePrefix = new Int32Array(n + 1);
-    const minSlack = new Float64Array(n + 1);
-    minSlack[0] = Infinity;
-    for (let i = 0; i < n; i++) minSlack[i + 1] = minSlackPrefix[i] >= 1e30 ? Infinity : minSlackPrefix[i];
-    for (let i = 0; i < n; i++) {
-      seenPrefix[i + 1] = seenPrefix[i] + (final[i] === 0 ? 1 : 0);
-      latePrefix[i + 1] = latePrefix[i] + (final[i] === 1 ? 1 : 0);
-    }
-    const canvas = document.createElement('canvas');
-    canvas.width = L.nx; canvas.height = L.ny;
-    const ctx = canvas.getContext('2d');
-    const img = ctx.createImageData(L.nx, L.ny);
-    const px = img.data;
-    const canvasIndex = new Int32Array(n);
-    for (let i = 0; i < n; i++) {
-      const p = pixel[i], row = Math.floor(p / L.nx), col = p - row * L.nx;
-      canvasIndex[i] = ((L.ny - 1 - row) * L.nx + col) * 4;
-    }
-    const finalColour = [COLOURS.seen, COLOURS.late, COLOURS.never];
-    function paint(i, c) { const q = canvasIndex[i]; px[q] = c[0]; px[q + 1] = c[1]; px[q + 2] = c[2]; px[q + 3] = 255; }
-    for (let i = 0; i < n; i++) paint(i, COLOURS.pending);
-    let k = 0;
+    const L = M.layer, cells = AC.cellLayer(), n = cells.n;
 
     const uavs = [];
     for (let u = 0; u < M.uavs; u++) uavs.push(arr('uav' + u + '_rows'));
@@ -99,24 +74,18 @@
     }
     function frame(t) {
       const c0 = performance.now();
-      const kNew = upperBound(order, t);
-      if (kNew > k) for (let i = k; i < kNew; i++) paint(i, finalColour[final[i]]);
-      else for (let i = kNew; i < k; i++) paint(i, COLOURS.pending);
-      k = kNew;
-      ctx.putImageData(img, 0, 0);
+      const counts = cells.to(t);
       const c1 = performance.now();
       const { xs, ys, states, d, g, onRoute } = moving(t);
       const update = {};
-      update['images[' + imageIndex + '].source'] = canvas.toDataURL('image/png');
+      update['images[' + imageIndex + '].source'] = cells.url();
       const c2 = performance.now();
       view.drawn = Promise.all([Plotly.relayout(gd, update), redrawTraces(xs, ys, dynamic)]);
       const c3 = performance.now();
       view.timing = { cells_ms: c1 - c0, image_ms: c2 - c1, plot_ms: c3 - c2 };
-      const seen = seenPrefix[k], late = latePrefix[k];
       view.state = {
-        t, k, seen, late, never: k - seen - late, expired: k - seen, pending: n - k, total: n,
-        uav: states, gv: onRoute ? { x: g[0], y: g[1] } : null,
-        deadline: [[d[0], d[1]], [d[2], d[3]]], min_slack_s: minSlack[k],
+        t, ...counts, uav: states, gv: onRoute ? { x: g[0], y: g[1] } : null,
+        deadline: [[d[0], d[1]], [d[2], d[3]]],
       };
       showPanel(view.state);
       label.textContent = 't = ' + t.toFixed(1) + ' s of ' + M.t_end_s.toFixed(1) + ' s';
@@ -141,19 +110,7 @@
         '<tr><td>seen in time at the end</td><td class="n">' + (100 * (sum.coverage_fraction || 0)).toFixed(3) + ' %</td></tr>' +
         '</table>';
     }
-    view.layerCounts = () => {  // cells of each colour in the layer image, by its pixels
-      const out = { seen: 0, late: 0, never: 0, pending: 0 };
-      const names = ['seen', 'late', 'never', 'pending'];
-      const cs = [COLOURS.seen, COLOURS.late, COLOURS.never, COLOURS.pending];
-      const data = ctx.getImageData(0, 0, L.nx, L.ny).data;
-      for (let i = 0; i < n; i++) {
-        const q = canvasIndex[i];
-        for (let c = 0; c < 4; c++) {
-          if (data[q] === cs[c][0] && data[q + 1] === cs[c][1] && data[q + 2] === cs[c][2]) { out[names[c]] += 1; break; }
-        }
-      }
-      return out;
-    };
+    view.layerCounts = () => cells.pixels();
     const start = moving(0);  // traces drawn empty would never be drawn by redrawTraces
     dynamic.forEach((i, j) => { traces[i].x = start.xs[j]; traces[i].y = start.ys[j]; });
     Plotly.newPlot(gd, traces, layout, { responsive: true, displaylogo: false, scrollZoom: true }).then(() => {

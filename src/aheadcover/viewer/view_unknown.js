@@ -8,49 +8,6 @@
   const SET_COLOUR = '#7B3294', BOUND_COLOUR = '#333333', ARC_COLOUR = '#56B4E9';
   const sx = D.scale[0], sy = D.scale[1];
 
-  // The cells by state on a canvas under the plot, repainted between the old and the new t.
-  function cellLayer() {
-    const L = M.layer;
-    const order = arr('layer_t'), final = arr('layer_final'), pixel = arr('layer_pixel');
-    const minSlack = arr('layer_min_slack');
-    const n = order.length;
-    const seenPrefix = new Int32Array(n + 1), latePrefix = new Int32Array(n + 1);
-    for (let i = 0; i < n; i++) {
-      seenPrefix[i + 1] = seenPrefix[i] + (final[i] === 0 ? 1 : 0);
-      latePrefix[i + 1] = latePrefix[i] + (final[i] === 1 ? 1 : 0);
-    }
-    const canvas = document.createElement('canvas');
-    canvas.width = L.nx; canvas.height = L.ny;
-    const ctx = canvas.getContext('2d');
-    const img = ctx.createImageData(L.nx, L.ny), px = img.data;
-    const at = new Int32Array(n);
-    for (let i = 0; i < n; i++) {
-      const row = Math.floor(pixel[i] / L.nx), col = pixel[i] - row * L.nx;
-      at[i] = ((L.ny - 1 - row) * L.nx + col) * 4;
-    }
-    const finalColour = [COLOURS.seen, COLOURS.late, COLOURS.never];
-    function paint(i, c) { const q = at[i]; px[q] = c[0]; px[q + 1] = c[1]; px[q + 2] = c[2]; px[q + 3] = 255; }
-    for (let i = 0; i < n; i++) paint(i, COLOURS.pending);
-    let k = 0;
-    const box = { x0: L.x0, y0: L.y0, x1: L.x1, y1: L.y1 };
-    return {
-      box, n,
-      image: { source: '', xref: 'x', yref: 'y', x: box.x0, y: box.y1, sizex: box.x1 - box.x0,
-               sizey: box.y1 - box.y0, sizing: 'stretch', layer: 'below', opacity: 1 },
-      to(t) {  // paint the cells up to t; the counts at t
-        const kNew = upperBound(order, t);
-        if (kNew > k) for (let i = k; i < kNew; i++) paint(i, finalColour[final[i]]);
-        else for (let i = kNew; i < k; i++) paint(i, COLOURS.pending);
-        k = kNew;
-        ctx.putImageData(img, 0, 0);
-        const seen = seenPrefix[k], late = latePrefix[k];
-        return { seen, late, never: k - seen - late, expired: k - seen, pending: n - k, total: n,
-                 min_slack_s: k > 0 && minSlack[k - 1] < 1e29 ? minSlack[k - 1] : Infinity };
-      },
-      url() { return canvas.toDataURL('image/png'); },
-    };
-  }
-
   // A circular arc of radius r [m] around (cx, cy) from angle a0 to a1 [rad], in plot units.
   function arc(cx, cy, r, a0, a1, pts) {
     const xs = [], ys = [];
@@ -66,7 +23,8 @@
     const B = M.bounds, S = M.summary || {};
     // the UAV's trail: about four passes of the arc (one pass while the GV advances f)
     const TRAIL_S = Math.max(10, 4 * B.footprint_m / B.gv_max_speed_mps);
-    const cells = cellLayer();
+    const cells = AC.cellLayer();
+    view.layerCounts = () => cells.pixels();
     const uav = arr('uav0_rows'), cmd = arr('cmd0_rows');
     const gvTrack = arr('gv_track'), gvHeading = arr('gv_heading_rad'), deadline = arr('deadline_track');
     const setXY = arr('deadline_set_xy'), setStart = arr('deadline_set_start'), setTrack = arr('deadline_set_track');

@@ -207,11 +207,67 @@
   view.play = play;
   view.pause = pause;
 
+  // The cells by state on a canvas under the plot, repainted between the old and the new t.
+  function cellLayer() {
+    const L = M.layer;
+    const order = arr('layer_t'), final = arr('layer_final'), pixel = arr('layer_pixel');
+    const minSlack = arr('layer_min_slack');
+    const n = order.length;
+    const seenPrefix = new Int32Array(n + 1), latePrefix = new Int32Array(n + 1);
+    for (let i = 0; i < n; i++) {
+      seenPrefix[i + 1] = seenPrefix[i] + (final[i] === 0 ? 1 : 0);
+      latePrefix[i + 1] = latePrefix[i] + (final[i] === 1 ? 1 : 0);
+    }
+    const canvas = document.createElement('canvas');
+    canvas.width = L.nx; canvas.height = L.ny;
+    const ctx = canvas.getContext('2d');
+    const img = ctx.createImageData(L.nx, L.ny), px = img.data;
+    const at = new Int32Array(n);
+    for (let i = 0; i < n; i++) {
+      const row = Math.floor(pixel[i] / L.nx), col = pixel[i] - row * L.nx;
+      at[i] = ((L.ny - 1 - row) * L.nx + col) * 4;
+    }
+    const finalColour = [COLOURS.seen, COLOURS.late, COLOURS.never];
+    function paint(i, c) { const q = at[i]; px[q] = c[0]; px[q + 1] = c[1]; px[q + 2] = c[2]; px[q + 3] = 255; }
+    for (let i = 0; i < n; i++) paint(i, COLOURS.pending);
+    let k = 0;
+    const box = { x0: L.x0, y0: L.y0, x1: L.x1, y1: L.y1 };
+    return {
+      box, n,
+      image: { source: '', xref: 'x', yref: 'y', x: box.x0, y: box.y1, sizex: box.x1 - box.x0,
+               sizey: box.y1 - box.y0, sizing: 'stretch', layer: 'below', opacity: 1 },
+      to(t) {  // paint the cells up to t; the counts at t
+        const kNew = upperBound(order, t);
+        if (kNew > k) for (let i = k; i < kNew; i++) paint(i, finalColour[final[i]]);
+        else for (let i = kNew; i < k; i++) paint(i, COLOURS.pending);
+        k = kNew;
+        ctx.putImageData(img, 0, 0);
+        const seen = seenPrefix[k], late = latePrefix[k];
+        return { k, seen, late, never: k - seen - late, expired: k - seen, pending: n - k, total: n,
+                 min_slack_s: k > 0 && minSlack[k - 1] < 1e29 ? minSlack[k - 1] : Infinity };
+      },
+      url() { return canvas.toDataURL('image/png'); },
+      pixels() {  // cells of each colour in the layer image, read back from its pixels
+        const out = { seen: 0, late: 0, never: 0, pending: 0 };
+        const names = ['seen', 'late', 'never', 'pending'];
+        const cs = [COLOURS.seen, COLOURS.late, COLOURS.never, COLOURS.pending];
+        const data = ctx.getImageData(0, 0, L.nx, L.ny).data;
+        for (let i = 0; i < n; i++) {
+          const q = at[i];
+          for (let c = 0; c < 4; c++) {
+            if (data[q] === cs[c][0] && data[q + 1] === cs[c][1] && data[q + 2] === cs[c][2]) { out[names[c]] += 1; break; }
+          }
+        }
+        return out;
+      },
+    };
+  }
+
   // ------------------------------------------------------------------ what the views share
   const AC = {
     D, M, COLOURS, UAV_COLOURS, GV_COLOUR, DEADLINE_COLOUR, gd, panel, label, view,
     arr, column, nanToNull, thin, lastAtOrBefore, upperBound, interpRow, fmt, axes, redrawTraces,
-    addTiles, setupControls, setTime, now: () => current, kinds: {},
+    addTiles, setupControls, setTime, cellLayer, now: () => current, kinds: {},
   };
   // Each view kind (view_*.js) adds AC.kinds[kind]; the page's last line calls AC.start().
   AC.start = function () {
