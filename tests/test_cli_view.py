@@ -61,6 +61,15 @@ def test_wgs84_runs_are_viewed_in_lon_lat(tmp_path, capsys) -> None:
     assert np.all(np.abs(ll[:, 0] - 24.94) < 0.05) and np.all(np.abs(ll[:, 1] - 60.17) < 0.05)
 
 
+def test_a_tracking_error_puts_the_camera_footprint_in_the_page(tmp_path, route, capsys) -> None:
+    out = tmp_path / "w.html"
+    assert main(["cover", "--route", str(route), *COVER, "--uav-speed", "12",
+                 "--tracking-error", "6", "--view-out", str(out)]) == 0
+    meta = _page_data(out)["meta"]
+    assert meta["footprint_m"] == pytest.approx(54.0) and meta["camera_footprint_m"] == 60.0
+    assert any("tracking error 6 m" in n for n in meta["notes"])
+
+
 def test_min_speed_views_the_run_at_its_answer(tmp_path, route, capsys) -> None:
     out = tmp_path / "m.html"
     capsys.readouterr()

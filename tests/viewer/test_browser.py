@@ -197,6 +197,31 @@ def test_known_view_matches_the_simulation(browser, tmp_path, case) -> None:
         page.close()
 
 
+def test_a_tracking_margin_shows_the_camera_footprint_around_the_planned_one(browser, tmp_path
+                                                                             ) -> None:
+    """With a tracking (wind) margin the plan uses the effective footprint; the page draws the
+    camera's own square around it, both centred on the UAV, of the two sizes."""
+    result = _run(26, "conformal", 10.0)  # planned and judged with f = 60 m
+    scene = known_scene(result, camera_footprint_m=70.0)
+    path = tmp_path / "wind.html"
+    write_html(scene, path)
+    page = Page(browser, path)
+    try:
+        st = page.slide("middle")
+        traces = page.page.evaluate(
+            "document.getElementById('plot').data.map(d => [d.name, d.x, d.y])")
+        byname = {n: np.column_stack([x, y]) for n, x, y in traces}
+        cam = next(v for k, v in byname.items() if k.startswith("UAV camera footprint"))
+        foot = byname["UAV footprint"]
+        centre = np.array([st["uav"][0]["x"], st["uav"][0]["y"]])
+        for square, side in ((cam, 70.0), (foot, 60.0)):
+            r = np.hypot(*(square[:4] - centre).T)
+            np.testing.assert_allclose(r, side / np.sqrt(2.0), rtol=1e-9)
+        assert page.errors == []
+    finally:
+        page.close()
+
+
 def _check_cell_pixels(page: Page, img: np.ndarray, scene, t: float, geo) -> None:
     """Cells sampled by state show their state's colour on screen (lines and the footprints are
     drawn over some: at least 70 % of 40)."""

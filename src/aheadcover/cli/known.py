@@ -349,8 +349,14 @@ def _write_known_views(args: argparse.Namespace, inputs: KnownRouteInputs, resul
     notes = [f"route {Path(args.route).name}, {c.length_m:.0f} m", f"width {c.width_m:g} m",
              f"footprint {c.footprint_m:g} m", f"vehicle {c.gv_speed_mps:g} m/s",
              f"d_map {c.d_map_m:g} m", f"cells {args.cell:g} m"]
+    camera = None
+    if args.tracking_error:
+        camera = c.footprint_m + args.tracking_error  # f_eff = f - d_err (effective_footprint)
+        notes.append(f"tracking error {args.tracking_error:g} m: planned and judged with the "
+                     f"effective footprint {c.footprint_m:g} m of the camera's {camera:g} m")
     title = f"{what}: {result.plan.planner} at {result.plan.speed_mps:.2f} m/s"
-    write_views(args, known_scene(result, frame=inputs.frame, title=title, notes=notes), data)
+    write_views(args, known_scene(result, frame=inputs.frame, title=title, notes=notes,
+                                  camera_footprint_m=camera), data)
 
 
 def _start_timing(corridor: Any, plan: Any) -> dict[str, float]:

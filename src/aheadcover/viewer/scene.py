@@ -130,7 +130,8 @@ def corridor_edges(corridor: Any) -> FloatArray:
 
 def known_scene(result: Any, *, frame: LocalFrame | None = None, title: str = "",
                 gv_track: FloatArray | None = None, deadline_track: FloatArray | None = None,
-                notes: Sequence[str] = (), t_end_s: float | None = None) -> Scene:
+                notes: Sequence[str] = (), t_end_s: float | None = None,
+                camera_footprint_m: float | None = None) -> Scene:
     """The scene of a known-route run: corridor, route, cells, plan(s), vehicle and deadline.
 
     Parameters
@@ -149,6 +150,9 @@ def known_scene(result: Any, *, frame: LocalFrame | None = None, title: str = ""
         Lines shown under the title (what the run assumed).
     t_end_s : float, optional
         End of the time slider [s]; default the later of the deadline's and the plan's ends.
+    camera_footprint_m : float, optional
+        The camera's own footprint when the run planned with a smaller, effective one (a
+        tracking or wind margin, thesis 6.1.1): drawn around the UAV beside the planned one.
     """
     from aheadcover.plans.plan import TeamPlan
 
@@ -188,6 +192,8 @@ def known_scene(result: Any, *, frame: LocalFrame | None = None, title: str = ""
         "uavs": len(plans),
         "uav_speeds_mps": [float(p.speed_mps) for p in plans],
         "footprint_m": float(result.footprint_m),
+        "camera_footprint_m": (None if camera_footprint_m is None
+                               else float(camera_footprint_m)),
         "orientation": str(result.orientation),
         "t_end_s": t_end,
         "summary": {k: v for k, v in summary.items() if isinstance(v, (int, float, str))},

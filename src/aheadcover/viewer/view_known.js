@@ -28,10 +28,17 @@
                   hoverinfo: 'skip' });
     traces.push({ x: [], y: [], mode: 'markers', marker: { color: GV_COLOUR, size: 12, symbol: 'square' },
                   name: 'vehicle', hovertemplate: 'vehicle<extra></extra>' });
+    // the camera's own footprint around the planned (effective) one: the tracking/wind margin
+    const camHalf = M.camera_footprint_m > M.footprint_m ? 0.5 * M.camera_footprint_m : 0;
     uavs.forEach((rows, u) => {
       const c = UAV_COLOURS[u % 6];
       const who = M.uavs > 1 ? 'UAV ' + (u + 1) : 'UAV';
       traces.push({ x: [], y: [], mode: 'lines', line: { color: c, width: 2 }, name: who + ' flown', hoverinfo: 'skip' });
+      if (camHalf) {
+        traces.push({ x: [], y: [], mode: 'lines', line: { color: c, width: 1, dash: 'dash' },
+                      name: who + ' camera footprint (margin ' + ((M.camera_footprint_m - M.footprint_m) / 2).toFixed(1) + ' m)',
+                      hoverinfo: 'skip' });
+      }
       traces.push({ x: [], y: [], mode: 'lines', fill: 'toself', line: { color: c, width: 1.5 },
                     fillcolor: 'rgba(0,114,178,0.08)', name: who + ' footprint', hoverinfo: 'skip' });
       traces.push({ x: [], y: [], mode: 'markers', marker: { color: c, size: 11, symbol: 'triangle-up' },
@@ -61,11 +68,16 @@
         xs.push(trailRows[u][0].slice(0, j).concat([x]));
         ys.push(trailRows[u][1].slice(0, j).concat([y]));
         const heading = M.orientation === 'heading' ? h : 0;
-        const c = Math.cos(heading), s = Math.sin(heading), fx = [], fy = [];
-        for (const [a, b] of [[1, 1], [1, -1], [-1, -1], [-1, 1], [1, 1]]) {
-          fx.push(x + (a * half * c - b * half * s) * sx);
-          fy.push(y + (a * half * s + b * half * c) * sy);
-        }
+        const square = (r) => {
+          const c = Math.cos(heading), s = Math.sin(heading), fx = [], fy = [];
+          for (const [a, b] of [[1, 1], [1, -1], [-1, -1], [-1, 1], [1, 1]]) {
+            fx.push(x + (a * r * c - b * r * s) * sx);
+            fy.push(y + (a * r * s + b * r * c) * sy);
+          }
+          return [fx, fy];
+        };
+        if (camHalf) { const [cx, cy] = square(camHalf); xs.push(cx); ys.push(cy); }
+        const [fx, fy] = square(half);
         xs.push(fx); ys.push(fy);
         xs.push([x]); ys.push([y]);
         states.push({ x, y, heading: h });
