@@ -35,7 +35,8 @@ CHROMIUM = os.environ.get("AHEADCOVER_CHROMIUM", "/usr/bin/chromium")
 #: The flags this machine's closed network needs (env notes: no background connections).
 FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
          "--disable-background-networking", "--disable-component-update", "--disable-sync"]
-COLOURS = {0: (0, 158, 115), 1: (230, 159, 0), 2: (213, 94, 0), "pending": (221, 221, 221)}
+COLOURS = {0: (0, 158, 115), 1: (230, 159, 0), 2: (170, 51, 119), "pending": (221, 221, 221)}
+DEADLINE = (0xD5, 0x5E, 0x00)
 UAV = (0x00, 0x72, 0xB2)
 
 
@@ -185,6 +186,11 @@ def test_known_view_matches_the_simulation(browser, tmp_path, case) -> None:
                 g = geo(corridor.route.position(s_gv))[0]
                 assert np.hypot(st["gv"]["x"] - g[0], st["gv"]["y"] - g[1]) < 1.0 * metre
             img = page.shot()
+            # the deadline on the screen: points along it (the UAV or the vehicle may hide one)
+            ends = np.array(st["deadline"])
+            hits = sum(_near(img, *page.to_pixel(*(ends[0] + u * (ends[1] - ends[0]))), DEADLINE,
+                             r=2, tol=30) for u in (0.1, 0.3, 0.5, 0.7, 0.9))
+            assert hits >= 3, f"the deadline shows at {hits} of 5 points at {where}"
             for u in range(uavs):
                 px, py = page.to_pixel(st["uav"][u]["x"], st["uav"][u]["y"])
                 colour = UAV if u == 0 else (0xCC, 0x79, 0xA7)

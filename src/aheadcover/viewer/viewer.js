@@ -8,7 +8,7 @@
   const M = D.meta;
   const TYPES = { float64: Float64Array, float32: Float32Array, int32: Int32Array, uint8: Uint8Array };
   const COLOURS = {
-    seen: [0, 158, 115], late: [230, 159, 0], never: [213, 94, 0], pending: [221, 221, 221],
+    seen: [0, 158, 115], late: [230, 159, 0], never: [170, 51, 119], pending: [221, 221, 221],
   };
   const UAV_COLOURS = ['#0072B2', '#CC79A7', '#56B4E9', '#882255', '#332288', '#117733'];
   const GV_COLOUR = '#000000';
