@@ -23,7 +23,9 @@ from aheadcover.io.kml import write_kml_linestring
 from aheadcover.io.lonlat_csv import write_csv_lonlat
 from aheadcover.routes.generators import random_route
 
-W, F, V = 200.0, 50.0, 5.0
+W, F, V = 400.0, 100.0, 5.0  # the thesis's corridor and camera (ch. 3.5)
+#: Mission items per km of route at the default chord error (issue 22's must-show).
+MAX_ITEMS_PER_KM = 40.0
 COMMON = ["--width", str(W), "--footprint", str(F), "--gv-speed", str(V), "--cell", "8",
           "--d-map", "100"]
 
@@ -110,6 +112,9 @@ def test_each_format_min_speed_then_a_mission_on_the_road(
     # camera triggers every f·(1 − overlap) over the sweeps
     trig = [i["params"][0] for i in items if i["command"] == 206 and i["params"][0] > 0]
     assert trig and all(t == pytest.approx(F * (1 - 0.2)) for t in trig)
+    # compact: straight legs one item, arcs the fewest waypoints within 1 m (the default)
+    per_km = len(items) / (length / 1000.0)
+    assert per_km <= MAX_ITEMS_PER_KM, f"{len(items)} items on {length:.0f} m: {per_km:.1f}/km"
 
 
 def _first_latlon(path: Path, local: np.ndarray) -> tuple[float, float]:
