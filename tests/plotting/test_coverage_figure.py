@@ -84,3 +84,24 @@ def test_a_wgs84_run_gets_longitude_and_latitude_axes(origin, tmp_path):
     # without a frame: metres only
     plain = plot_coverage(result)
     assert not plain.axes[0].child_axes
+
+
+def test_replay_figures_of_a_wgs84_run_read_in_lon_lat_too(tmp_path):
+    """``replay --plot`` of a GPX drive: both maps (live and fixed schedule) carry lon/lat."""
+    from aheadcover.io.frame import LocalFrame
+    from aheadcover.live.profiles import parse_profile
+    from aheadcover.live.replay import replay
+    from aheadcover.plotting.live import plot_replay
+
+    route = Route.from_primitives([("straight", 500.0), ("arc", 300.0, np.pi / 3),
+                                   ("straight", 300.0)])
+    corridor = Corridor(route, 200.0, 5.0, 50.0)
+    motion = parse_profile("stop:60,20", 5.0, corridor.length_m, start_delay_s=corridor.delay_s)
+    res = replay(corridor, ConformalPlanner(), 25.0, motion, cell_m=10.0)
+    fig = plot_replay(res, path=tmp_path / "replay.png", frame=LocalFrame(59.91, 10.75))
+    maps = [ax for ax in fig.axes if ax.child_axes]
+    assert len(maps) == 2
+    for ax in maps:
+        assert {a.get_xlabel() or a.get_ylabel() for a in ax.child_axes} == {
+            "longitude [°]", "latitude [°]"}
+    assert (tmp_path / "replay.png").stat().st_size > 10_000

@@ -140,7 +140,7 @@ def cmd_replay(args: argparse.Namespace) -> int:
     prog.done()
     data |= res.summary()
     log.close(clean(data))
-    _write_figures(args, res, corridor, data)
+    _write_figures(args, res, corridor, data, inputs.frame)
     _write_replay_views(args, inputs, res, label, data)
     emit(args, clean({**data, "event_log": [e.as_dict() for e in res.events]}),
          _text(data, label, res) + wrote_text(data))
@@ -186,7 +186,7 @@ def _replay_unknown(args: argparse.Namespace, inputs: Any) -> int:
             "vehicle": args.vehicle, "gv_max_speed_mps": v_max, "route_min_radius_m": rho,
             "gap_free_speed_mps": gap_free, **res.summary()}
     log.close(clean(data))
-    _write_unknown_figures(args, res, data)
+    _write_unknown_figures(args, res, data, inputs.frame)
     _write_unknown_views(args, inputs, res, label, v_max, data)
     data["event_log"] = [e.as_dict() for e in res.events]
     text = (f"live arc policy at {args.uav_speed:g} m/s (route unknown), {label}: "
@@ -198,7 +198,8 @@ def _replay_unknown(args: argparse.Namespace, inputs: Any) -> int:
     return 0
 
 
-def _write_unknown_figures(args: argparse.Namespace, res: Any, data: dict[str, Any]) -> None:
+def _write_unknown_figures(args: argparse.Namespace, res: Any, data: dict[str, Any],
+                           frame: Any = None) -> None:
     """``--plot`` and ``--animate`` of ``--route-known none``.
 
     The animation's deadline is ``d_map`` ahead of the GV's actual progress along its route.
@@ -206,7 +207,7 @@ def _write_unknown_figures(args: argparse.Namespace, res: Any, data: dict[str, A
     if args.plot:
         from aheadcover.plotting.live import plot_unknown_replay
 
-        plot_unknown_replay(res, path=args.plot)
+        plot_unknown_replay(res, path=args.plot, frame=frame)
         data["plot"] = str(args.plot)
     if args.animate:
         import numpy as np
@@ -260,11 +261,12 @@ def _write_unknown_views(args: argparse.Namespace, inputs: Any, res: Any, label:
                                     gv_max_speed_mps=v_max), data)
 
 
-def _write_figures(args: argparse.Namespace, res: Any, corridor: Any, data: dict[str, Any]) -> None:
+def _write_figures(args: argparse.Namespace, res: Any, corridor: Any, data: dict[str, Any],
+                   frame: Any = None) -> None:
     if args.plot:
         from aheadcover.plotting.live import plot_replay
 
-        plot_replay(res, path=args.plot)
+        plot_replay(res, path=args.plot, frame=frame)
         data["plot"] = str(args.plot)
     if args.animate:
         import numpy as np

@@ -15,22 +15,27 @@ from typing import Any
 import matplotlib.pyplot as plt
 import numpy as np
 
+from aheadcover.io.frame import LocalFrame
 from aheadcover.live.replay import ReplayResult, UnknownReplayResult
 from aheadcover.plotting.coverage import plot_coverage, save_figure
 
 __all__ = ["plot_replay", "plot_unknown_replay"]
 
 
-def plot_replay(result: ReplayResult, path: str | Path | None = None) -> Any:
-    """Draw a replay (see the module docstring); write it to ``path`` if given. The Figure."""
+def plot_replay(result: ReplayResult, path: str | Path | None = None,
+                frame: LocalFrame | None = None) -> Any:
+    """Draw a replay (see the module docstring); write it to ``path`` if given. The Figure.
+
+    With the run's WGS84 ``frame`` the maps carry longitude and latitude.
+    """
     with_risk = bool(result.risk)
     fig = plt.figure(figsize=(13.0, 8.5 if with_risk else 6.0), constrained_layout=True)
     grid = fig.add_gridspec(2 if with_risk else 1, 2, height_ratios=[3, 1] if with_risk else [1])
     live, fixed = result.summary(), result.fixed.summary()
-    plot_coverage(result.live, ax=fig.add_subplot(grid[0, 0]), title=(
+    plot_coverage(result.live, ax=fig.add_subplot(grid[0, 0]), frame=frame, title=(
         f"live: {100 * live['coverage_fraction']:.2f} % in time, UAV at most "
         f"{live['max_uav_gv_distance_m']:.0f} m from the GV"))
-    plot_coverage(result.fixed, ax=fig.add_subplot(grid[0, 1]), title=(
+    plot_coverage(result.fixed, ax=fig.add_subplot(grid[0, 1]), frame=frame, title=(
         f"fixed schedule: {100 * fixed['coverage_fraction']:.2f} % in time, at most "
         f"{result.fixed_max_uav_gv_distance_m:.0f} m"))
     if with_risk:
@@ -61,8 +66,11 @@ def plot_replay(result: ReplayResult, path: str | Path | None = None) -> Any:
     return fig
 
 
-def plot_unknown_replay(result: UnknownReplayResult, path: str | Path | None = None) -> Any:
+def plot_unknown_replay(result: UnknownReplayResult, path: str | Path | None = None,
+                        frame: LocalFrame | None = None) -> Any:
     """Draw an unknown-route replay; write it to ``path`` if given. The Figure.
+
+    With the run's WGS84 ``frame`` the maps carry longitude and latitude.
 
     The coverage map of what the UAV flew, and beside it the commanded plan's when a UAV model
     flew the commands (both against the actual deadline; the planner never saw the route).
@@ -76,8 +84,8 @@ def plot_unknown_replay(result: UnknownReplayResult, path: str | Path | None = N
         s = res.summary()
         far = (f", UAV at most {result.max_uav_gv_distance_m:.0f} m from the GV" if k == 0
                else "")
-        plot_coverage(res, ax=ax, title=f"{name}: {100 * s['coverage_fraction']:.2f} % in "
-                                         f"time{far}")
+        plot_coverage(res, ax=ax, frame=frame,
+                      title=f"{name}: {100 * s['coverage_fraction']:.2f} % in time{far}")
     fig.suptitle("arc policy, route unknown (ch. 4), scored against the actual deadline",
                  fontsize=10)
     if path is not None:
