@@ -340,3 +340,27 @@ def test_a_wgs84_world_gives_a_lonlat_run(world, tmp_path, capsys) -> None:  # t
     back = load_run(npz)
     assert back.frame is not None
     assert (back.frame.lat0_deg, back.frame.lon0_deg) == (FRAME.lat0_deg, FRAME.lon0_deg)
+
+
+def test_a_wgs84_world_gives_a_figure_in_lon_lat_too(world, tmp_path, capsys, monkeypatch
+                                                       ) -> None:  # type: ignore[no-untyped-def]
+    """``selective plan --geo --plot``: the figure of a lon/lat world carries lon/lat axes."""
+    from aheadcover.io.geojson import geojson_to_wgs84
+    from aheadcover.plotting import selective as psel
+
+    figures = []
+    real = psel.plot_selective_plan
+
+    def keep(*a, **k):  # type: ignore[no-untyped-def]
+        figures.append(real(*a, **k))
+        return figures[-1]
+
+    monkeypatch.setattr(psel, "plot_selective_plan", keep)
+    geo = tmp_path / "w_wgs84.geojson"
+    geo.write_text(json.dumps(geojson_to_wgs84(json.loads(world.read_text()), FRAME)))
+    png = tmp_path / "plan.png"
+    assert main(["selective", "plan", "--world", str(geo), "--geo", *CLI, "--plot",
+                 str(png)]) == 0
+    (fig,) = figures
+    labels = {a.get_xlabel() or a.get_ylabel() for a in fig.axes[0].child_axes}
+    assert labels == {"longitude [°]", "latitude [°]"} and png.stat().st_size > 10_000

@@ -87,8 +87,8 @@ def plan_command(world: str | Path, params: SelectiveParams | None = None, *,
                  frames: int = 60, plan_out: str | Path | None = None,
                  progress: Callable[[str], None] | None = None,
                  deadline: float | None = None,
-                 on_plan: Callable[[SelectiveResult, SelectivePlanResult], None] | None = None
-                 ) -> dict[str, Any]:
+                 on_plan: Callable[[SelectiveResult, SelectivePlanResult], None] | None = None,
+                 frame: LocalFrame | None = None) -> dict[str, Any]:
     """``selective plan``: the selective graph of the world solved, flown and simulated.
 
     The pipeline on the world with ``params`` — or, with ``graph``, that
@@ -98,7 +98,8 @@ def plan_command(world: str | Path, params: SelectiveParams | None = None, *,
     the plan CSV. ``deadline`` (a :func:`time.monotonic` time) ends the whole command: the
     solver gets ``time_limit_s`` or what building the graph leaves, whichever is less.
     ``on_plan``, if given, is called with the pipeline's and the plan's results (the
-    ``--view-out`` / ``--run-out`` of the command).
+    ``--view-out`` / ``--run-out`` of the command). ``frame``: the WGS84 origin of a world read
+    from lon/lat (the figure then has longitude and latitude axes).
     """
     from dataclasses import replace
 
@@ -143,7 +144,7 @@ def plan_command(world: str | Path, params: SelectiveParams | None = None, *,
     if plot is not None:
         from aheadcover.plotting.selective import plot_selective_plan
 
-        plot_selective_plan(res, out, plot)
+        plot_selective_plan(res, out, plot, frame=frame)
     if animate is not None:
         from aheadcover.plotting.selective import animate_selective_plan
 
@@ -238,7 +239,7 @@ def _selective_on_world(args: argparse.Namespace, world: str,
                             deadline=command_deadline(args.time_limit),
                             turn_radius_m=args.turn_radius, seed=args.seed, plot=args.plot,
                             animate=args.animate, frames=args.frames, plan_out=args.plan_out,
-                            progress=prog.stage,
+                            progress=prog.stage, frame=frame,
                             on_plan=(lambda res, out: got.append((res, out)))
                             if args.view_out or args.run_out else None)
         prog.done()

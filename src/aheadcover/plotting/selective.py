@@ -16,6 +16,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Polygon as MplPolygon
 from matplotlib.patches import Rectangle
 
+from aheadcover.io.frame import LocalFrame
 from aheadcover.plotting.coverage import save_figure
 from aheadcover.plotting.style import BLUE, GREEN, ORANGE, PURPLE, VERMILLION, new_figure
 from aheadcover.selective.environment import Environment
@@ -157,7 +158,7 @@ def _extent(hidden: object) -> tuple[float, float, float, float]:
 
 def plot_selective_plan(result: object, plan_result: object,
                         path: str | PathLike[str] | None = None, *, zoom: bool = True,
-                        dpi: int = 150) -> Figure:
+                        dpi: int = 150, frame: LocalFrame | None = None) -> Figure:
     """The flown selective plan (Fig. 5.5 style): cells covered and missed, sweep lines, UAV path.
 
     Hidden cells covered in time vs missed, the chosen sweep lines (arrows in the direction
@@ -172,6 +173,8 @@ def plot_selective_plan(result: object, plan_result: object,
     zoom : bool
         Limit the axes to the corridor (default) instead of the whole world.
     dpi : int
+    frame : LocalFrame, optional
+        The WGS84 origin of a world read from lon/lat: longitude and latitude axes too.
 
     Returns
     -------
@@ -224,6 +227,10 @@ def plot_selective_plan(result: object, plan_result: object,
     fig.legend(*ax.get_legend_handles_labels(), loc="outside lower center", ncol=3, fontsize=8)
     (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
     fig.set_size_inches(9.0, float(np.clip(9.0 * (y1 - y0) / max(x1 - x0, 1e-9), 3.0, 9.0)) + 1.6)
+    if frame is not None:
+        from aheadcover.plotting.coverage import add_lonlat_axes
+
+        add_lonlat_axes(ax, frame)
     if path is not None:
         save_figure(fig, Path(path), dpi=dpi)
     return fig
