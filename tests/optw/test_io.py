@@ -73,3 +73,96 @@ def test_benchmark_record_maps_depot(c101):
     assert 101 not in rec["route"]
     assert len(rec["arrival_times"]) == len(rec["route"])
     assert rec["score"] == sol.reward and rec["status"] == "feasible"
+
+
+def _grid_file(n: int = 8, seed: int = 5) -> str:
+    """A small benchmark-format file with coordinates whose distances have many decimals."""
+    import numpy as np
+
+    rng = np.random.default_rng(seed)
+    xy = rng.uniform(0, 50, (n + 1, 2)).round(2)
+    rows = [f"1 {n} {n} 1", "0 0",
+            f"0 {xy[0, 0]:.2f} {xy[0, 1]:.2f} 0 0 0 0 0 400"]
+    for i in range(1, n + 1):
+        rows.append(f"{i} {xy[i, 0]:.2f} {xy[i, 1]:.2f} 2 {1 + i % 5} 0 0 0 400")
+    return "\n".join(rows) + "\n"
+
+
+def test_the_distance_rule_of_a_name_or_of_what_is_given():
+    from aheadcover.optw.io import distance_rule
+
+    assert distance_rule("pr07.txt") == ("truncate", 2, "name")
+    assert distance_rule("C101.TXT") == ("truncate", 1, "name")
+    assert distance_rule("my-depot.txt") == ("none", None, "default")
+    assert distance_rule("my-depot.txt", 3) == ("truncate", 3, "given")
+    assert distance_rule("pr07.txt", rounding="round") == ("round", 2, "given")
+    assert distance_rule("pr07.txt", rounding="none") == ("none", None, "given")
+    assert distance_rule("x.txt", 0, "round") == ("round", 0, "given")
+    for bad in ({"rounding": "round"}, {"decimals": 2, "rounding": "none"}, {"decimals": -1},
+                {"decimals": 12}, {"rounding": "ceil"}):
+        with pytest.raises(ParameterError) as info:
+            distance_rule("x.txt", **bad)
+        assert "\n" not in str(info.value)
+
+
+@pytest.mark.parametrize(("rounding", "decimals"), [("truncate", 1), ("truncate", 2),
+                                                    ("round", 1), ("round", 0), ("none", None)])
+def test_travel_times_follow_the_rule(rounding, decimals):
+    """Against the distances computed independently, pair by pair."""
+    text = _grid_file()
+    inst = parse_optw(text, decimals, "x.txt", rounding=rounding)
+    body = [ln.split() for ln in text.splitlines()[2:]]
+    xy = [(float(r[1]), float(r[2])) for r in body]
+    for i in range(len(xy)):
+        for j in range(len(xy)):
+            d = math.dist(xy[i], xy[j])
+            if rounding == "none":
+                want = d
+            elif rounding == "truncate":
+                want = math.floor(d * 10**decimals + 1e-9) / 10**decimals
+            else:
+                want = round(d * 10**decimals) / 10**decimals
+            assert inst.travel[i, j] == pytest.approx(want, abs=1e-12)
+
+
+def test_optw_solve_reads_any_file_name_and_says_which_rule(tmp_path, capsys):
+    """Issue 24 item 6: a benchmark file under another name is solved (exact distances by
+    default, with a warning; --decimals as the sets have it), and --json says which rule."""
+    import json
+    import shutil
+
+    from aheadcover.cli import main
+
+    text = _grid_file(9, 11)
+    (tmp_path / "pr99.txt").write_text(text)
+    shutil.copy(tmp_path / "pr99.txt", tmp_path / "depot-north.txt")
+    runs = {}
+    for name, extra in (("pr99.txt", []), ("depot-north.txt", ["--decimals", "2"]),
+                        ("depot-north.txt", [])):
+        capsys.readouterr()
+        code = main(["optw", "solve", str(tmp_path / name), "--backend", "dp",
+                     "--time-limit", "20", "--json", *extra])
+        out = capsys.readouterr()
+        assert code == 0, out.err
+        runs[(name, bool(extra))] = (json.loads(out.out), out.err)
+    named, _ = runs[("pr99.txt", False)]
+    given, _ = runs[("depot-north.txt", True)]
+    exact, warned = runs[("depot-north.txt", False)]
+    assert named["distances"] == {"rounding": "truncate", "decimals": 2, "source": "name"}
+    assert given["distances"] == {"rounding": "truncate", "decimals": 2, "source": "given"}
+    assert exact["distances"] == {"rounding": "none", "decimals": None, "source": "default"}
+    assert named["status"] == given["status"] == "optimal"
+    assert given["score"] == named["score"] and given["route"] == named["route"]
+    assert "named as no benchmark set" in warned and warned.count("\n") == 1
+    assert exact["score"] <= named["score"] + 1e-9  # exact travel is never shorter
+
+
+def test_decimals_are_refused_for_a_json_instance(tmp_path, capsys):
+    from aheadcover.cli import main
+    from aheadcover.optw.generate import random_small_instance
+
+    p = tmp_path / "i.json"
+    random_small_instance(6, 1).save_json(p)
+    assert main(["optw", "solve", str(p), "--decimals", "2"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--decimals" in err

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -284,13 +285,23 @@ def _write_selective_views(args: argparse.Namespace, res: SelectiveResult,
 
 
 def cmd_optw(args: argparse.Namespace) -> int:
-    from aheadcover.optw.io import benchmark_record, instance_format
+    from aheadcover.optw.io import benchmark_record, distance_rule, instance_format
     from aheadcover.optw.solve import solve
     from aheadcover.selective.graph import load_instance
 
     path = Path(args.file)
     fmt = instance_format(path, args.format)
-    inst = load_instance(path, fmt)
+    rule = None
+    if fmt == "righini-salani":
+        rule = distance_rule(path.name, args.decimals, args.rounding)
+        if rule.source == "default" and not args.quiet:
+            sys.stderr.write(f"aheadcover: warning: {path.name} is named as no benchmark set "
+                             "(c*, r*, rc*: 1 decimal, pr*: 2): its travel times are the exact "
+                             "distances; --decimals N truncates them as the benchmarks do\n")
+    elif args.decimals is not None or args.rounding is not None:
+        raise ParameterError("--decimals and --rounding are for benchmark text files; a JSON "
+                             "instance holds its travel times")
+    inst = load_instance(path, fmt, *((rule.decimals, rule.rounding) if rule else (None, None)))
     prog = Progress("solving", not args.quiet)
     import time as _time
 
@@ -302,6 +313,8 @@ def cmd_optw(args: argparse.Namespace) -> int:
     data = benchmark_record(inst, sol) if fmt == "righini-salani" else {
         "instance": str(path), "score": sol.reward, "status": sol.status,
         **{k: v for k, v in sol.to_dict().items() if k != "status"}}
+    if rule is not None:
+        data["distances"] = rule.as_dict()
     text = (f"{path.name}: score {data['score']:g} ({data['status']}; bound "
             f"{data['bound'] if data['bound'] is not None else '-'}, gap "
             f"{100 * data['gap']:.2f} %)" if data.get("gap") is not None else
@@ -410,6 +423,14 @@ def _optw_parser(sub: Any) -> None:
                     help=f"solver threads, 1-{MAX_WORKERS} (default 2)")
     ow.add_argument("--seed", type=int_range("seed", 0, MAX_SEED), default=0,
                     help="random seed of the heuristics, 0 to 2^32-1 (default 0)")
+    ow.add_argument("--decimals", type=int_range("decimals", 0, 9), default=None, metavar="N",
+                    help="benchmark text files: travel times keep N decimals, 0-9 (default from "
+                         "the file name as the benchmark sets have it: c*, r*, rc* 1, pr* 2; "
+                         "any other name: exact distances)")
+    ow.add_argument("--rounding", choices=("truncate", "round", "none"), default=None,
+                    help="benchmark text files: distances truncated to --decimals (the sets' "
+                         "convention; default with a benchmark name or --decimals), rounded to "
+                         "nearest, or exact (none; default for any other name)")
     add_output_options(ow)
     ow.set_defaults(func=cmd_optw)
 

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -30,23 +30,75 @@ from aheadcover.limits import MAX_OPTW_CUSTOMERS
 from aheadcover.optw.instance import OPTWInstance
 from aheadcover.optw.solution import Solution
 
-__all__ = ["FORMATS", "benchmark_record", "distance_decimals", "parse_optw",
-           "read_optw"]
+__all__ = ["FORMATS", "ROUNDINGS", "DistanceRule", "benchmark_record", "distance_decimals",
+           "distance_rule", "parse_optw", "read_optw"]
 
 #: OPTW file formats (:func:`instance_format`; the selective layer's
 #: :func:`~aheadcover.selective.graph.load_instance` also reads its graph JSON).
 FORMATS = ("auto", "righini-salani", "json")
 
 
+#: How travel times are made from the Euclidean distances: truncated (rounded down, the
+#: benchmark sets' convention), rounded to nearest, or kept exact.
+ROUNDINGS = ("truncate", "round", "none")
+
+
 def distance_decimals(name: str) -> int:
     """Decimals kept by the benchmark's truncated distances, inferred from its name."""
+    rule = distance_rule(name)
+    if rule.source != "name":
+        raise ParameterError(f"cannot infer the distance rounding of {name!r} from its name "
+                             "(Solomon c/r/rc: 1 decimal, Cordeau pr: 2); pass decimals=")
+    return int(rule.decimals)  # type: ignore[arg-type]
+
+
+class DistanceRule(NamedTuple):
+    """How a benchmark file's travel times are made, and where that came from.
+
+    ``rounding`` is one of :data:`ROUNDINGS`; ``decimals`` the digits kept (None for
+    ``"none"``); ``source`` is ``"name"`` (inferred from a benchmark set's file name),
+    ``"given"`` (asked for) or ``"default"`` (a file named as no benchmark set: exact).
+    """
+
+    rounding: str
+    decimals: int | None
+    source: str
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-safe: what ``optw solve --json`` reports as ``distances``."""
+        return {"rounding": self.rounding, "decimals": self.decimals, "source": self.source}
+
+
+def distance_rule(name: str, decimals: int | None = None,
+                  rounding: str | None = None) -> DistanceRule:
+    """The rule for the file ``name``: what is given, else what its name says.
+
+    Righini–Salani's and Montemanni–Gambardella's sets truncate the Euclidean distance to one
+    decimal for the Solomon-based instances (``c*``, ``r*``, ``rc*``) and to two for the
+    Cordeau-based ones (``pr*``). A file named otherwise gets exact distances unless
+    ``decimals`` or ``rounding`` say more; ``decimals`` alone means truncation to that many.
+    """
+    if rounding is not None and rounding not in ROUNDINGS:
+        raise ParameterError(f"distance rounding must be one of {', '.join(ROUNDINGS)}, "
+                             f"got {rounding!r}")
+    if decimals is not None and not (isinstance(decimals, int) and 0 <= decimals <= 9):
+        raise ParameterError(f"distance decimals must be a whole number 0-9, got {decimals!r}")
+    if rounding == "none":
+        if decimals is not None:
+            raise ParameterError("exact distances (rounding none) keep no decimals: "
+                                 "leave decimals out")
+        return DistanceRule("none", None, "given")
     stem = Path(name).stem.lower()
-    if stem.startswith("pr"):
-        return 2
-    if stem.startswith(("rc", "c", "r")):
-        return 1
-    raise ParameterError(f"cannot infer the distance rounding of {name!r} from its name "
-                         "(Solomon c/r/rc: 1 decimal, Cordeau pr: 2); pass decimals=")
+    by_name = 2 if stem.startswith("pr") else 1 if stem.startswith(("rc", "c", "r")) else None
+    if decimals is not None:
+        return DistanceRule(rounding or "truncate", decimals, "given")
+    if by_name is not None:
+        return DistanceRule(rounding or "truncate", by_name,
+                            "name" if rounding is None else "given")
+    if rounding is not None:
+        raise ParameterError(f"{name!r} is named as no benchmark set: give the decimals to "
+                             f"{rounding} the distances to")
+    return DistanceRule("none", None, "default")
 
 
 def _is_whole(v: float) -> bool:
@@ -61,19 +113,26 @@ def _numbers(line: str, lineno: int, source: str) -> list[float]:
             from None
 
 
-def parse_optw(text: str, decimals: int, name: str = "<string>") -> OPTWInstance:
+def parse_optw(text: str, decimals: int | None, name: str = "<string>",
+               rounding: str = "truncate") -> OPTWInstance:
     """Parse the text of a benchmark file (see the module docstring).
 
     Parameters
     ----------
     text : str
         File contents.
-    decimals : int
-        Decimals to which distances are truncated (1 Solomon, 2 Cordeau).
+    decimals : int or None
+        Decimals the travel times keep (1 Solomon, 2 Cordeau); None with ``rounding="none"``.
     name : str
         Used in error messages and as the instance name.
+    rounding : {'truncate', 'round', 'none'}
+        Distances rounded down to ``decimals`` (the benchmark sets' convention), to nearest, or
+        kept exact (:func:`distance_rule`).
     """
-    if decimals < 0:
+    if rounding not in ROUNDINGS:
+        raise ParameterError(f"distance rounding must be one of {', '.join(ROUNDINGS)}, "
+                             f"got {rounding!r}")
+    if rounding != "none" and (decimals is None or decimals < 0):
         raise ParameterError(f"decimals must be >= 0, got {decimals}")
     lines = [(k + 1, ln) for k, ln in enumerate(text.splitlines()) if ln.strip()]
     if len(lines) < 3:
@@ -119,7 +178,6 @@ def parse_optw(text: str, decimals: int, name: str = "<string>") -> OPTWInstance
     # never be served, and the window tightening marks it dead. aheadcover's own export of a
     # selective graph writes them (lines whose deadline passed before the start).
     t_max = float(c[0])
-    scale = 10.0**decimals
     n = n_cust + 2
     m = n_cust + 1
     # Euclidean distances truncated to `decimals`, in place in the travel matrix (two n x n
@@ -133,10 +191,15 @@ def parse_optw(text: str, decimals: int, name: str = "<string>") -> OPTWInstance
     dist += dy
     del dy
     np.sqrt(dist, out=dist)
-    dist *= scale
-    dist += 1e-9
-    np.floor(dist, out=dist)
-    dist /= scale
+    if rounding != "none":
+        scale = 10.0 ** int(decimals)  # type: ignore[arg-type]
+        dist *= scale
+        if rounding == "truncate":
+            dist += 1e-9
+            np.floor(dist, out=dist)
+        else:
+            np.rint(dist, out=dist)
+        dist /= scale
     travel[:m, m] = dist[:, 0]
     travel[m, :m] = dist[0, :]
     open_ = np.concatenate([[o[0]], o[1:], [0.0]])
@@ -152,12 +215,13 @@ def parse_optw(text: str, decimals: int, name: str = "<string>") -> OPTWInstance
         raise FileFormatError(f"{name}: {exc}") from None
 
 
-def read_optw(path: str | Path, decimals: int | None = None) -> OPTWInstance:
-    """Read a benchmark file; ``decimals`` defaults to :func:`distance_decimals` of its name."""
+def read_optw(path: str | Path, decimals: int | None = None,
+              rounding: str | None = None) -> OPTWInstance:
+    """Read a benchmark file with the distances of :func:`distance_rule` (default: its name's)."""
     p = Path(path)
+    rule = distance_rule(p.name, decimals, rounding)
     text = read_input_text(p, "OPTW")
-    return parse_optw(text, distance_decimals(p.name) if decimals is None else decimals,
-                      name=str(p))
+    return parse_optw(text, rule.decimals, name=str(p), rounding=rule.rounding)
 
 
 def benchmark_record(inst: OPTWInstance, sol: Solution) -> dict[str, Any]:

@@ -431,8 +431,8 @@ def build_graph(lines: SweepLines, start_m: ArrayLike, finish_m: ArrayLike, t_ma
                           info=dict(info or {}))
 
 
-def load_instance(path: str | Path, fmt: str = "auto", decimals: int | None = None
-                  ) -> OPTWInstance:
+def load_instance(path: str | Path, fmt: str = "auto", decimals: int | None = None,
+                  rounding: str | None = None) -> OPTWInstance:
     """The OPTW instance in ``path``: a benchmark file, an instance JSON or a selective graph JSON.
 
     ``path`` holds a Righini–Salani / Cordeau benchmark file, an :class:`OPTWInstance` JSON, or
@@ -446,13 +446,15 @@ def load_instance(path: str | Path, fmt: str = "auto", decimals: int | None = No
         ``'auto'``: by the suffix (:func:`~aheadcover.optw.io.instance_format`).
     decimals : int, optional
         Distance decimals of a benchmark file (default: from its name,
-        :func:`~aheadcover.optw.io.read_optw`).
+        :func:`~aheadcover.optw.io.distance_rule`).
+    rounding : {'truncate', 'round', 'none'}, optional
+        How a benchmark file's distances are rounded (default: from its name).
     """
     from aheadcover.optw.instance import OPTWInstance
     from aheadcover.optw.io import instance_format, read_optw
 
     if instance_format(path, fmt) == "righini-salani":
-        return read_optw(path, decimals)
+        return read_optw(path, decimals, rounding)
     try:
         keys = set(parse_json(read_input_text(path, "OPTW"), str(path)))
     except (ValueError, TypeError) as exc:
