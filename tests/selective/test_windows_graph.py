@@ -123,12 +123,22 @@ def test_graph_edges_are_exactly_the_admissible_ones(result60) -> None:  # type:
     ex, en = g.exit_m, g.entry_m
     d = np.hypot(ex[:, None, 0] - en[None, :, 0], ex[:, None, 1] - en[None, :, 1])
     np.fill_diagonal(d, 0.0)
-    np.testing.assert_allclose(g.travel_s, d / 5.0)
+    # the default travel is Dubins (§2.2): never shorter than straight, straight from the start
+    # and into the finish (no heading there); travel='straight' is the straight distance
+    assert g.travel_model == "dubins"
+    assert np.all(g.travel_s >= d / 5.0 - 1e-9)
+    np.testing.assert_allclose(g.travel_s[0], d[0] / 5.0)
+    np.testing.assert_allclose(g.travel_s[:, -1], d[:, -1] / 5.0)
+    straight = build_graph(L, result60.env.start_m, result60.env.finish_m, g.t_max_s, 5.0,
+                           travel="straight")
+    np.testing.assert_allclose(straight.travel_s, d / 5.0)
+    np.testing.assert_array_equal(straight.edges, _edges_brute(straight))
     assert g.t_max_s == pytest.approx(result60.env.route.length_m / 1.0)
 
 
 def test_dubins_graph_edges_and_travel(small_env) -> None:  # type: ignore[no-untyped-def]
-    base = build_selective_graph(small_env, SelectiveParams(d_m=150.0, step_m=10.0))
+    base = build_selective_graph(small_env, SelectiveParams(d_m=150.0, step_m=10.0,
+                                                            travel="straight"))
     dub = build_graph(base.lines, small_env.start_m, small_env.finish_m, base.graph.t_max_s,
                       5.0, travel="dubins", turn_radius_m=1.0)
     assert np.all(dub.travel_s >= base.graph.travel_s - 1e-9)

@@ -367,9 +367,10 @@ def _selective_parser(sub: Any) -> None:
     sl.add_argument("--windows", choices=("thesis", "directed"), default="thesis",
                     help="time windows as printed (5.3.1, default) or exact per direction of "
                          "flight")
-    sl.add_argument("--travel", choices=("straight", "dubins"), default="straight",
-                    help="graph travel costs between sweep lines: straight lines (default) or "
-                         "Dubins paths of --turn-radius")
+    sl.add_argument("--travel", choices=("straight", "dubins"), default="dubins",
+                    help="graph travel costs between sweep lines: Dubins paths of --turn-radius "
+                         "(default, as the thesis's §2.2: the flown tour, Dubins too, is then "
+                         "never late) or straight lines")
     sl.add_argument("--turn-radius", type=positive("turn-radius"), default=D.SELECTIVE_TURN_RADIUS_M,
                     help=f"Dubins turn radius [m] (default {D.SELECTIVE_TURN_RADIUS_M:g}, as the thesis)")
     sl.add_argument("--plot", metavar="PNG", help="graph: write the Fig. 5.5-style figure; "

@@ -71,7 +71,7 @@ TABLE_5_1: dict[int, dict[str, tuple[int, int]]] = {
 THESIS_PARAMS: dict[str, Any] = {
     "obstacles_min": 20, "obstacles_max": 100, "start_finish_m": 3000.0,
     "gv_speed_mps": 1.0, "uav_speed_mps": 5.0, "width_m": 200.0, "d_m": 300.0,
-    "footprint_m": 25.0, "cell_m": 5.0, "step_m": 5.0, "travel": "straight",
+    "footprint_m": 25.0, "cell_m": 5.0, "step_m": 5.0, "travel": "dubins",
     "turn_radius_m": 1.0, "rrt_iterations": 4000, "methods": list(METHODS),
     "backend": "highs", "phases": ["reward", "length"], "solver_time_limit_s": 1000.0,
     "threads": None, "fly": True, "conformal": True,

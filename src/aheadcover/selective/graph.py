@@ -8,9 +8,9 @@ off at ``t = 0``), sweep line ``L_i`` (``i = 1 … n``) gives the two directed v
 ``s = |L| / V_uav`` and reward ``R``.
 
 Travel ``t_ab`` is from the *end* of ``a``'s line to the *start* of ``b``'s, at ``V_uav``:
-straight by default, or a Dubins path (``travel='dubins'``, turning radius ``turn_radius_m``,
-the thesis adds 1 m radius turns) leaving ``a`` along its direction of flight and entering
-``b`` along its own. The start and finish have no heading, so legs from the start and into
+a Dubins path by default (``travel='dubins'``, turning radius ``turn_radius_m``: §2.2 says the
+thesis's travel costs include 1 m radius turns) leaving ``a`` along its direction of flight and
+entering ``b`` along its own, or straight (``travel='straight'``). The start and finish have no heading, so legs from the start and into
 the finish are straight.
 
 Edge ``a → b`` exists iff ``a`` and ``b`` are different lines (and ``a ≠ b``), ``b`` is not
@@ -356,7 +356,7 @@ class SelectiveGraph:
 
 
 def build_graph(lines: SweepLines, start_m: ArrayLike, finish_m: ArrayLike, t_max_s: float,
-                uav_speed_mps: float = SELECTIVE_UAV_SPEED_MPS, *, travel: str = "straight",
+                uav_speed_mps: float = SELECTIVE_UAV_SPEED_MPS, *, travel: str = "dubins",
                 turn_radius_m: float = SELECTIVE_TURN_RADIUS_M,
                 gv_speed_mps: float = SELECTIVE_GV_SPEED_MPS, d_m: float = SELECTIVE_D_M,
                 footprint_m: float = SELECTIVE_FOOTPRINT_M, name: str = "",

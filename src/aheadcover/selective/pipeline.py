@@ -84,6 +84,8 @@ class SelectiveParams:
     windows : {'thesis', 'directed'}
         Time-window definition (see :mod:`aheadcover.selective.windows`).
     travel : {'straight', 'dubins'}
+        Graph travel costs: Dubins paths of ``turn_radius_m`` (default, as §2.2 says the
+        thesis's costs were), or straight lines.
     turn_radius_m : float
         Dubins radius [m] (the thesis adds 1 m turns).
     include_obstacle_cells : bool
@@ -106,7 +108,7 @@ class SelectiveParams:
     merge: bool = True
     merge_distance_m: float | None = None
     windows: str = "thesis"
-    travel: str = "straight"
+    travel: str = "dubins"  # §2.2: turns cost as Dubins paths (a flown plan is then never late)
     turn_radius_m: float = SELECTIVE_TURN_RADIUS_M
     include_obstacle_cells: bool = False
     visibility: str = "builtin"
