@@ -10,8 +10,8 @@ off at ``t = 0``), sweep line ``L_i`` (``i = 1 … n``) gives the two directed v
 Travel ``t_ab`` is from the *end* of ``a``'s line to the *start* of ``b``'s, at ``V_uav``:
 a Dubins path by default (``travel='dubins'``, turning radius ``turn_radius_m``: §2.2 says the
 thesis's travel costs include 1 m radius turns) leaving ``a`` along its direction of flight and
-entering ``b`` along its own, or straight (``travel='straight'``). The start and finish have no heading, so legs from the start and into
-the finish are straight.
+entering ``b`` along its own, or straight (``travel='straight'``). The start and finish have
+no heading, so legs from the start and into the finish are straight.
 
 Edge ``a → b`` exists iff ``a`` and ``b`` are different lines (and ``a ≠ b``), ``b`` is not
 the start, ``a`` is not the finish, and ``o_a + s_a + t_ab <= c_b`` (5.3.2), with
