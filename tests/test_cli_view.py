@@ -154,7 +154,7 @@ def test_a_run_with_nothing_to_show_is_a_warning_not_a_failure(tmp_path, capsys)
     args = argparse.Namespace(view_out=str(tmp_path / "v.html"), run_out=str(tmp_path / "r.npz"),
                               tiles="none")
     data: dict = {}
-    write_views(args, empty, data)
+    write_views(args, lambda: empty, data)
     err = capsys.readouterr().err
     assert err.startswith("aheadcover: warning: no view or run file written") and \
         err.count("\n") == 1

@@ -152,13 +152,15 @@ def _add_mission_args(p: argparse.ArgumentParser, required: bool) -> None:
 class KnownRouteInputs:
     """What the known-route options describe, resolved once.
 
-    The corridor to plan, the local frame of a WGS84 route (None for a route in local metres)
-    and the flight altitude [m].
+    The corridor to plan, the local frame of a WGS84 route (None for a route in local metres),
+    the flight altitude [m] and the camera's footprint [m].
     """
 
     corridor: Corridor
     frame: LocalFrame | None
     altitude_m: float | None
+    #: the camera's footprint [m]; the corridor's is smaller by a tracking error (6.1.1)
+    camera_footprint_m: float | None = None
 
 
 def trigger_distance(args: argparse.Namespace, footprint_m: float | None,
@@ -238,7 +240,7 @@ def load_inputs(args: argparse.Namespace) -> KnownRouteInputs:
     delay = args.startup_delay if args.startup_delay is not None else footprint / args.gv_speed
     corridor = Corridor(route, args.width, args.gv_speed, f, d_map_m=args.d_map,
                         startup_delay_s=delay)
-    return KnownRouteInputs(corridor, frame, altitude)
+    return KnownRouteInputs(corridor, frame, altitude, footprint)
 
 
 def make_planner_of(args: argparse.Namespace) -> Any:
@@ -341,22 +343,19 @@ def cmd_cover(args: argparse.Namespace) -> int:
 def _write_known_views(args: argparse.Namespace, inputs: KnownRouteInputs, result: Any,
                        data: dict[str, Any], what: str = "cover") -> None:
     """``--run-out`` / ``--view-out`` of a known-route run."""
-    if not (args.run_out or args.view_out):
-        return
     from aheadcover.viewer.scene import known_scene
 
     c = inputs.corridor
     notes = [f"route {Path(args.route).name}, {c.length_m:.0f} m", f"width {c.width_m:g} m",
              f"footprint {c.footprint_m:g} m", f"vehicle {c.gv_speed_mps:g} m/s",
              f"d_map {c.d_map_m:g} m", f"cells {args.cell:g} m"]
-    camera = None
-    if args.tracking_error:
-        camera = c.footprint_m + args.tracking_error  # f_eff = f - d_err (effective_footprint)
+    camera = inputs.camera_footprint_m
+    if camera is not None and camera > c.footprint_m:
         notes.append(f"tracking error {args.tracking_error:g} m: planned and judged with the "
                      f"effective footprint {c.footprint_m:g} m of the camera's {camera:g} m")
     title = f"{what}: {result.plan.planner} at {result.plan.speed_mps:.2f} m/s"
-    write_views(args, known_scene(result, frame=inputs.frame, title=title, notes=notes,
-                                  camera_footprint_m=camera), data)
+    write_views(args, lambda: known_scene(result, frame=inputs.frame, title=title, notes=notes,
+                                          camera_footprint_m=camera), data)
 
 
 def _start_timing(corridor: Any, plan: Any) -> dict[str, float]:

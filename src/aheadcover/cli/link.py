@@ -177,23 +177,15 @@ def cmd_live(args: argparse.Namespace) -> int:
 def _write_live_views(args: argparse.Namespace, link: Any, frame: Any, raster: Any, reason: str,
                       data: dict[str, Any]) -> None:
     """``--view-out`` / ``--run-out``: the commands given, scored against the observed deadline."""
-    if not (args.view_out or args.run_out):
-        return
     from aheadcover.viewer.replay import session_scene
 
     c = raster.corridor
     notes = [f"route {args.route}", f"width {c.width_m:g} m", f"footprint {c.footprint_m:g} m",
              f"GV from {args.gv}", f"run ended: {reason}",
              "the UAV's commands scored against the deadline the GV's positions gave"]
-    try:
-        scene = session_scene(link.session, raster, frame=frame, notes=notes,
-                              title=f"live: {link.session.planner.name} at "
-                                    f"{link.session.uav_speed_mps:g} m/s")
-    except ParameterError as exc:
-        data["view_skipped"] = str(exc)
-        sys.stderr.write(f"aheadcover: warning: no view or run file written: {exc}\n")
-        return
-    write_views(args, scene, data)
+    title = f"live: {link.session.planner.name} at {link.session.uav_speed_mps:g} m/s"
+    write_views(args, lambda: session_scene(link.session, raster, frame=frame, notes=notes,
+                                            title=title), data)
 
 
 def add_parsers(sub: Any) -> None:

@@ -230,8 +230,6 @@ def _write_unknown_figures(args: argparse.Namespace, res: Any, data: dict[str, A
 def _write_replay_views(args: argparse.Namespace, inputs: Any, res: Any, label: str,
                         data: dict[str, Any]) -> None:
     """``--run-out`` / ``--view-out`` of a known-route replay."""
-    if not (args.run_out or args.view_out):
-        return
     c = res.live.raster.corridor
     notes = [f"route {Path(args.route).name}, {c.length_m:.0f} m", f"width {c.width_m:g} m",
              f"footprint {c.footprint_m:g} m", f"vehicle planned at {c.gv_speed_mps:g} m/s, "
@@ -241,14 +239,13 @@ def _write_replay_views(args: argparse.Namespace, inputs: Any, res: Any, label: 
     title = f"replay: {res.live.plan.planner} at {args.uav_speed:g} m/s, {label}"
     from aheadcover.viewer.replay import replay_scene
 
-    write_views(args, replay_scene(res, frame=inputs.frame, title=title, notes=notes), data)
+    write_views(args, lambda: replay_scene(res, frame=inputs.frame, title=title, notes=notes),
+                data)
 
 
 def _write_unknown_views(args: argparse.Namespace, inputs: Any, res: Any, label: str,
                          v_max: float, data: dict[str, Any]) -> None:
     """``--run-out`` / ``--view-out`` of ``--route-known none``."""
-    if not (args.run_out or args.view_out):
-        return
     from aheadcover.viewer.unknown import unknown_scene
 
     c = res.live.raster.corridor
@@ -257,8 +254,8 @@ def _write_unknown_views(args: argparse.Namespace, inputs: Any, res: Any, label:
              f"{label}, speed bound {v_max:g} m/s", f"cells {args.cell:g} m",
              "scored against the actual deadline"]
     title = f"replay, route unknown: arc policy at {args.uav_speed:g} m/s, {label}"
-    write_views(args, unknown_scene(res, frame=inputs.frame, title=title, notes=notes,
-                                    gv_max_speed_mps=v_max), data)
+    write_views(args, lambda: unknown_scene(res, frame=inputs.frame, title=title, notes=notes,
+                                            gv_max_speed_mps=v_max), data)
 
 
 def _write_figures(args: argparse.Namespace, res: Any, corridor: Any, data: dict[str, Any],

@@ -281,7 +281,8 @@ def _write_selective_views(args: argparse.Namespace, res: SelectiveResult,
              f"turns {out.turn_radius_m:g} m"]
     title = (f"selective plan: {out.method} ({out.status}), reward {out.reward:.0f}, "
              f"{out.simulated_covered} of {out.hidden_cells} hidden cells covered in time")
-    write_views(args, selective_scene(res, out, frame=frame, title=title, notes=notes), data)
+    write_views(args, lambda: selective_scene(res, out, frame=frame, title=title, notes=notes),
+                data)
 
 
 def cmd_optw(args: argparse.Namespace) -> int:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -54,12 +55,13 @@ def check_view_args(args: argparse.Namespace) -> None:
     _tiles(getattr(args, "tiles", None))
 
 
-def write_views(args: argparse.Namespace, scene: Any, data: dict[str, Any]) -> None:
-    """Write ``--run-out`` and ``--view-out`` of ``scene``; record the paths in ``data``.
+def write_views(args: argparse.Namespace, build: Callable[[], Any], data: dict[str, Any]) -> None:
+    """Write ``--run-out`` and ``--view-out`` of the scene ``build()`` makes; record them in ``data``.
 
-    A run with nothing to show (say, a selective world without hidden cells) writes neither:
-    the command's result still stands, so this is a warning (and ``view_skipped``), not an
-    error after all the work.
+    Nothing is built unless one is asked for. A run with nothing to show (a selective world
+    without hidden cells, a live run that gave the UAV nothing) writes neither: the command's
+    result still stands, so that is a warning (and ``view_skipped``), not an error after all
+    the work.
     """
     if not (getattr(args, "run_out", None) or getattr(args, "view_out", None)):
         return
@@ -69,6 +71,7 @@ def write_views(args: argparse.Namespace, scene: Any, data: dict[str, Any]) -> N
     from aheadcover.viewer.runfile import validate
 
     try:
+        scene = build()
         validate(scene, "the run")
     except FileFormatError as exc:
         data["view_skipped"] = str(exc)

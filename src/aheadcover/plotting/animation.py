@@ -28,7 +28,7 @@ from aheadcover.limits import MAX_FRAMES
 from aheadcover.plans.plan import Plan
 from aheadcover.plotting.coverage import COVERED, EXPIRED, PLAN, ROUTE
 from aheadcover.plotting.style import block_max
-from aheadcover.simulation.simulate import CoverageResult
+from aheadcover.simulation.simulate import CoverageResult, cell_states_at
 
 PENDING = "#eeeeee"
 GV = "#009E73"
@@ -37,10 +37,7 @@ DEADLINE = "#D55E00"
 
 def frame_states(result: CoverageResult, t: float) -> np.ndarray:
     """State of every cell at time ``t``: 0 seen (in time) by then, 1 expired unseen, 2 neither."""
-    ras = result.raster
-    seen = result.cover_time_s <= np.minimum(t, ras.expiry_s + 1e-9)
-    expired = (ras.expiry_s <= t) & ~seen
-    return np.where(seen, 0, np.where(expired, 1, 2)).astype(np.int8)
+    return cell_states_at(result.cover_time_s, result.raster.expiry_s, t)
 
 
 def _write_mp4(images: list[Image.Image], path: Path, fps: float) -> None:

@@ -31,6 +31,21 @@ ENGINES = ("auto", "numba", "numpy")
 
 #: Candidate (cell, piece) pairs processed per batch.
 BATCH = 2_000_000
+#: A cell first seen no later than its expiry plus this counts as seen in time [s].
+IN_TIME_TOLERANCE_S = 1e-9
+
+
+def cell_states_at(cover_time_s: NDArray[np.float64], expiry_s: NDArray[np.float64],
+                   t: float) -> NDArray[np.int8]:
+    """State of every cell at time ``t``: 0 seen in time by then, 1 expired unseen, 2 neither.
+
+    The one rule of the animations, the viewer and its tests: a cell is seen in time once its
+    first-seen time has passed and lies no later than its expiry (:attr:`CoverageResult.covered`),
+    expired once its expiry has passed without that.
+    """
+    seen = cover_time_s <= np.minimum(t, expiry_s + IN_TIME_TOLERANCE_S)
+    expired = (expiry_s <= t) & ~seen
+    return np.where(seen, 0, np.where(expired, 1, 2)).astype(np.int8)
 
 
 @dataclass(frozen=True, eq=False)
@@ -56,7 +71,7 @@ class CoverageResult:
     @property
     def covered(self) -> NDArray[np.bool_]:
         """Cells seen no later than their expiry time."""
-        return self.cover_time_s <= self.raster.expiry_s + 1e-9
+        return self.cover_time_s <= self.raster.expiry_s + IN_TIME_TOLERANCE_S
 
     @property
     def expired(self) -> NDArray[np.bool_]:

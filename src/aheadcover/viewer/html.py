@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from aheadcover.io.atomic import write_text_atomic
+from aheadcover.simulation.simulate import IN_TIME_TOLERANCE_S
 from aheadcover.viewer.runfile import validate
 from aheadcover.viewer.scene import Scene
 
@@ -124,7 +125,7 @@ def cell_layer(scene: Scene) -> dict[str, Any]:
     a = scene.arrays
     seen = a["cell_seen_s"].astype(float)
     exp = a["cell_expiry_s"].astype(float)
-    in_time = seen <= exp + 1e-9
+    in_time = seen <= exp + IN_TIME_TOLERANCE_S  # CoverageResult.covered
     change = np.where(in_time, seen, exp)
     final = np.where(in_time, SEEN, np.where(np.isfinite(seen), LATE, NEVER)).astype(np.uint8)
     order = np.argsort(change, kind="stable")
@@ -147,6 +148,8 @@ def page_data(scene: Scene, tiles: str | None = None) -> dict[str, Any]:
     lonlat = scene.frame is not None
     arrays: dict[str, Any] = {}
     for name, arr in scene.arrays.items():
+        if name.startswith("cell_"):  # the cells go as the sorted layer below
+            continue
         a = np.asarray(arr)
         if lonlat and a.ndim == 2 and a.shape[1] >= 2 and (name.endswith("_xy")):
             a = _lonlat(scene, a.astype(float))
@@ -154,8 +157,6 @@ def page_data(scene: Scene, tiles: str | None = None) -> dict[str, Any]:
             a = a.astype(float).copy()
             for c in range(1, a.shape[1] - 1, 2):  # (x, y) column pairs after the time
                 a[:, c:c + 2] = _lonlat(scene, a[:, c:c + 2])
-        if name.startswith("cell_"):
-            continue
         arrays[name] = encode_array(a, "float64" if a.dtype.kind == "f" else "int32")
     meta = dict(scene.meta)
     if "cell_flat" in scene.arrays:  # any kind with cells: the page's sorted layer of them

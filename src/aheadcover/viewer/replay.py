@@ -12,12 +12,13 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
-from aheadcover.errors import ParameterError
+from aheadcover.errors import FileFormatError, ParameterError
 from aheadcover.io.frame import LocalFrame
 from aheadcover.viewer.scene import TIME_SAMPLES, Scene, known_scene
 
-FloatArray = Any
+FloatArray = NDArray[np.float64]
 
 
 def actual_tracks(corridor: Any, motion: Any, gv_route: Any, times: Any
@@ -115,8 +116,8 @@ def session_scene(session: Any, raster: Any, *, frame: LocalFrame | None = None,
 
     t, s = session.deadline_history
     if t.size < 2 or not session.flown:
-        raise ParameterError("the live run gave the UAV nothing to fly or saw the GV less than "
-                             "twice: there is no run to view")
+        raise FileFormatError("the live run holds an empty run (it gave the UAV nothing to fly "
+                              "or saw the GV less than twice): nothing to view")
     keep = np.concatenate([[True], (np.diff(s) > 0) & (np.diff(t) > 0)])
     motion = GVMotion.from_progress(t[keep], s[keep], description="live")
     result = simulate(session.plan(), scored_raster(raster, motion))

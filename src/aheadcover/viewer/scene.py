@@ -230,22 +230,24 @@ def mission_scene(mission: Any, *, title: str = "") -> Scene:
 def describe_item(command: int, params: Sequence[float], alt_m: float, hold_s: float,
                   t_s: float) -> str:
     """What a mission item does, in words (``speed 24 m/s``, ``camera every 28 m``, …)."""
+    from aheadcover.io.missions import build as mb
+
     p = [float(v) for v in params]
     ok = [np.isfinite(v) for v in p]
     when = f" at t = {t_s:.1f} s" if np.isfinite(t_s) else ""
-    if command == 22:
+    if command == mb.MAV_CMD_NAV_TAKEOFF:
         text = f"take off to {alt_m:g} m"
-    elif command == 16:
+    elif command == mb.MAV_CMD_NAV_WAYPOINT:
         text = f"fly to, {alt_m:g} m" + (f", hold {hold_s:.1f} s" if hold_s > 0 else "")
-    elif command == 19:
+    elif command == mb.MAV_CMD_NAV_LOITER_TIME:
         text = f"hold {hold_s:.1f} s, {alt_m:g} m"
-    elif command == 178:
+    elif command == mb.MAV_CMD_DO_CHANGE_SPEED:
         text = f"speed {p[1]:g} m/s" if ok[1] else "speed change"
-    elif command == 206:
+    elif command == mb.MAV_CMD_DO_SET_CAM_TRIGG_DIST:
         text = f"camera every {p[0]:g} m" if ok[0] and p[0] > 0 else "camera off"
-    elif command == 20:
+    elif command == mb.MAV_CMD_NAV_RETURN_TO_LAUNCH:
         text = "return to launch"
-    elif command == 21:
+    elif command == MAV_CMD_NAV_LAND:
         text = "land"
     else:
         text = command_name(command)
@@ -263,24 +265,20 @@ def command_name(command: int) -> str:
 def cell_states(scene: Scene, t: float) -> NDArray[np.int8]:
     """State of every cell of a known scene at time ``t``: 0 seen in time, 1 expired, 2 neither.
 
-    The rule of :func:`aheadcover.plotting.animation.frame_states` and of the page.
+    :func:`~aheadcover.simulation.simulate.cell_states_at` of the scene's cells (the page
+    computes the same from its sorted layer).
     """
-    seen = scene.arrays["cell_seen_s"]
-    exp = scene.arrays["cell_expiry_s"]
-    in_time = seen <= np.minimum(t, exp + 1e-9)
-    expired = (exp <= t) & ~in_time
-    return np.where(in_time, 0, np.where(expired, 1, 2)).astype(np.int8)
+    from aheadcover.simulation.simulate import cell_states_at
+
+    return cell_states_at(scene.arrays["cell_seen_s"], scene.arrays["cell_expiry_s"], t)
 
 
-def state_counts(states: NDArray[np.int8]) -> Mapping[str, int]:
-    """Counts of :func:`cell_states`: ``seen``, ``expired``, ``pending``."""
-    c = np.bincount(states.astype(np.intp), minlength=3)
-    return {"seen": int(c[0]), "expired": int(c[1]), "pending": int(c[2])}
-
-
-#: What a mission item does, by ``MAV_CMD`` (the rest show their command name).
-_KIND_OF_COMMAND = {16: "waypoint", 19: "wait", 20: "rtl", 21: "land", 22: "takeoff",
-                    178: "speed", 206: "camera"}
+#: ``MAV_CMD_NAV_LAND`` (a mission of another tool may end with it; aheadcover's never does).
+MAV_CMD_NAV_LAND = 21
+#: What a mission item does, by ``MAV_CMD`` (the rest show their command name); the kinds of
+#: :class:`~aheadcover.io.missions.build.MissionItem`.
+_KIND_OF_COMMAND = {16: "waypoint", 19: "wait", 20: "rtl", MAV_CMD_NAV_LAND: "land",
+                    22: "takeoff", 178: "speed", 206: "camera"}
 
 
 def mission_file_scene(path: str | Any) -> Scene:
@@ -329,16 +327,20 @@ def mission_file_scene(path: str | Any) -> Scene:
         frame = LocalFrame(home[0], home[1], home[2] if len(home) > 2 else 0.0)
     except ParameterError as exc:
         raise FileFormatError(f"{p}: home position: {exc}") from None
-    items = []
+    from aheadcover.io.missions.build import POSITION_COMMANDS
+
+    ll = np.array([[lon, lat] for _, _, lat, lon, _ in rows], dtype=float)
+    cmds = np.array([r[0] for r in rows])
+    has_pos = (np.isin(cmds, (*POSITION_COMMANDS, MAV_CMD_NAV_LAND))
+               & np.all(np.isfinite(ll), axis=1) & np.any(ll != 0.0, axis=1))
     xy = np.full((len(rows), 2), np.nan)
-    for i, (cmd, params, lat, lon, alt) in enumerate(rows):
+    if has_pos.any():
+        xy[has_pos] = frame.lonlat_to_xy(ll[has_pos])
+    items = []
+    for cmd, params, _, _, alt in rows:
         kind = _KIND_OF_COMMAND.get(cmd, "command")
         if kind == "camera":
             kind = "camera_on" if params[0] and params[0] > 0 else "camera_off"
-        has_pos = cmd in (16, 19, 21, 22) and np.isfinite(lat) and np.isfinite(lon) \
-            and (lat, lon) != (0.0, 0.0)
-        if has_pos:
-            xy[i] = frame.lonlat_to_xy([[lon, lat]])[0]
         hold = float(params[0]) if cmd in (16, 19) and np.isfinite(params[0]) else 0.0
         height = float(alt) if np.isfinite(alt) else 0.0
         items.append({"kind": kind, "command": cmd, "name": command_name(cmd),

@@ -312,3 +312,12 @@ def test_the_dry_run_writes_its_view_with_the_vehicle_where_it_drove(dry_run):
     assert slope == pytest.approx(5.0, rel=0.05)
     end = cell_states(scene, float(scene.meta["t_end_s"]))
     assert np.count_nonzero(end == 2) == 0  # by the end every cell is due
+
+
+def test_a_live_run_that_gave_nothing_writes_no_view_and_says_so(tmp_path, capsys):
+    out = tmp_path / "v.html"
+    code = main(_no_uav_run(tmp_path, "--view-out", str(out), "--json"))
+    res = capsys.readouterr()
+    assert code == 3
+    assert "warning: no view or run file written" in res.err and "empty run" in res.err
+    assert "empty run" in json.loads(res.out)["view_skipped"] and not out.exists()
