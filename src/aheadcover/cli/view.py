@@ -122,10 +122,11 @@ def add_parsers(sub: Any) -> None:
     """Add the ``view`` command."""
     v = sub.add_parser("view", help="turn a run file or a mission into one HTML page",
                        description="Write one self-contained HTML page of a run (a run file "
-                                   "from --run-out of cover or min-speed) or of a mission "
-                                   "file (.plan, .waypoints): a time slider and a play "
-                                   "button, the cells by state, the UAV, the vehicle and the "
-                                   "deadline; a mission's items in order with their commands.")
+                                   "from --run-out of cover, min-speed, selective plan, replay "
+                                   "or live) or of a mission file (.plan, .waypoints): a time "
+                                   "slider and a play button, the cells by state, the UAV, "
+                                   "the vehicle and the deadline; a mission's items in order "
+                                   "with their commands.")
     v.add_argument("result", metavar="RESULT",
                    help="run file (.npz, from --run-out) or mission file (.plan, .waypoints)")
     v.add_argument("--out", metavar="HTML", required=True, help="the page to write (.html)")
