@@ -62,8 +62,15 @@ def test_gv_lost_for_12_s_the_uav_holds_then_flies_on() -> None:
     lost, back = run.events("gv-lost"), run.events("gv-back")
     assert len(lost) == 1 and len(back) == 1 and run.events("gv-reboot")
     # the restarted publisher heartbeats from the start but sends no position until its pause
-    # ends: the operator is told the GV is on the link and its positions stopped
-    assert "heartbeats still arrive" in lost[0]["message"]
+    # ends: the operator is told the GV is on the link and its positions stopped — at the loss,
+    # or (when the new instance took longer than the timeout to start, as on a loaded machine)
+    # once, as soon as its heartbeats arrive
+    hb = run.events("gv-heartbeat")
+    if "heartbeats still arrive" in lost[0]["message"]:
+        assert not hb
+    else:
+        assert "nothing is heard" in lost[0]["message"] and len(hb) == 1
+        assert lost[0]["t_s"] < hb[0]["t_s"] < back[0]["t_s"]
     # the hold began within the timeout of the last position (plus a loop step)
     assert lost[0]["t_s"] - marks["pause"] <= run.link.options.gv_timeout_s + 1.5
     # holding within 2 s of the timeout: only hover setpoints, at one point; then the UAV is
@@ -275,3 +282,34 @@ def test_an_unexpected_error_mid_run_still_leaves_the_uav_holding(
     kinds = [e.kind for e in links[0].events]
     assert kinds[-2:] == ["error", "stop"], kinds[-4:]
     assert "socket died" in links[0].events[-2].message
+
+
+def test_gv_loss_diagnosis_follows_the_heartbeats() -> None:
+    """The loss is told with what is heard at the time; heartbeats heard later are told once."""
+    from types import SimpleNamespace
+
+    from aheadcover.live.mavlink.runner import LinkOptions, LinkState
+
+    def watch(heartbeats: list[float], times: list[float]) -> list[tuple[float, str, str]]:
+        told: list[tuple[float, str, str]] = []
+        feed = SimpleNamespace(last_heartbeat_s=None)
+        link = SimpleNamespace(state=LinkState(last_gv_s=10.0, last_uav_s=1e9),
+                               options=LinkOptions(), gv=SimpleNamespace(feed=feed),
+                               event=lambda t, k, m: told.append((t, k, m)))
+        for t in times:
+            heard = [h for h in heartbeats if h <= t]
+            feed.last_heartbeat_s = heard[-1] if heard else None
+            LiveLink._watch_links(link, t)  # type: ignore[arg-type]
+        return told
+
+    steps = [10.0 + 0.5 * k for k in range(30)]
+    # heartbeats throughout: told at the loss, nothing more
+    told = watch([10.0 + k for k in range(30)], steps)
+    assert [k for _, k, _ in told] == ["gv-lost"] and "heartbeats still arrive" in told[0][2]
+    # silent, then heartbeats from 17 s on (a publisher restarting slowly): told once, at 17 s
+    told = watch([17.0 + k for k in range(10)], steps)
+    assert [k for _, k, _ in told] == ["gv-lost", "gv-heartbeat"]
+    assert "nothing is heard" in told[0][2] and told[0][0] == 13.5 and told[1][0] == 17.0
+    # silent throughout: only the loss
+    told = watch([], steps)
+    assert [k for _, k, _ in told] == ["gv-lost"] and "nothing is heard" in told[0][2]

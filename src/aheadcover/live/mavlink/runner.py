@@ -205,6 +205,7 @@ class LinkState:
     last_uav_s: float | None = None
     uav_xy: tuple[float, float] | None = None
     gv_lost: bool = False
+    gv_heartbeat_told: bool = False  # while lost: the operator was told heartbeats still arrive
     uav_lost: bool = False
     gv_fixes: list[tuple[float, float, float]] = field(default_factory=list)
     uav_track: list[tuple[float, float, float]] = field(default_factory=list)
@@ -332,7 +333,7 @@ class LiveLink:
             return
         st.last_gv_s = t
         if st.gv_lost:
-            st.gv_lost = False
+            st.gv_lost = st.gv_heartbeat_told = False
             self.event(t, "gv-back", "GV positions again: the UAV flies on")
         if st.last_uav_s is None:  # the plan starts once the UAV is there to fly it
             return
@@ -383,13 +384,21 @@ class LiveLink:
 
     def _watch_links(self, t: float) -> None:
         st, o = self.state, self.options
+        hb = getattr(getattr(self.gv, "feed", None), "last_heartbeat_s", None)
+        heard = hb is not None and t - hb <= o.gv_timeout_s
         if st.last_gv_s is not None and not st.gv_lost and t - st.last_gv_s > o.gv_timeout_s:
-            st.gv_lost = True
-            hb = getattr(getattr(self.gv, "feed", None), "last_heartbeat_s", None)
+            st.gv_lost, st.gv_heartbeat_told = True, heard
             why = ("its heartbeats still arrive: its GPS or its position stream stopped"
-                   if hb is not None and t - hb <= o.gv_timeout_s else "nothing is heard from it")
+                   if heard else "nothing is heard from it")
             self.event(t, "gv-lost", f"no GV position for {o.gv_timeout_s:g} s ({why}): the UAV "
                                      "holds")
+        elif st.gv_lost and heard and not st.gv_heartbeat_told:
+            # heard again while lost (a rebooted publisher heartbeats before its GPS is back):
+            # the diagnosis changes, and the operator is told once
+            st.gv_heartbeat_told = True
+            self.event(t, "gv-heartbeat", "GV heartbeats again but no position: it is on the "
+                                          "link and its GPS or its position stream stopped; "
+                                          "the UAV still holds")
         if st.last_uav_s is not None and not st.uav_lost and t - st.last_uav_s > o.uav_timeout_s:
             st.uav_lost = True
             self.event(t, "uav-lost", f"no UAV telemetry for {o.uav_timeout_s:g} s: nothing "
