@@ -198,9 +198,18 @@ class _Sweep:
         return self._rasters[route]
 
     def planner(self, name: str) -> Any:
-        """The planner of the offline minimum speeds (recorded run) — the same object always."""
+        """The planner of the offline minimum speeds (recorded run) — the same object always.
+
+        ``refined``'s run depends on the UAV speed and the GV's bound, so it is never
+        recorded; the trimmed plan under it is (the same record as ``trimmed``'s).
+        """
         if name not in self._planners:
-            self._planners[name] = reusing_planner(name)
+            if name == "refined":  # as `replay` and `live` fly it (the live decision lag)
+                pl = make_planner("refined").for_live()
+                pl.trimmed = self.planner("trimmed")
+                self._planners[name] = pl
+            else:
+                self._planners[name] = reusing_planner(name)
         return self._planners[name]
 
     def live_planner(self, name: str) -> Any:

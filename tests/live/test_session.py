@@ -133,7 +133,7 @@ def test_bad_feeds_and_options_are_one_line_errors():
     s.advance(12.0, 5.0)
     s.advance(13.0, 1.0)  # a smaller deadline is no progress, never a step back
     assert s.deadline_m == 5.0
-    with pytest.raises(ParameterError, match="window planner"):
+    with pytest.raises(ParameterError, match="online planner"):
         LiveSession(c, LawnmowerPlanner(), 30.0)  # type: ignore[arg-type]
     for bad in ({"max_range_m": 0.0}, {"gv_max_speed_mps": -1.0}, {"route_known": "some"}):
         with pytest.raises(ParameterError):
@@ -166,8 +166,8 @@ def test_the_replay_command_reports_live_and_fixed(tmp_path, capsys):
                 "fixed_schedule_max_uav_gv_distance_m"):
         assert key in d
     assert d["coverage_fraction"] >= 0.995 and d["max_uav_gv_distance_m"] <= 800.0 + F
-    assert main([*argv[:-1], "--planner", "refined"]) == 2
-    assert "window planner" in capsys.readouterr().err
+    assert main([*argv[:-1], "--planner", "lawnmower"]) == 2
+    assert "online planner" in capsys.readouterr().err
     assert main([*argv[:-3], "--gv-profile", "stop:-1,5"]) == 2
     assert "GV profile" in capsys.readouterr().err
 

@@ -56,7 +56,9 @@ def add_corridor_args(p: argparse.ArgumentParser, uav_speed: bool) -> None:
                         "corridor edge flown between them (same window; needs less speed on "
                         "every route tried); refined: the trimmed plan with tooth tips "
                         "raised online wherever the swaths already flown or known still see "
-                        "every cell in time (same window; the plan depends on the UAV speed); "
+                        "every cell in time (same window; the plan depends on the UAV speed; "
+                        "live, each decision uses the route known 2 s before: min-speed "
+                        "--live gives its speed); "
                         "lawnmower: static boustrophedon over the corridor's bounding strip")
     p.add_argument("--d-map", type=nonneg("d-map"), default=500.0, metavar="D",
                    help="map distance from vehicle to deadline [m] (default 500)")
@@ -460,6 +462,10 @@ def cmd_min_speed(args: argparse.Namespace) -> int:
     inputs = load_inputs(args)
     corridor = inputs.corridor
     planner = make_planner_of(args)
+    if args.live:
+        from aheadcover.plans.base import for_live
+
+        planner = for_live(planner)
     raster = rasterize(corridor, args.cell)
     prog = Progress("searching", not args.quiet)
     res = min_uav_speed(planner, corridor, raster, required_fraction=args.required_coverage,
@@ -638,6 +644,10 @@ def _min_speed_parser(sub: Any) -> None:
                         "(default 0.05)")
     m.add_argument("--max-speed", type=positive("max-speed"), default=None,
                    help="give up above this speed [m/s] (default 4·2w/f·v_gv)")
+    m.add_argument("--live", action="store_true",
+                   help="the speed for the plan as replay and live fly it: refined decides "
+                        "with the route known 2 s before each turn, as live fixes arrive late "
+                        "(default off: the offline plan; other planners are the same both ways)")
     m.add_argument("--plot", metavar="PNG", help="write coverage against speed")
     add_view_args(m)
     m.set_defaults(func=cmd_min_speed)

@@ -31,15 +31,17 @@ def _frame(args: argparse.Namespace, inputs: Any) -> Any:
 def _known_session(args: argparse.Namespace) -> tuple[Any, Any, Any, Any]:
     """The session, frame, route points and cells of a known route (the GV drives it from its start)."""
     from aheadcover.live.session import LiveOptions, LiveSession
-    from aheadcover.plans.base import WindowPlanner
+    from aheadcover.plans.base import for_live, is_online
     from aheadcover.simulation.raster import rasterize
 
     inputs = load_inputs(args)
     frame = _frame(args, inputs)
     c = inputs.corridor
     planner = make_planner_of(args)
-    if not isinstance(planner, WindowPlanner):
-        raise ParameterError("live needs a window planner: --planner conformal or trimmed, one UAV")
+    if not is_online(planner):
+        raise ParameterError("live needs an online planner: --planner conformal, trimmed or "
+                             "refined, one UAV")
+    planner = for_live(planner)  # refined: decisions on the route of 2 s before
     route, d = c.route, c.d_map_m
     if route.length_m <= d + c.footprint_m:
         raise ParameterError(f"the route ({route.length_m:.0f} m) must be longer than --d-map "

@@ -97,7 +97,7 @@ def cmd_replay(args: argparse.Namespace) -> int:
     from aheadcover.live.profiles import parse_profile
     from aheadcover.live.replay import replay, replay_track
     from aheadcover.live.session import LiveOptions
-    from aheadcover.plans.base import WindowPlanner
+    from aheadcover.plans.base import for_live, is_online
 
     _check_outputs(args)
     inputs = load_inputs(args)
@@ -105,9 +105,10 @@ def cmd_replay(args: argparse.Namespace) -> int:
         return _replay_unknown(args, inputs)
     c = inputs.corridor
     planner = make_planner_of(args)
-    if not isinstance(planner, WindowPlanner):
-        raise ParameterError("replay needs a window planner: --planner conformal or trimmed, one "
-                             "UAV, no --turn-radius (the others are not live yet)")
+    if not is_online(planner):
+        raise ParameterError("replay needs an online planner: --planner conformal, trimmed or "
+                             "refined, one UAV, no --turn-radius (the others are not live yet)")
+    planner = for_live(planner)  # refined: decisions on the route of 2 s before
     options = LiveOptions(gv_max_speed_mps=args.gv_max_speed, max_range_m=args.max_range,
                           route_known=args.route_known, off_route_m=args.off_route,
                           gps_noise_m=args.gps_noise or 3.0, max_uav_lag_s=args.max_uav_lag)

@@ -47,7 +47,7 @@ from aheadcover.live.session import LiveOptions, LiveSession
 from aheadcover.live.track import Fixes, synthesize_fixes
 from aheadcover.live.uav import Trajectory, UAVLimits, UAVState, fly, trajectory_plan
 from aheadcover.live.unknown import UnknownOptions, UnknownRouteSession
-from aheadcover.plans.base import WindowPlanner
+from aheadcover.plans.base import OnlinePlanner
 from aheadcover.plans.plan import Plan
 from aheadcover.plans.predictive import DEFAULT_STEP_S, PastStatePlanner
 from aheadcover.simulation.raster import CorridorRaster, rasterize, subset_raster
@@ -335,7 +335,7 @@ class _Drive:
             self.flight.land(session)
 
 
-def _score(drive: _Drive, planner: WindowPlanner, uav_speed_mps: float, motion: GVMotion,
+def _score(drive: _Drive, planner: OnlinePlanner, uav_speed_mps: float, motion: GVMotion,
            raster: CorridorRaster) -> ReplayResult:
     session = drive.session
     corridor = session.corridor
@@ -364,7 +364,7 @@ def _check_steps(duration_s: float, rate_hz: float) -> float:
     return dt
 
 
-def replay(corridor: Corridor, planner: WindowPlanner, uav_speed_mps: float, motion: GVMotion,
+def replay(corridor: Corridor, planner: OnlinePlanner, uav_speed_mps: float, motion: GVMotion,
            *, rate_hz: float = 1.0, cell_m: float = 5.0, raster: CorridorRaster | None = None,
            options: LiveOptions | None = None, gps_noise_m: float | None = None,
            drop_fraction: float = 0.0, seed: int = 0, risk_every_s: float | None = None,
@@ -375,7 +375,7 @@ def replay(corridor: Corridor, planner: WindowPlanner, uav_speed_mps: float, mot
     ----------
     corridor : Corridor
         The route and the *planned* GV speed.
-    planner : WindowPlanner
+    planner : OnlinePlanner
     uav_speed_mps : float
     motion : GVMotion
         The deadline's actual progress along the route (e.g.
@@ -435,7 +435,7 @@ def track_motion(gv_route: Route, fixes: Fixes) -> GVMotion:
     return GVMotion.from_progress(fixes.t_s, s, description="recorded track")
 
 
-def replay_track(corridor: Corridor, planner: WindowPlanner, uav_speed_mps: float,
+def replay_track(corridor: Corridor, planner: OnlinePlanner, uav_speed_mps: float,
                  fixes: Fixes, *, gv_route: Route | None = None, cell_m: float = 5.0,
                  raster: CorridorRaster | None = None, options: LiveOptions | None = None,
                  risk_every_s: float | None = None, uav: UAVLimits | None = None,

@@ -43,7 +43,14 @@ late on its schedule (wind, acceleration, turns) has everything it has not start
 later, so it flies it from where it is. :meth:`LiveSession.commands` gives the UAV's timed
 waypoints with speeds for the next horizon.
 
-Not built yet (issue 19): the unknown-route mode (ch. 4 policies).
+*The refined planner.* Its decisions depend on time (where the UAV turns at a tooth pair's
+tip depends on what is known when it gets there), so its run (:class:`~aheadcover.plans.refined.RefinedRun`)
+decides on the deadline's schedule at the speed bound (:func:`bound_timing`) and gives tooth
+A in pieces, each needing the route known when the UAV on that schedule reaches the piece's
+start. Live, the session gives a piece once that route is known: the UAV that gets there
+first waits (never longer than the deadline lags behind the bound's schedule), and every
+decision is the one the offline plan at the bound makes — the argument above carries over.
+The unknown-route mode (ch. 4 policies) is :mod:`aheadcover.live.unknown`.
 """
 
 from __future__ import annotations
@@ -61,7 +68,14 @@ from aheadcover.geometry.corridor import Corridor
 from aheadcover.geometry.path import ArcPath
 from aheadcover.geometry.route import Route
 from aheadcover.live.gv import GVTracker, LiveEvent, gv_route_of
-from aheadcover.plans.base import Commitment, OnlineRun, RouteWindow, WindowPlanner
+from aheadcover.plans.base import (
+    Commitment,
+    OnlinePlanner,
+    OnlineRun,
+    RouteWindow,
+    is_online,
+    start_online,
+)
 from aheadcover.plans.plan import Plan
 
 #: What the planner may know: the window ahead of the actual deadline, or the whole route.
@@ -242,8 +256,8 @@ class LiveSession:
     ----------
     corridor : Corridor
         The route, the corridor and the *planned* GV speed (its ``d_map`` places the GV).
-    planner : WindowPlanner
-        Any window planner (conformal, trimmed, …): the session runs it online.
+    planner : OnlinePlanner
+        Conformal, trimmed, refined (on the bound's schedule, :func:`bound_timing`), …
     uav_speed_mps : float
         The UAV's flight speed [m/s].
     options : LiveOptions
@@ -254,17 +268,18 @@ class LiveSession:
         the route it was recorded on).
     """
 
-    def __init__(self, corridor: Corridor, planner: WindowPlanner, uav_speed_mps: float,
+    def __init__(self, corridor: Corridor, planner: OnlinePlanner, uav_speed_mps: float,
                  options: LiveOptions | None = None, gv_route: Route | None = None) -> None:
-        if not isinstance(planner, WindowPlanner):
-            raise ParameterError(f"a live session needs a window planner (conformal, trimmed), "
-                                 f"not {getattr(planner, 'name', planner)!r}")
+        if not is_online(planner):
+            raise ParameterError(f"a live session needs an online planner (conformal, trimmed, "
+                                 f"refined), not {getattr(planner, 'name', planner)!r}")
         self.corridor = corridor
         self.planner = planner
         self.uav_speed_mps = check_positive("uav_speed_mps", uav_speed_mps)
         self.options = options if options is not None else LiveOptions()
         self.lookahead_m = planner.default_lookahead_m(corridor)
-        self._run: OnlineRun = planner.start(corridor)
+        self._run: OnlineRun = start_online(planner, corridor, self.uav_speed_mps,
+                                            bound_timing(corridor, self.gv_max_speed_mps))
         L = corridor.length_m
         self._window = RouteWindow(corridor.route, min(self.lookahead_m, L))
         self._queue = _Queue()
@@ -534,6 +549,17 @@ class LiveSession:
         return Plan.from_segments([f.segment for f in flown], [f.label for f in flown],
                                   self.uav_speed_mps, [f.start_s for f in flown],
                                   planner=f"{self.planner.name}-live")
+
+
+def bound_timing(corridor: Corridor, gv_max_speed_mps: float) -> Corridor:
+    """``corridor`` with the GV at its speed bound: the deadline's earliest schedule.
+
+    The start-up delay ``f/v`` scales with the speed. A speed-dependent run (refined) makes its
+    decisions on this schedule; live, each is made once the route it needs is known.
+    """
+    v = check_positive("gv_max_speed_mps", gv_max_speed_mps)
+    return dataclasses.replace(corridor, gv_speed_mps=v,
+                               startup_delay_s=corridor.delay_s * corridor.gv_speed_mps / v)
 
 
 def _check_gv_route(gv_route: Route, corridor: Corridor) -> Route:

@@ -21,7 +21,7 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any, Protocol, runtime_checkable
+from typing import Any, Protocol, cast, runtime_checkable
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -275,6 +275,53 @@ class WindowPlanner(CorridorPlanner):
             return timed_plan(commits, corridor, uav_speed_mps, lookahead, self.name)
 
         return at
+
+
+@runtime_checkable
+class SpeedRunPlanner(Protocol):
+    """An online planner whose run depends on the UAV speed (the refined planner's decisions do)."""
+
+    name: str
+
+    def default_lookahead_m(self, corridor: Corridor) -> float:
+        """The window beyond the deadline [m]."""
+        ...
+
+    def start_at(self, corridor: Corridor, uav_speed_mps: float) -> OnlineRun:
+        """A new plan over ``corridor`` flown at ``uav_speed_mps`` [m/s]."""
+        ...
+
+    def plan(self, corridor: Corridor, uav_speed_mps: float,
+             progress: Callable[[float], None] | None = None) -> Plan:
+        """The plan over ``corridor`` flown at ``uav_speed_mps`` [m/s] (offline)."""
+        ...
+
+
+#: A planner that can run online.
+OnlinePlanner = WindowPlanner | SpeedRunPlanner
+
+
+def is_online(planner: object) -> bool:
+    """Whether ``planner`` can run online (:class:`WindowPlanner` or :class:`SpeedRunPlanner`)."""
+    return isinstance(planner, (WindowPlanner, SpeedRunPlanner))
+
+
+def for_live(planner: OnlinePlanner) -> OnlinePlanner:
+    """``planner`` as it is flown live (the refined planner's decision lag; others unchanged)."""
+    live = getattr(planner, "for_live", None)
+    return planner if live is None else cast("OnlinePlanner", live())
+
+
+def start_online(planner: OnlinePlanner, corridor: Corridor,
+                 uav_speed_mps: float, timing: Corridor | None = None) -> OnlineRun:
+    """An online run of ``planner`` over ``corridor``.
+
+    ``timing``: the corridor whose deadline schedule a speed-dependent run decides on (the
+    GV at its speed bound, live); default ``corridor``. A window planner's run needs neither.
+    """
+    if isinstance(planner, WindowPlanner):
+        return planner.start(corridor)
+    return planner.start_at(corridor if timing is None else timing, uav_speed_mps)
 
 
 def plans_by_speed(planner: Planner, corridor: Corridor,

@@ -41,6 +41,7 @@ deadlines do).
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -51,7 +52,13 @@ from aheadcover.errors import check_nonnegative, check_positive
 from aheadcover.geometry.corridor import Corridor
 from aheadcover.geometry.footprint import first_contact
 from aheadcover.geometry.path import ArcPath
-from aheadcover.plans.base import Commitment, CorridorPlanner, info_time_s, timed_plan
+from aheadcover.plans.base import (
+    Commitment,
+    CorridorPlanner,
+    RouteWindow,
+    info_time_s,
+    timed_plan,
+)
 from aheadcover.plans.plan import Plan
 from aheadcover.plans.trimmed import TrimmedPlanner
 
@@ -111,6 +118,31 @@ def seen_times(px: FloatArray, py: FloatArray, segments: list[ArcPath], which: r
     return best
 
 
+#: The decision lag of refined plans flown live [s] (``replay``, ``live``). On Table 3.1's r200
+#: (5 m cells, 99.5 %) the minimum speed is 23.83 / 23.91 / 24.10 m/s at a lag of 0 / 1 / 2 s;
+#: live at that speed on σ = 3 m fixes at 1 Hz, 0 and 1 s lost 0.15–0.5 % of the cells the same
+#: plan flown on schedule saw, 2 s nothing (docs/planners.md, "Refined, live").
+LIVE_DECISION_LAG_S = 2.0
+
+
+def cut_grid(length_m: float, sample_m: float, step_m: float) -> FloatArray:
+    """Distances short of a tooth's tip [m] where the UAV may turn, in the order it meets them."""
+    max_a = length_m - sample_m
+    if max_a <= 0:
+        return np.zeros(0)
+    return np.arange(np.floor(max_a / step_m) * step_m, -1e-9, -step_m)
+
+
+def known_on_tooth(corridor: Corridor, start_s: float, length_m: float, da_m: float,
+                   speed_mps: float, lookahead_m: float, lag_s: float = 0.0) -> float:
+    """Route known [m] ``lag_s`` before a tooth's UAV is ``da_m`` short of the tip.
+
+    The UAV started the tooth at ``start_s`` and flies it at ``speed_mps``.
+    """
+    t_turn = start_s + (length_m - da_m) / speed_mps - lag_s
+    return float(corridor.deadline_s(t_turn)) + lookahead_m
+
+
 def _ends(seg: ArcPath) -> tuple[FloatArray, FloatArray]:
     return seg.position(np.array([0.0]))[0], seg.position(np.array([seg.total_length]))[0]
 
@@ -148,6 +180,13 @@ class RefinedPlanner(CorridorPlanner):
         Weight of the area only later segments cover, in metres of flight per ``f`` of
         area, when cuts are ranked; default 0 (length alone: no weight tried did better,
         docs/planners.md, "Session 6").
+    decision_lag_s : float
+        The UAV decides at each point of tooth A with the route known this long before it
+        gets there on schedule [s]; default 0 (offline: the route of the very instant).
+        Live (:class:`RefinedRun`), the route arrives with the fixes and in window steps,
+        late by up to a fix period and a step (more through a GPS filter), and a decision
+        needing the route of the very instant holds the UAV back at every point of every
+        tooth: the live commands use :data:`LIVE_DECISION_LAG_S`.
 
     The plan's :attr:`~aheadcover.plans.plan.Plan.info` holds its ``"cuts"`` (a tuple of
     :class:`Cut`).
@@ -158,12 +197,13 @@ class RefinedPlanner(CorridorPlanner):
     def __init__(self, start_side: str = "left", trim_step_m: float | None = None,
                  lookahead_m: float | None = None, sample_m: float = 1.0,
                  cut_step_m: float = 2.0, time_margin_s: float = 0.1,
-                 debt_weight: float = 0.0) -> None:
+                 debt_weight: float = 0.0, decision_lag_s: float = 0.0) -> None:
         super().__init__(start_side, lookahead_m)
         self.trimmed = TrimmedPlanner(start_side=start_side, trim_step_m=trim_step_m,
                                       lookahead_m=lookahead_m)
         self.sample_m = check_positive("sample spacing", sample_m)
         self.cut_step_m = check_positive("cut step", cut_step_m)
+        self.decision_lag_s = check_nonnegative("decision lag", decision_lag_s)
         self.time_margin_s = check_nonnegative("time margin", time_margin_s)
         self.debt_weight = check_nonnegative("debt weight", debt_weight)
 
@@ -190,6 +230,24 @@ class RefinedPlanner(CorridorPlanner):
                               info={"cuts": tuple(cuts)})
 
         return at
+
+    def for_live(self) -> RefinedPlanner:
+        """The planner with a decision lag of at least :data:`LIVE_DECISION_LAG_S`.
+
+        Its offline plans are the ones a live session flies with it.
+        """
+        if self.decision_lag_s >= LIVE_DECISION_LAG_S:
+            return self
+        out = copy.copy(self)
+        out.decision_lag_s = LIVE_DECISION_LAG_S
+        return out
+
+    def start_at(self, corridor: Corridor, uav_speed_mps: float) -> RefinedRun:
+        """A new online plan over ``corridor`` at ``uav_speed_mps`` [m/s] (:class:`RefinedRun`).
+
+        Unlike a window planner's run, it depends on the UAV speed (the decision instants do).
+        """
+        return RefinedRun(self, corridor, uav_speed_mps)
 
     def commitments(self, corridor: Corridor, uav_speed_mps: float,
                     progress: Callable[[float], None] | None = None) -> list[Commitment]:
@@ -249,6 +307,7 @@ class _ToothPair:
         self.tm = planner.time_margin_s
         self.debt_weight = planner.debt_weight
         self.cut_step_m = planner.cut_step_m
+        self.lag_s = planner.decision_lag_s
         self.a, self.b = c - 1, c + 1
         self.starts, self.cum, self.earliest = schedule(segs, info, corridor, v, lookahead)
         self.A0, self.A1 = _ends(segs[self.a])
@@ -257,34 +316,58 @@ class _ToothPair:
         # from each tip towards the rim
         self.uA, self.uB = (self.A0 - self.A1) / self.LA, (self.B1 - self.B0) / self.LB
         self.max_a, self.max_b = self.LA - d, self.LB - d
+        self.info = info
+        # the points along A where the UAV may turn, from the rim: shallow cuts come first
+        self.grid = cut_grid(self.LA, d, self.cut_step_m)
         self.base_cost = self.cost(0.0, 0.0)
         self.states: dict[int, tuple[FloatArray, FloatArray, FloatArray, float]] = {}
         self.scores: dict[tuple[int, float], tuple[float, float | None]] = {}
 
     def decide(self) -> Cut | None:
         """The cut made at this tooth pair, or None (the UAV flies the trimmed tips)."""
-        if self.max_a <= 0 or self.max_b <= 0 or not self._sample():
+        if not self.decidable():
             return None
-        corridor, L = self.corridor, self.corridor.length_m
-        # the UAV flies down A: shallow cuts come first in time
-        grid = np.arange(np.floor(self.max_a / self.cut_step_m) * self.cut_step_m, -1e-9,
-                         -self.cut_step_m)
-        for i, da in enumerate(grid):
-            da = float(da)
-            t_turn = self.starts[self.a] + (self.LA - da) / self.v
-            known = float(corridor.deadline_s(t_turn)) + self.lookahead
-            st = self._state(np.inf if known >= L else known)
-            if st is None:
-                continue
-            J, E, S, slack = st
-            score, db = self._best_for(J, da, E, S, slack)
-            if db is None:
-                continue
-            deeper = min((self._best_for(J, float(x), E, S, slack)[0] for x in grid[i + 1:]),
-                         default=np.inf)
-            if score <= deeper + 1e-9:
-                return Cut(self.c, da, db, self.base_cost - self.cost(da, db), min(known, L))
+        for i in range(len(self.grid)):
+            cut = self.decide_at(i)
+            if cut is not None:
+                return cut
         return None
+
+    def decidable(self) -> bool:
+        """Whether any cut is possible (both teeth long enough, points to check)."""
+        return self.max_a > 0 and self.max_b > 0 and self._sample()
+
+    def sync(self) -> None:
+        """Take in segments appended to the plan since (a run made online grows it)."""
+        if len(self.starts) != len(self.segs):
+            self.starts, self.cum, self.earliest = schedule(self.segs, self.info, self.corridor,
+                                                            self.v, self.lookahead)
+
+    def decide_at(self, i: int) -> Cut | None:
+        """The cut the UAV makes at grid point ``i`` of A, if it turns there (else None).
+
+        It knows the route up to :func:`known_at` ``(i)`` (and the segments made from it).
+        """
+        L = self.corridor.length_m
+        da = float(self.grid[i])
+        known = self.known_at(i)
+        st = self._state(np.inf if known >= L else known)
+        if st is None:
+            return None
+        J, E, S, slack = st
+        score, db = self._best_for(J, da, E, S, slack)
+        if db is None:
+            return None
+        deeper = min((self._best_for(J, float(x), E, S, slack)[0] for x in self.grid[i + 1:]),
+                     default=np.inf)
+        if score <= deeper + 1e-9:
+            return Cut(self.c, da, db, self.base_cost - self.cost(da, db), min(known, L))
+        return None
+
+    def known_at(self, i: int) -> float:
+        """Route known [m] when the UAV, on schedule, reaches grid point ``i`` of A."""
+        return known_on_tooth(self.corridor, float(self.starts[self.a]), self.LA,
+                              float(self.grid[i]), self.v, self.lookahead, self.lag_s)
 
     def _sample(self) -> bool:
         """The grid points a cut could uncover, with their old seen times and expiries.
@@ -420,3 +503,172 @@ class _ToothPair:
             debt = self._check(da, db, E, S, slack)[1] if self.debt_weight > 0 else 0
             self.scores[key] = (self.cost(da, db) + self.debt_weight * debt * d * d / self.f, db)
         return self.scores[key]
+
+
+class RefinedRun:
+    """The refined plan made online, at one UAV speed: an :class:`~aheadcover.plans.base.OnlineRun`.
+
+    The trimmed run makes its commitments as the window advances; this run passes them on,
+    except tooth ``A`` of a tooth pair (line traversal, line connection, line traversal),
+    which it gives in pieces between the grid points where the UAV may turn
+    (:func:`cut_grid`). The piece after grid point ``i`` needs the route known when the UAV
+    *on the schedule of* ``corridor`` reaches that point (:func:`known_on_tooth`): the
+    decision there (:meth:`_ToothPair.decide_at`) is made with that knowledge and no more —
+    turn (the shortened connection and tooth ``B``) or fly on. Driven over the corridor by
+    :func:`~aheadcover.plans.base.collect_commitments`, the run therefore gives the offline
+    :meth:`RefinedPlanner.refine` plan, A's pieces joined; run live
+    (:class:`~aheadcover.live.session.LiveSession`, with ``corridor`` at the GV's speed
+    bound), a UAV that reaches a grid point before the route it needs is known waits there,
+    which delays it no more than the deadline is delayed from the bound's schedule.
+    """
+
+    def __init__(self, planner: RefinedPlanner, corridor: Corridor, uav_speed_mps: float) -> None:
+        self.planner, self.corridor = planner, corridor
+        self.v = check_positive("UAV speed", uav_speed_mps)
+        self.lookahead = planner.default_lookahead_m(corridor)
+        self._base = planner.trimmed.start(corridor)
+        self.step_m: float = self._base.step_m
+        self.segs: list[ArcPath] = []
+        self.info: list[float] = []
+        self.labels: list[str] = []
+        self.route_s: list[float | None] = []
+        self.cuts: list[Cut] = []
+        self._next = 0  # the first segment not given on in full
+        self._tooth: _Tooth | None = None  # tooth A being given in pieces
+
+    def update(self, window: RouteWindow) -> list[Commitment]:
+        """New commitments for the current window (pieces of tooth A included)."""
+        for cm in self._base.update(window):
+            self.segs.append(cm.segment)
+            self.info.append(float(cm.info_s))
+            self.labels.append(cm.label)
+            self.route_s.append(cm.route_s)
+        known = np.inf if window.is_complete else window.known_m
+        out: list[Commitment] = []
+        while self._next < len(self.segs):
+            i = self._next
+            if self._tooth is None:
+                if not (self.labels[i] == "traversal" and _is_line(self.segs[i])
+                        and self.corridor.footprint_m < self.corridor.width_m):
+                    out.append(self._commit(i, self.segs[i], self.info[i]))
+                    self._next += 1
+                    continue
+                self._tooth = _Tooth(self, i)
+            done = self._tooth.advance(known, window.is_complete, out)
+            if not done:
+                break
+            self._tooth = None
+        return out
+
+    def _commit(self, i: int, seg: ArcPath, info: float) -> Commitment:
+        return Commitment(seg, self.labels[i], info, self.route_s[i])
+
+
+class _Tooth:
+    """Tooth A of a possible tooth pair, given in pieces as the decisions at its grid points fall."""
+
+    def __init__(self, run: RefinedRun, a: int) -> None:
+        self.run, self.a = run, a
+        seg = run.segs[a]
+        self.A0, self.A1 = _ends(seg)
+        self.LA = seg.total_length
+        self.grid = cut_grid(self.LA, run.planner.sample_m, run.planner.cut_step_m)
+        starts, _, _ = schedule(run.segs[:a + 1], run.info[:a + 1], run.corridor, run.v,
+                                run.lookahead)
+        self.start_s = float(starts[a])
+        self.i = -1  # the grid point last passed (-1: none; A's first piece not given yet)
+        self.pair: _ToothPair | None = None
+        self.plain = False  # known not to be a tooth pair: the rest of A goes as it is
+
+    def _point(self, i: int) -> FloatArray:
+        return np.asarray(self.A1 + float(self.grid[i]) * (self.A0 - self.A1) / self.LA)
+
+    def _known(self, i: int) -> float:
+        r = self.run
+        return known_on_tooth(r.corridor, self.start_s, self.LA, float(self.grid[i]), r.v,
+                              r.lookahead, r.planner.decision_lag_s)
+
+    def _classify(self, complete: bool) -> None:
+        """Once the connection and B are made: a tooth pair (and its decision), or not."""
+        r, a = self.run, self.a
+        if self.plain or self.pair is not None:
+            return
+        if len(r.segs) <= a + 2 and complete:  # A is among the last two: no pair follows
+            self.plain = True
+            return
+        if len(r.segs) <= a + 1:
+            return
+        c = a + 1
+        if not (r.labels[c] == "transit" and _is_line(r.segs[c])) or self.grid.size == 0:
+            self.plain = True
+            return
+        if len(r.segs) <= c + 1:
+            return
+        if not (r.labels[c + 1] == "traversal" and _is_line(r.segs[c + 1])):
+            self.plain = True
+            return
+        pair = _ToothPair(r.planner, r.segs, r.info, c, r.corridor, r.v, r.lookahead)
+        if pair.decidable():
+            self.pair = pair
+        else:
+            self.plain = True
+
+    def advance(self, known: float, complete: bool, out: list[Commitment]) -> bool:
+        """Give what ``known`` allows; True once A (and a cut pair's connection) is given."""
+        r, a = self.run, self.a
+        if self.grid.size == 0:
+            self.plain = True
+        if self.i < 0 and self.grid.size:  # A up to its first grid point needs A's own info
+            out.append(r._commit(a, ArcPath.line(self.A0, self._point(0)), r.info[a]))
+            self.i = 0
+        while True:
+            self._classify(complete)
+            if self.plain:
+                break
+            k = self.i
+            need = self._known(k)
+            if not (complete or known + 1e-9 >= min(need, r.corridor.length_m)):
+                return False
+            cut = None
+            if self.pair is not None:  # else B is not made yet: no cut can lean on it here
+                self.pair.sync()
+                cut = self.pair.decide_at(k)
+            if cut is not None:
+                self._apply(cut, out)
+                return True
+            info_k = max(r.info[a], min(need, r.corridor.length_m))
+            end = self.A1 if k + 1 >= self.grid.size else self._point(k + 1)
+            p0 = self._point(k)
+            if float(np.hypot(*(end - p0))) > 1e-9:
+                out.append(r._commit(a, ArcPath.line(p0, end), info_k))
+            if k + 1 >= self.grid.size:  # at the tip, no cut: the trimmed pair as it is
+                self.i = k + 1
+                self._finish_plain(out, given_to_tip=True)
+                return True
+            self.i = k + 1
+        self._finish_plain(out, given_to_tip=False)
+        return True
+
+    def _finish_plain(self, out: list[Commitment], *, given_to_tip: bool) -> None:
+        """A's rest as it is (no pair, or no cut); the segments after it go on by themselves."""
+        r, a = self.run, self.a
+        if not given_to_tip:
+            p0 = self.A0 if self.i < 0 else self._point(self.i)
+            if self.i < 0 or float(np.hypot(*(self.A1 - p0))) > 1e-9:
+                out.append(r._commit(a, ArcPath.line(p0, self.A1), r.info[a]))
+        r._next = a + 1
+
+    def _apply(self, cut: Cut, out: list[Commitment]) -> None:
+        """Turn at the grid point: the connection and B shortened, as :meth:`RefinedPlanner.refine`."""
+        r, a = self.run, self.a
+        c, b = a + 1, a + 2
+        B0, B1 = _ends(r.segs[b])
+        a1 = self.A1 + cut.a_m * (self.A0 - self.A1) / self.LA
+        b0 = B0 + cut.b_m * (B1 - B0) / r.segs[b].total_length
+        r.segs[a], r.segs[c], r.segs[b] = (ArcPath.line(self.A0, a1), ArcPath.line(a1, b0),
+                                           ArcPath.line(b0, B1))
+        r.info[c] = max(r.info[c], cut.known_m)
+        r.info[b] = max(r.info[b], r.info[c])
+        r.cuts.append(cut)
+        out.append(r._commit(c, r.segs[c], r.info[c]))
+        r._next = b  # the shortened B may itself be the A of the next pair
