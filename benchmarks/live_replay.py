@@ -22,7 +22,7 @@ Usage::
     .venv/bin/python benchmarks/live_replay.py [--planners conformal,trimmed] [--routes 2000,20000]
         [--rates 1,10] [--trimmed-limit-m M] [--cell M] [--out FILE]
 
-``--trimmed-limit-m``: for trimmed on routes longer than it, only the fixes up to that much
+``--trimmed-limit-m``: for trimmed and refined on routes longer than it, only the fixes up to that much
 deadline progress are measured (default 3000 m; 0 measures the whole drive). JSON lines go to
 ``--out`` (default ``aheadcover-bench/replay.jsonl`` in the temporary directory), a markdown table to stdout.
 """
@@ -49,6 +49,7 @@ from aheadcover.live.profiles import parse_profile
 from aheadcover.live.replay import actual_raster, gv_route_of
 from aheadcover.live.session import LiveOptions, LiveSession
 from aheadcover.live.track import synthesize_fixes
+from aheadcover.plans.base import for_live
 from aheadcover.plans.registry import make_planner
 from aheadcover.simulation.raster import rasterize
 from aheadcover.simulation.simulate import simulate
@@ -119,15 +120,24 @@ def measure(corridor: Corridor, planner_name: str, v_uav: float, rate_hz: float,
     gv_route = gv_route_of(corridor)
     fixes = synthesize_fixes(gv_route, motion, rate_hz, gps_noise_m=NOISE_M, seed=SEED)
     matcher = RouteMatcher(gv_route, max_speed_mps=1.1 * v_max, gps_noise_m=NOISE_M)
-    planner = make_planner(planner_name)
+    planner = for_live(make_planner(planner_name))  # refined: as `replay` and `live` fly it
     runs: list[_TimedRun] = []
-    start = planner.start
+    if hasattr(planner, "start_at"):  # refined: a run per speed, on the bound's schedule
+        start_at = planner.start_at
 
-    def timed_start(c: Corridor) -> _TimedRun:
-        runs.append(_TimedRun(start(c)))
-        return runs[-1]
+        def timed_start_at(c: Corridor, v: float) -> _TimedRun:
+            runs.append(_TimedRun(start_at(c, v)))
+            return runs[-1]
 
-    planner.start = timed_start  # the session's run, counted and timed
+        planner.start_at = timed_start_at
+    else:
+        start = planner.start
+
+        def timed_start(c: Corridor) -> _TimedRun:
+            runs.append(_TimedRun(start(c)))
+            return runs[-1]
+
+        planner.start = timed_start  # the session's run, counted and timed
     session = LiveSession(corridor, planner, v_uav,
                           LiveOptions(gv_max_speed_mps=v_max, max_range_m=MAX_RANGE_M))
     run = runs[0]
@@ -209,7 +219,7 @@ def main(argv: list[str] | None = None) -> None:
               f"({time.perf_counter() - t0:.1f} s)", file=sys.stderr, flush=True)
         assert v_uav is not None
         for name in a.planners.split(","):
-            limit = (a.trimmed_limit_m if name == "trimmed" and a.trimmed_limit_m > 0
+            limit = (a.trimmed_limit_m if name in ("trimmed", "refined") and a.trimmed_limit_m > 0
                      and length > a.trimmed_limit_m else None)
             paths = PATHS if name in a.feed_fix_planners.split(",") else PATHS[:1]
             for path in paths:

@@ -171,3 +171,27 @@ def test_replay_and_min_speed_live_with_the_refined_planner(tmp_path, capsys):
     assert d["planner"] == "refined" and d["coverage_fraction"] >= 0.995
     assert main(["replay", *base[:-4], "--planner", "lawnmower", "--uav-speed", "30"]) == 2
     assert "online planner" in capsys.readouterr().err
+
+
+def test_a_tooth_given_in_pieces_is_commanded_as_one_stretch():
+    """Waypoints of a line flown as 2 m pieces back to back equal those of the line itself; a
+    wait between two pieces is still a hover."""
+    from aheadcover.live.session import plan_waypoints
+    from aheadcover.plans.plan import Plan
+
+    whole = Plan.from_segments([ArcPath.line((0.0, 0.0), (100.0, 0.0))], ["traversal"], 10.0,
+                               [0.0])
+    xs = np.arange(0.0, 101.0, 2.0)
+    pieces = [ArcPath.line((a, 0.0), (b, 0.0)) for a, b in itertools.pairwise(xs)]
+    split = Plan.from_segments(pieces, ["traversal"] * len(pieces), 10.0,
+                               [0.2 * i for i in range(len(pieces))])
+    a, b = plan_waypoints(whole, 0.0, 30.0), plan_waypoints(split, 0.0, 30.0)
+    assert len(a) == len(b) == 6
+    for p, q in zip(a, b, strict=True):
+        assert (p.t_s, p.x_m, p.y_m, p.speed_mps) == pytest.approx((q.t_s, q.x_m, q.y_m,
+                                                                    q.speed_mps))
+    waits = [0.2 * i + (1.0 if i >= 25 else 0.0) for i in range(len(pieces))]
+    held = plan_waypoints(Plan.from_segments(pieces, ["traversal"] * len(pieces), 10.0, waits),
+                          0.0, 30.0)
+    hover = [w for w in held[:-1] if w.speed_mps == 0.0]  # the last one: the plan's end
+    assert hover and all(w.x_m == pytest.approx(50.0) for w in hover)

@@ -583,20 +583,28 @@ def plan_waypoints(plan: Plan, t_s: float, horizon_s: float, spacing_m: float = 
                    ) -> list[Waypoint]:
     """Timed waypoints with speeds of ``plan`` from ``t_s`` for ``horizon_s`` [s].
 
-    Waypoints at most ``spacing_m`` apart along the path, at every piece's start and end (a
-    speed of 0 from the end of a piece to the start of the next is a hover).
+    Waypoints at most ``spacing_m`` apart along the path, at every piece's start and end where
+    the path turns, changes curvature or waits (a speed of 0 from the end of a piece to the
+    start of the next is a hover); pieces that go on one from the other without any of these
+    (a refined tooth given in pieces) are one stretch.
     """
     t0 = float(t_s)
     t1 = t0 + check_positive("horizon_s", horizon_s)
     v = plan.speed_mps
     starts, ends = plan.start_time_s, plan.piece_end_time_s()
     dt = check_positive("spacing_m", spacing_m) / v
-    keys: list[np.ndarray] = [np.array([t0]), starts, ends]
-    keys += [np.arange(a, b, dt) for a, b in zip(starts.tolist(), ends.tolist(), strict=True)
+    path = plan.path
+    h_end = path.heading0[:-1] + path.curvature[:-1] * path.length[:-1]
+    dh = np.angle(np.exp(1j * (path.heading0[1:] - h_end)))
+    smooth = ((np.abs(starts[1:] - ends[:-1]) <= 1e-9) & (np.abs(dh) <= 1e-9)
+              & (path.curvature[1:] == path.curvature[:-1]))
+    s_a, s_b = starts[np.r_[True, ~smooth]], ends[np.r_[~smooth, True]]  # the stretches
+    keys: list[np.ndarray] = [np.array([t0]), s_a, s_b]
+    keys += [np.arange(a, b, dt) for a, b in zip(s_a.tolist(), s_b.tolist(), strict=True)
              if b >= t0 and a <= t1]
     tt: np.ndarray = np.unique(np.clip(np.concatenate(keys), t0, min(t1, plan.end_time_s)))
     x, y, _ = plan.pose_at(tt)
-    k = np.searchsorted(starts, tt, side="right") - 1
+    k = np.searchsorted(starts, tt + 1e-9, side="right") - 1  # a piece starting at tt: on it
     flying = (k >= 0) & (tt < ends[np.maximum(k, 0)] - 1e-9)
     return [Waypoint(float(a), float(b), float(c), v if f else 0.0)
             for a, b, c, f in zip(tt, x, y, flying, strict=True)]
