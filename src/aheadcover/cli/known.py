@@ -57,7 +57,7 @@ def add_corridor_args(p: argparse.ArgumentParser, uav_speed: bool) -> None:
                         "every route tried); refined: the trimmed plan with tooth tips "
                         "raised online wherever the swaths already flown or known still see "
                         "every cell in time (same window; the plan depends on the UAV speed; "
-                        "live, each decision uses the route known 2 s before: min-speed "
+                        "live, each decision uses the route known 3 s before: min-speed "
                         "--live gives its speed); "
                         "lawnmower: static boustrophedon over the corridor's bounding strip")
     p.add_argument("--d-map", type=nonneg("d-map"), default=500.0, metavar="D",
@@ -646,7 +646,7 @@ def _min_speed_parser(sub: Any) -> None:
                    help="give up above this speed [m/s] (default 4·2w/f·v_gv)")
     m.add_argument("--live", action="store_true",
                    help="the speed for the plan as replay and live fly it: refined decides "
-                        "with the route known 2 s before each turn, as live fixes arrive late "
+                        "with the route known 3 s before each turn, as live fixes arrive late "
                         "(default off: the offline plan; other planners are the same both ways)")
     m.add_argument("--plot", metavar="PNG", help="write coverage against speed")
     add_view_args(m)

@@ -41,7 +41,7 @@ def _known_session(args: argparse.Namespace) -> tuple[Any, Any, Any, Any]:
     if not is_online(planner):
         raise ParameterError("live needs an online planner: --planner conformal, trimmed or "
                              "refined, one UAV")
-    planner = for_live(planner)  # refined: decisions on the route of 2 s before
+    planner = for_live(planner)  # refined: decisions on the route of 3 s before
     route, d = c.route, c.d_map_m
     if route.length_m <= d + c.footprint_m:
         raise ParameterError(f"the route ({route.length_m:.0f} m) must be longer than --d-map "

@@ -108,7 +108,7 @@ def cmd_replay(args: argparse.Namespace) -> int:
     if not is_online(planner):
         raise ParameterError("replay needs an online planner: --planner conformal, trimmed or "
                              "refined, one UAV, no --turn-radius (the others are not live yet)")
-    planner = for_live(planner)  # refined: decisions on the route of 2 s before
+    planner = for_live(planner)  # refined: decisions on the route of 3 s before
     options = LiveOptions(gv_max_speed_mps=args.gv_max_speed, max_range_m=args.max_range,
                           route_known=args.route_known, off_route_m=args.off_route,
                           gps_noise_m=args.gps_noise or 3.0, max_uav_lag_s=args.max_uav_lag)

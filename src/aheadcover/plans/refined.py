@@ -119,10 +119,12 @@ def seen_times(px: FloatArray, py: FloatArray, segments: list[ArcPath], which: r
 
 
 #: The decision lag of refined plans flown live [s] (``replay``, ``live``). On Table 3.1's r200
-#: (5 m cells, 99.5 %) the minimum speed is 23.83 / 23.91 / 24.10 m/s at a lag of 0 / 1 / 2 s;
-#: live at that speed on σ = 3 m fixes at 1 Hz, 0 and 1 s lost 0.15–0.5 % of the cells the same
-#: plan flown on schedule saw, 2 s nothing (docs/planners.md, "Refined, live").
-LIVE_DECISION_LAG_S = 2.0
+#: (5 m cells, 99.5 %) the minimum speed is 23.83 / 23.91 / 24.10 / 24.22 m/s at a lag of
+#: 0 / 1 / 2 / 3 s (trimmed 24.77). Live at that speed on σ = 3 m fixes at 1 Hz, 0 and 1 s lost
+#: 0.15–0.5 % of the cells the same plan flown on schedule saw; 2 s nothing, but with 10 % of the
+#: fixes dropped too up to 0.07 % on r400, r600, spiral; 3 s nothing there (docs/planners.md,
+#: "Refined, live").
+LIVE_DECISION_LAG_S = 3.0
 
 
 def cut_grid(length_m: float, sample_m: float, step_m: float) -> FloatArray:

@@ -321,3 +321,28 @@ def test_a_live_run_that_gave_nothing_writes_no_view_and_says_so(tmp_path, capsy
     assert code == 3
     assert "warning: no view or run file written" in res.err and "empty run" in res.err
     assert "empty run" in json.loads(res.out)["view_skipped"] and not out.exists()
+
+
+def test_a_refined_dry_run_flies_its_setpoints_inside_the_corridor(tmp_path):
+    """`live --planner refined`: the refined plan made online (on the bound's schedule) over the
+    link, to the end; its setpoints sweep the corridor as the default planner's do."""
+    port = free_udp_port()
+    uav = _UAV(port)
+    out, err = io.StringIO(), io.StringIO()
+    argv = ["live", "--route", str(_route(tmp_path)), "--origin", ORIGIN, "--gv",
+            f"replay:{_track(tmp_path)}", "--uav", f"udpin:127.0.0.1:{port}", *CORRIDOR,
+            "--planner", "refined", "--clock-rate", "20", "--setpoint-rate", "20",
+            "--json-lines", "--max-duration", "60"]
+    try:
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            code = main(argv)
+        time.sleep(0.1)
+        sps = uav.vehicle.setpoints
+    finally:
+        uav.close()
+    assert code == 0, err.getvalue() + out.getvalue()[-2000:]
+    last = json.loads(out.getvalue().splitlines()[-1])
+    assert last["reason"] == "finished" and last["segments"] >= 1 and len(sps) >= 5
+    xy = np.array([_xy(sp["lat_int"], sp["lon_int"]) for sp in sps])
+    assert all(_to_route_m(x, y) <= WIDTH / 2 + FOOTPRINT + 1e-6 for x, y in xy)
+    assert xy[:, 1].max() - xy[:, 1].min() > WIDTH / 2
