@@ -44,6 +44,7 @@ from __future__ import annotations
 import copy
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -224,10 +225,11 @@ class RefinedPlanner(CorridorPlanner):
             base = self.trimmed.commitments(
                 corridor, None if progress is None else (lambda x: progress(0.8 * x)))
         trimmed = list(base)
+        cache: dict[Any, tuple[FloatArray, ...]] = {}  # the tooth pairs' geometry, any speed
 
         def at(uav_speed_mps: float) -> Plan:
             v = check_positive("UAV speed", uav_speed_mps)
-            commits, cuts = self.refine(trimmed, corridor, v, progress)
+            commits, cuts = self.refine(trimmed, corridor, v, progress, cache=cache)
             return timed_plan(commits, corridor, v, lookahead, self.name,
                               info={"cuts": tuple(cuts)})
 
@@ -259,9 +261,13 @@ class RefinedPlanner(CorridorPlanner):
         return self.refine(base, corridor, uav_speed_mps, progress)[0]
 
     def refine(self, base: Sequence[Commitment], corridor: Corridor, uav_speed_mps: float,
-               progress: Callable[[float], None] | None = None
+               progress: Callable[[float], None] | None = None, *,
+               cache: dict[Any, tuple[FloatArray, ...]] | None = None
                ) -> tuple[list[Commitment], list[Cut]]:
-        """``base`` (the trimmed commitments) with its tooth pairs cut, and the cuts made."""
+        """``base`` (the trimmed commitments) with its tooth pairs cut, and the cuts made.
+
+        ``cache``: where the tooth pairs' speed-independent geometry is kept between calls.
+        """
         v = check_positive("UAV speed", uav_speed_mps)
         lookahead = self.default_lookahead_m(corridor)
         segs = [c.segment for c in base]
@@ -274,7 +280,7 @@ class RefinedPlanner(CorridorPlanner):
             if not (labels[c] == "transit" and labels[c - 1] == labels[c + 1] == "traversal"
                     and _is_line(segs[c - 1]) and _is_line(segs[c]) and _is_line(segs[c + 1])):
                 continue
-            cut = _ToothPair(self, segs, info, c, corridor, v, lookahead).decide()
+            cut = _ToothPair(self, segs, info, c, corridor, v, lookahead, cache).decide()
             if cut is None:
                 continue
             a, b = c - 1, c + 1
@@ -300,7 +306,9 @@ class _ToothPair:
     """
 
     def __init__(self, planner: RefinedPlanner, segs: list[ArcPath], info: list[float], c: int,
-                 corridor: Corridor, v: float, lookahead: float) -> None:
+                 corridor: Corridor, v: float, lookahead: float,
+                 cache: dict[Any, tuple[FloatArray, ...]] | None = None) -> None:
+        self.cache = cache
         self.segs, self.c, self.corridor, self.v, self.lookahead = segs, c, corridor, v, lookahead
         self.f = f = corridor.footprint_m
         self.d = d = planner.sample_m
@@ -323,6 +331,8 @@ class _ToothPair:
         self.grid = cut_grid(self.LA, d, self.cut_step_m)
         self.base_cost = self.cost(0.0, 0.0)
         self.states: dict[int, tuple[FloatArray, FloatArray, FloatArray, float]] = {}
+        self._before: tuple[FloatArray, FloatArray] | None = None
+        self._after: dict[int, tuple[FloatArray, FloatArray, float]] = {}
         self.scores: dict[tuple[int, float], tuple[float, float | None]] = {}
 
     def decide(self) -> Cut | None:
@@ -377,8 +387,36 @@ class _ToothPair:
         Grid points around the three old swaths (a heading-aligned square reaches ``h·√2``
         from its centre at a corner of the path). False if there are none.
         """
+        segs, a, c, b = self.segs, self.a, self.c, self.b
+        h_in, v = self.h_in, self.v
+        key = (tuple(float(q) for i in (a, c, b) for e in _ends(segs[i]) for q in e),
+               self.d, self.h_out)
+        geo = self.cache.get(key) if self.cache is not None else None
+        if geo is None:
+            geo = self._geometry()
+            if self.cache is not None:
+                self.cache[key] = geo
+        if geo[0].size == 0:
+            return False
+        X, Y, self.in_c, alA, acA, alB, acB, self.s_star = geo
+        self.X, self.Y = X, Y
+        self.alA, self.acA, self.alB, self.acB = alA, acA, alB, acB
+        self.t_old = seen_times(X, Y, segs, [a, c, b], self.starts, v, self.h_out)
+        self.expiry = self.corridor.time_of_deadline_at(self.s_star)  # inf outside the corridor
+        # tooth A (flown rim -> tip) and B (tip -> rim), narrowed, as closed forms
+        self.tA = self.starts[a] + (self.LA - np.minimum(self.LA, alA + h_in)) / v
+        self.okA = (acA <= h_in) & (alA <= self.LA + h_in)
+        self.okB = (acB <= h_in) & (alB <= self.LB + h_in)
+        return True
+
+    def _geometry(self) -> tuple[FloatArray, ...]:
+        """The sample points and what of them depends on the pair's geometry alone.
+
+        ``X, Y``, in the old connection's swath, along/across A's tip and B's, and the
+        corridor's sweep ``s*`` (the same at every UAV speed: :meth:`_sample` caches it).
+        """
         segs, a, c, b, d, m, f = self.segs, self.a, self.c, self.b, self.d, self.m, self.f
-        h_in, h_out, v = self.h_in, self.h_out, self.v
+        h_out = self.h_out
         pts = np.concatenate([segs[i].position(segs[i].sample(2.0)) for i in (a, c, b)])
         pad = h_out * np.sqrt(2.0) + d
         lo = np.floor((pts.min(0) - pad) / d) * d
@@ -392,22 +430,14 @@ class _ToothPair:
 
         alA, acA = frame(self.A1, self.uA)
         alB, acB = frame(self.B0, self.uB)
-        in_c = np.isfinite(seen_times(X, Y, segs, [c], self.starts, v, h_out))
+        # seen at all by the old connection (its timing does not matter here)
+        in_c = np.isfinite(seen_times(X, Y, segs, [c], np.zeros(len(segs)), 1.0, h_out))
         keep = (in_c | ((acA <= h_out) & (alA >= -h_out) & (alA <= self.max_a - 0.5 * f + m))
                 | ((acB <= h_out) & (alB >= -h_out) & (alB <= self.max_b - 0.5 * f + m)))
         X, Y, alA, acA, alB, acB, in_c = (q[keep] for q in (X, Y, alA, acA, alB, acB, in_c))
-        if X.size == 0:
-            return False
-        self.X, self.Y, self.in_c = X, Y, in_c
-        self.alA, self.acA, self.alB, self.acB = alA, acA, alB, acB
-        self.t_old = seen_times(X, Y, segs, [a, c, b], self.starts, v, h_out)
-        self.s_star, _ = self.corridor.sweep(np.column_stack([X, Y]))
-        self.expiry = self.corridor.time_of_deadline_at(self.s_star)  # inf outside the corridor
-        # tooth A (flown rim -> tip) and B (tip -> rim), narrowed, as closed forms
-        self.tA = self.starts[a] + (self.LA - np.minimum(self.LA, alA + h_in)) / v
-        self.okA = (acA <= h_in) & (alA <= self.LA + h_in)
-        self.okB = (acB <= h_in) & (alB <= self.LB + h_in)
-        return True
+        s_star = (self.corridor.sweep(np.column_stack([X, Y]))[0] if X.size
+                  else np.zeros(0))
+        return X, Y, in_c, alA, acA, alB, acB, s_star
 
     def conn_len(self, da: float, db: float) -> float:
         """Length of the connection from ``da`` short of A's tip to ``db`` short of B's [m]."""
@@ -435,12 +465,24 @@ class _ToothPair:
             E = np.where(self.s_star <= known, self.expiry,
                          float(self.corridor.time_of_deadline_at(np.array(known))))
         if J not in self.states:
-            before, after = range(self.a), range(self.b + 1, J + 1)
-            t_out = np.minimum(seen_times(X, Y, segs, before, starts, v, self.h_out),
-                               seen_times(X, Y, segs, after, starts, v, self.h_out))
-            slack = min((starts[j] - self.earliest[j] for j in after), default=np.inf)
-            self.states[J] = (t_out, seen_times(X, Y, segs, before, starts, v, self.h_in),
-                              seen_times(X, Y, segs, after, starts, v, self.h_in), float(slack))
+            if self._before is None:  # the segments before A: the same for every J
+                before = range(self.a)
+                self._before = (seen_times(X, Y, segs, before, starts, v, self.h_out),
+                                seen_times(X, Y, segs, before, starts, v, self.h_in))
+            # the known segments after B, from the largest J seen below this one on
+            lower = [j for j in self._after if j < J]
+            j0 = max(lower, default=self.b)
+            if j0 > self.b:
+                a_out, a_in, slack = self._after[j0]
+            else:
+                a_out, a_in, slack = np.full(X.shape, np.inf), np.full(X.shape, np.inf), np.inf
+            new = range(j0 + 1, J + 1)
+            a_out = np.minimum(a_out, seen_times(X, Y, segs, new, starts, v, self.h_out))
+            a_in = np.minimum(a_in, seen_times(X, Y, segs, new, starts, v, self.h_in))
+            slack = min([slack, *(float(starts[j] - self.earliest[j]) for j in new)])
+            self._after[J] = (a_out, a_in, slack)
+            b_out, b_in = self._before
+            self.states[J] = (np.minimum(b_out, a_out), b_in, a_in, float(slack))
         t_out, t_bef, t_aft, slack = self.states[J]
         needed = np.minimum(self.t_old, t_out) <= E + self.tm
         return J, E, (needed, t_bef, t_aft), slack
