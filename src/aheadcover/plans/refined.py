@@ -370,11 +370,12 @@ class _ToothPair:
         score, db = self._best_for(J, da, E, S, slack)
         if db is None:
             return None
-        deeper = min((self._best_for(J, float(x), E, S, slack)[0] for x in self.grid[i + 1:]),
-                     default=np.inf)
-        if score <= deeper + 1e-9:
-            return Cut(self.c, da, db, self.base_cost - self.cost(da, db), min(known, L))
-        return None
+        # a turn deeper down that looks cheaper with what is known now: fly on (the first one
+        # found decides; all are scored only when the turn here is taken)
+        if any(self._best_for(J, float(x), E, S, slack)[0] < score - 1e-9
+               for x in self.grid[i + 1:]):
+            return None
+        return Cut(self.c, da, db, self.base_cost - self.cost(da, db), min(known, L))
 
     def known_at(self, i: int) -> float:
         """Route known [m] when the UAV, on schedule, reaches grid point ``i`` of A."""
