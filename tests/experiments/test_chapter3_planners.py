@@ -24,7 +24,8 @@ def test_table_3_1_rows_and_trimmed_is_shorter(tmp_path):
 
 
 def test_comparison_reports_ratios_to_the_lower_bound(tmp_path):
-    rows = planner_comparison(tmp_path, cell_m=8.0, tolerance_mps=0.2, routes=("straight",))
+    rows = planner_comparison(tmp_path, cell_m=8.0, tolerance_mps=0.2, routes=("straight",),
+                              full_coverage=False)
     r = rows[0]
     assert r["lower_bound_mps"] == pytest.approx(20.0)
     assert r["trimmed_min_uav_speed_mps"] <= r["conformal_min_uav_speed_mps"] + 0.2
@@ -36,3 +37,14 @@ def test_comparison_reports_ratios_to_the_lower_bound(tmp_path):
     assert (tmp_path / "planner-comparison.csv").is_file()
     with pytest.raises(ParameterError):
         planner_comparison(routes=("straight",), planners=("nope",))
+
+
+@pytest.mark.slow
+def test_comparison_reports_the_speeds_for_every_cell(tmp_path):
+    """With ``full_coverage``: the speed for 100 % of the cells, never below the 99.5 % one,
+    and the cells never seen at 2w/f·v_gv (none for trimmed and refined on the straight)."""
+    r = planner_comparison(tmp_path, cell_m=8.0, tolerance_mps=0.2, routes=("straight",))[0]
+    for name in ("trimmed", "refined"):
+        full = r[f"{name}_min_uav_speed_full_mps"]
+        assert full is not None and full >= r[f"{name}_min_uav_speed_mps"] - 0.2
+        assert r[f"{name}_cells_unseen"] == 0
