@@ -229,3 +229,21 @@ def test_a_recorded_car_in_munich_replayed_live_beats_the_fixed_schedule():
     assert d["coverage_fraction"] > d["fixed_schedule_coverage_fraction"] + 0.1
     assert d["max_uav_gv_distance_m"] < 600.0 < 2000.0 < d["fixed_schedule_max_uav_gv_distance_m"]
     assert d["coverage_fraction"] > 0.9 and d["cells_unseen"] == 0
+
+
+@pytest.mark.parametrize("seed", [3, 5])
+@pytest.mark.parametrize("spec", ["constant", "stop:60,40"])
+def test_noisy_fixes_report_no_loss_the_uav_does_not_suffer(setting, spec, seed):
+    """GPS noise pushes a matched progress ahead (it never goes back), most while the GV waits
+    to start: a cell is called lost only once the matched deadline passed it by two noise
+    deviations, so the losses reported are never more than the UAV really has (these seeds
+    reported 24–43 cells lost where 1–23 were, before); a slow UAV is still told."""
+    c, ras, v_min = setting
+    res = replay(c, ConformalPlanner(), 1.03 * v_min, _motion(spec, c), raster=ras,
+                 risk_every_s=5.0, gps_noise_m=3.0, seed=seed)
+    expired = int((~res.live.covered).sum())
+    assert max(r.cells_lost for r in res.risk) <= expired
+    slow = replay(c, ConformalPlanner(), 0.7 * v_min, _motion(spec, c), raster=ras,
+                  risk_every_s=10.0, gps_noise_m=3.0, seed=seed)
+    expired = int((~slow.live.covered).sum())
+    assert expired > 0 and 0 < max(r.cells_lost for r in slow.risk) <= expired

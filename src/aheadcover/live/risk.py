@@ -5,7 +5,8 @@ commitment made but held, flown back to back as soon as the UAV is free (the ran
 out: it is a choice the session can undo) — and scores it with the simulator against
 
 * behind the deadline (``s* <= s(t)``): the time the deadline really reached ``s*`` (the
-  session's history);
+  session's history; from matched GPS fixes, the time it passed ``s*`` by two noise
+  deviations: noise pushes a matched progress ahead, never back);
 * ahead of it: the *worst case under the bound*, the earliest the deadline can get there:
   ``max(t + (s* − s(t)) / v_max, Δ + s* / v_max)`` (a deadline that starts no earlier than
   the corridor's delay ``Δ``, the premise of the session's guarantee).
@@ -100,22 +101,36 @@ def schedule(session: LiveSession, t_s: float) -> Plan | None:
                               planner=f"{session.planner.name}-schedule")
 
 
-def forecast_expiry(session: LiveSession, raster: CorridorRaster, t_s: float) -> np.ndarray:
-    """Each cell's expiry: the deadline's history behind it, its worst case ahead of it [s]."""
+def forecast_expiry(session: LiveSession, raster: CorridorRaster, t_s: float,
+                    lag_m: float | None = None) -> np.ndarray:
+    """Each cell's expiry: the deadline's history behind it, its worst case ahead of it [s].
+
+    ``lag_m``: how far behind its matched value the true deadline may be (default: two GPS
+    noise deviations when the session matches fixes, 0 when it is told the deadline): a cell
+    counts as behind only once the matched deadline passed it by that much, so a deadline
+    that GPS noise pushed ahead (a matched progress never goes back) reports no cell lost
+    that the UAV still sees in time.
+    """
     ht, hs = session.deadline_history
     s_now = session.deadline_m
+    lag = matched_lag_m(session) if lag_m is None else lag_m
     star = raster.s_m
     v = session.gv_max_speed_mps
     # the earliest the deadline can get there: from where it is now, and from its start
     out = np.maximum(t_s + np.maximum(star - s_now, 0.0) / v,
                      session.corridor.delay_s + star / v)
     # behind: what the deadline was *seen* to pass (not a dead-reckoned tick's deadline)
-    behind = star <= (hs[-1] if hs.size else -np.inf)
+    behind = star + lag <= (hs[-1] if hs.size else -np.inf)
     if ht.size:
-        # the first time the deadline reached s*: the first record at or beyond it
-        k = np.minimum(np.searchsorted(hs, star[behind], side="left"), hs.size - 1)
+        # the first time the deadline reached s* (+ lag): the first record at or beyond it
+        k = np.minimum(np.searchsorted(hs, star[behind] + lag, side="left"), hs.size - 1)
         out[behind] = ht[k]
     return out
+
+
+def matched_lag_m(session: LiveSession) -> float:
+    """How far behind its matched value the true deadline may be [m] (:func:`forecast_expiry`)."""
+    return 2.0 * session.options.gps_noise_m if session.tracker is not None else 0.0
 
 
 def assess(session: LiveSession, raster: CorridorRaster, t_s: float | None = None,
@@ -140,7 +155,7 @@ def assess(session: LiveSession, raster: CorridorRaster, t_s: float | None = Non
     late = seen > expiry + 1e-9
     ahead = raster.s_m > s_now
     decided_m = (session.corridor.length_m if session.planning_done
-                 else s_now - session.step_m)
+                 else s_now - session.step_m) - matched_lag_m(session)
     lost = int(np.count_nonzero(late & ~ahead & (raster.s_m <= decided_m)))
     at_risk = int(np.count_nonzero(late & ahead & np.isfinite(seen)))
     slack = (expiry - seen)[ahead & np.isfinite(seen)]
