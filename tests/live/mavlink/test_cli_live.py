@@ -331,7 +331,7 @@ def test_a_refined_dry_run_flies_its_setpoints_inside_the_corridor(tmp_path):
     out, err = io.StringIO(), io.StringIO()
     argv = ["live", "--route", str(_route(tmp_path)), "--origin", ORIGIN, "--gv",
             f"replay:{_track(tmp_path)}", "--uav", f"udpin:127.0.0.1:{port}", *CORRIDOR,
-            "--planner", "refined", "--clock-rate", "20", "--setpoint-rate", "20",
+            "--planner", "refined", "--clock-rate", "5", "--setpoint-rate", "20",
             "--json-lines", "--max-duration", "60"]
     try:
         with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
@@ -345,4 +345,6 @@ def test_a_refined_dry_run_flies_its_setpoints_inside_the_corridor(tmp_path):
     assert last["reason"] == "finished" and last["segments"] >= 1 and len(sps) >= 5
     xy = np.array([_xy(sp["lat_int"], sp["lon_int"]) for sp in sps])
     assert all(_to_route_m(x, y) <= WIDTH / 2 + FOOTPRINT + 1e-6 for x, y in xy)
+    # across most of the corridor's width (at link time 5 × the wall clock: at 20 × a loaded
+    # machine's planning stalls skipped whole stretches of setpoints, for trimmed too)
     assert xy[:, 1].max() - xy[:, 1].min() > WIDTH / 2
