@@ -557,8 +557,9 @@ class RefinedRun:
     except tooth ``A`` of a tooth pair (line traversal, line connection, line traversal),
     which it gives in pieces between the grid points where the UAV may turn
     (:func:`cut_grid`). The piece after grid point ``i`` needs the route known when the UAV
-    *on the schedule of* ``corridor`` reaches that point (:func:`known_on_tooth`): the
-    decision there (:meth:`_ToothPair.decide_at`) is made with that knowledge and no more —
+    *on the schedule of* ``corridor`` reaches that point, less the planner's
+    ``decision_lag_s`` (:func:`known_on_tooth`): the decision there
+    (:meth:`_ToothPair.decide_at`) is made with that knowledge and no more —
     turn (the shortened connection and tooth ``B``) or fly on. Driven over the corridor by
     :func:`~aheadcover.plans.base.collect_commitments`, the run therefore gives the offline
     :meth:`RefinedPlanner.refine` plan, A's pieces joined; run live
@@ -621,7 +622,7 @@ class _Tooth:
         starts, _, _ = schedule(run.segs[:a + 1], run.info[:a + 1], run.corridor, run.v,
                                 run.lookahead)
         self.start_s = float(starts[a])
-        self.i = -1  # the grid point last passed (-1: none; A's first piece not given yet)
+        self.i = -1  # the grid point the next piece starts at (-1: A's first piece not given)
         self.pair: _ToothPair | None = None
         self.plain = False  # known not to be a tooth pair: the rest of A goes as it is
 

@@ -14,6 +14,7 @@ from typing import Any
 
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.ticker import MaxNLocator
 
 from aheadcover.io.frame import LocalFrame
 from aheadcover.live.replay import ReplayResult, UnknownReplayResult
@@ -53,6 +54,9 @@ def plot_replay(result: ReplayResult, path: str | Path | None = None,
         ax2.step(t, [r.cells_lost for r in result.risk], where="post", color="#7570b3", lw=1.0,
                  label="cells lost")
         ax2.set_ylabel("cells")
+        most = max((max(r.cells_at_risk, r.cells_lost) for r in result.risk), default=0)
+        ax2.set_ylim(0.0, max(1.05 * most, 1.0))  # counts: never below 0, whole numbers
+        ax2.yaxis.set_major_locator(MaxNLocator(integer=True))
         h1, l1 = ax.get_legend_handles_labels()
         h2, l2 = ax2.get_legend_handles_labels()
         ax.legend(h1 + h2, l1 + l2, loc="upper left", fontsize=8)
